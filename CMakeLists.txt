@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.22)
+project(otql VERSION 0.1.0 LANGUAGES C CXX)  # C: FindHDF5 probes the C compiler wrapper
+
+# Release by default: research runs are timed, and Debug LibTorch code is ~10x slower.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/third_party/cmake)
+
+include(otql_deps)
+include(otql_warnings)
+
+# ---- core library: config, logging, OT, couplings, networks -------------------------------
+file(GLOB OTQL_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/otql/*.cpp)
+add_library(otql_core STATIC ${OTQL_CORE_SOURCES})
+target_include_directories(otql_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(otql_core SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
+target_link_libraries(otql_core PUBLIC ${TORCH_LIBRARIES} ${OTQL_YAML_TARGET} spdlog::spdlog
+                      ${HDF5_C_LIBRARIES} Threads::Threads)
+# OpenMP: LibTorch's at::parallel_for is header code that only runs in parallel when our TUs
+# are compiled with -fopenmp (Debian's LibTorch uses the OpenMP backend). It also lets
+# '#pragma omp simd reduction' vectorize the Sinkhorn kernels without -ffast-math.
+target_link_libraries(otql_core PUBLIC OpenMP::OpenMP_CXX)
+# One precompiled header for torch, reused by every target (a torch TU: ~24 s -> ~7 s).
+target_precompile_headers(otql_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/otql/pch.h)
+otql_set_warnings(otql_core)
+
+# Torch-free sources skip the PCH: loading the 570 MB torch PCH costs ~9 s per TU, more than
+# such a file takes to compile (~3 s).
+set_source_files_properties(
+  otql/config.cpp otql/json.cpp otql/files.cpp otql/run_dir.cpp otql/h5.cpp
+  otql/cli/main.cpp otql/cli/common.cpp
+  PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+
+# ---- tasks (envs/): toy problems now, MuJoCo tasks later --------------------------------------
+file(GLOB_RECURSE OTQL_ENV_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/envs/*.cpp)
+add_library(otql_envs STATIC ${OTQL_ENV_SOURCES})
+target_link_libraries(otql_envs PUBLIC otql_core mujoco::mujoco)
+target_precompile_headers(otql_envs REUSE_FROM otql_core)
+otql_set_warnings(otql_envs)
+
+# ---- the CLI: build/otql ----------------------------------------------------------------------
+file(GLOB OTQL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/otql/cli/*.cpp)
+add_executable(otql_cli ${OTQL_CLI_SOURCES})
+set_target_properties(otql_cli PROPERTIES OUTPUT_NAME otql RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+target_link_libraries(otql_cli PRIVATE otql_envs CLI11::CLI11)
+target_compile_definitions(otql_cli PRIVATE OTQL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_precompile_headers(otql_cli REUSE_FROM otql_core)
+otql_set_warnings(otql_cli)
+
+# ---- tests (Catch2 v2 through ctest) ----------------------------------------------------------
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,209 @@
+// `otql bench sinkhorn`: times the batched Sinkhorn over a grid of sizes, dimensions, relative ε
+// and batch sizes, and POT's ot.sinkhorn on the very same problems in the same run.
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "otql/cli/common.h"
+#include "otql/config.h"
+#include "otql/coupling.h"
+#include "otql/h5.h"
+#include "otql/machine.h"
+#include "otql/run_dir.h"
+#include "otql/runtime.h"
+#include "otql/sinkhorn.h"
+
+namespace otql::cli {
+
+namespace {
+
+struct SinkhornBenchConfig {
+  RuntimeConfig runtime;
+  std::vector<int64_t> sizes{64, 256, 1024};
+  std::vector<int64_t> dims{4, 32};
+  std::vector<double> eps{0.05, 0.01};
+  std::vector<int64_t> batches{1, 8};
+  std::string eps_mode = "mean";
+  double tol = 1e-4;
+  int64_t max_iter = 5000;
+  int64_t check_every = 10;
+  int64_t repeats = 7;
+  bool pot = true;
+  std::string python = "/usr/bin/python3";  // Debian's python3 has python3-pot and python3-h5py
+
+  template <class V>
+  void visit(V& v) {
+    runtime.visit(v);
+    v("sizes", sizes, at_least(2));
+    v("dims", dims, at_least(1));
+    v("eps", eps, positive());
+    v("batches", batches, at_least(1));
+    v("eps_mode", eps_mode, one_of({"absolute", "mean", "max"}));
+    v("tol", tol, positive());
+    v("max_iter", max_iter, at_least(1));
+    v("check_every", check_every, at_least(1));
+    v("repeats", repeats, at_least(1));
+    v("pot", pot);
+    v("python", python);
+  }
+};
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+struct Row {
+  int64_t n, d, batch;
+  double eps;
+  double time_ms;
+  int64_t iters;
+  double err;
+  bool converged;
+  double pot_ms = -1, pot_err = -1;
+  int64_t pot_iters = -1;
+};
+
+// Reads the CSV written by scripts/bench_pot.py.
+void merge_pot(const std::string& csv, std::vector<Row>& rows) {
+  std::ifstream in(csv);
+  if (!in) throw std::runtime_error(csv + ": POT results missing");
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string f[4];
+    for (auto& x : f) std::getline(ss, x, ',');
+    const size_t k = std::stoul(f[0]);
+    if (k >= rows.size()) continue;
+    rows[k].pot_ms = std::stod(f[1]);
+    rows[k].pot_iters = std::stoll(f[2]);
+    rows[k].pot_err = std::stod(f[3]);
+  }
+}
+
+int run(const RunArgs& args) {
+  const auto cfg = load_config<SinkhornBenchConfig>(args.config, args.overrides);
+  const auto device = apply_runtime(cfg.runtime, args.config);
+  RunDir run_dir({args.out, "bench-sinkhorn", args.overwrite}, dump_config(cfg));
+  spdlog::info("machine: {}", machine_line());
+
+  SinkhornOptions opt;
+  opt.eps_mode = cfg.eps_mode == "absolute" ? EpsMode::Absolute
+                 : cfg.eps_mode == "max"    ? EpsMode::RelativeMax
+                                            : EpsMode::RelativeMean;
+  opt.tol = cfg.tol;
+  opt.max_iter = int(cfg.max_iter);
+  opt.check_every = int(cfg.check_every);
+  opt.stop_norm = StopNorm::L2;  // POT's stopping rule, so both solvers stop by the same test
+
+  std::vector<Row> rows;
+  const std::string problems = run_dir.file("problems.h5");
+  H5Writer h5(problems);
+  for (int64_t n : cfg.sizes)
+    for (int64_t d : cfg.dims)
+      for (double eps : cfg.eps)
+        for (int64_t B : cfg.batches) {
+          torch::manual_seed(uint64_t(cfg.runtime.seed) + uint64_t(rows.size()));
+          auto x = torch::randn({B * n, d});
+          auto y = torch::randn({B * n, d}) + 0.5;
+          auto cost = torch::stack(
+              [&] {
+                std::vector<torch::Tensor> cs;
+                for (int64_t b = 0; b < B; ++b)
+                  cs.push_back(squared_distances(x.narrow(0, b * n, n), y.narrow(0, b * n, n)));
+                return cs;
+              }());
+          auto la = uniform_log_weights(B, n, cost);
+          auto lb = uniform_log_weights(B, n, cost);
+          auto cd = cost.to(device), lad = la.to(device), lbd = lb.to(device);
+          opt.eps = eps;
+          SinkhornResult res = sinkhorn(cd, lad, lbd, opt);  // warm-up
+          std::vector<double> times;
+          for (int64_t r = 0; r < cfg.repeats; ++r) {
+            const auto t0 = std::chrono::steady_clock::now();
+            res = sinkhorn(cd, lad, lbd, opt);
+            if (device.is_cuda()) torch::cuda::synchronize();
+            times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+          }
+          Row row{n, d, B, eps, median(times), res.iters.max().item<int64_t>(), res.marginal_err.max().item<double>(),
+                  res.converged.all().item<bool>()};
+          const std::string key = "p" + std::to_string(rows.size());
+          auto cc = cost.contiguous();
+          h5.write(key + "/cost", std::vector<float>(cc.data_ptr<float>(), cc.data_ptr<float>() + cc.numel()),
+                   {B, n, n});
+          auto e = res.eps.to(torch::kCPU).contiguous();
+          h5.write(key + "/eps_abs", std::vector<double>(e.data_ptr<double>(), e.data_ptr<double>() + B), {B});
+          rows.push_back(row);
+          spdlog::info("n={} d={} eps={} B={}: {:.3f} ms, {} iters, err {:.2e}", n, d, eps, B, row.time_ms, row.iters,
+                       row.err);
+        }
+  h5.attr("tol", std::to_string(cfg.tol));
+  h5.attr("max_iter", cfg.max_iter);
+  h5.attr("repeats", cfg.repeats);
+  h5.close();
+
+  if (cfg.pot) {
+    const std::string script = std::string(OTQL_SOURCE_DIR) + "/scripts/bench_pot.py";
+    const std::string csv = run_dir.file("pot.csv");
+    const std::string cmd = cfg.python + " " + script + " " + problems + " " + csv;
+    spdlog::info("timing POT on the same problems: {}", cmd);
+    if (std::system(cmd.c_str()) != 0) throw std::runtime_error("POT benchmark failed: " + cmd);
+    merge_pot(csv, rows);
+  }
+
+  Json out = Json::array();
+  std::ostringstream table;
+  table << "|    n |  d |   eps |  B | otql ms | iters | marginal err | POT ms | POT iters | POT err | speedup |\n"
+        << "|-----:|---:|------:|---:|--------:|------:|-------------:|-------:|----------:|--------:|--------:|\n";
+  for (const auto& r : rows) {
+    const double speedup = r.pot_ms > 0 ? r.pot_ms / r.time_ms : -1;
+    Json j = Json::object();
+    j.set("n", r.n);
+    j.set("d", r.d);
+    j.set("eps", r.eps);
+    j.set("batch", r.batch);
+    j.set("time_ms", r.time_ms);
+    j.set("iters", r.iters);
+    j.set("marginal_err", r.err);
+    j.set("converged", r.converged);
+    j.set("pot_time_ms", r.pot_ms > 0 ? Json(r.pot_ms) : Json());
+    j.set("pot_iters", r.pot_iters >= 0 ? Json(r.pot_iters) : Json());
+    j.set("pot_marginal_err", r.pot_err >= 0 ? Json(r.pot_err) : Json());
+    j.set("speedup_vs_pot", speedup > 0 ? Json(speedup) : Json());
+    out.push(j);
+    table << fmt::format("| {:4} | {:2} | {:5} | {:2} | {:7.3f} | {:5} | {:12.2e} | {:6.2f} | {:9} | {:7.1e} | {:6.1f}x |\n",
+                         r.n, r.d, r.eps, r.batch, r.time_ms, r.iters, r.err, r.pot_ms, r.pot_iters, r.pot_err,
+                         speedup);
+  }
+  std::cout << table.str();
+  Json settings = Json::object();
+  settings.set("tol", cfg.tol);
+  settings.set("eps_mode", cfg.eps_mode);
+  settings.set("repeats", cfg.repeats);
+  settings.set("device", cfg.runtime.device);
+  write_report_json(args.json, out, settings);
+  Json summary = Json::object();
+  summary.set("machine", machine_info());
+  summary.set("rows", out);
+  run_dir.write_summary(summary);
+  return 0;
+}
+
+}  // namespace
+
+void register_bench(CLI::App& app, std::function<int()>& action) {
+  auto* bench = app.add_subcommand("bench", "benchmarks (speed figures; not tests)");
+  bench->require_subcommand(1);
+  static RunArgs args;
+  auto* sk = bench->add_subcommand("sinkhorn", "batched Sinkhorn vs POT on the same problems");
+  add_run_options(sk, args);
+  sk->callback([&action] { action = [] { return run(args); }; });
+}
+
+}  // namespace otql::cli

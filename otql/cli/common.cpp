@@ -1,0 +1,54 @@
+#include "otql/cli/common.h"
+
+#include <spdlog/spdlog.h>
+
+#include <iostream>
+
+#include "otql/config.h"
+#include "otql/files.h"
+#include "otql/h5.h"
+#include "otql/errors.h"
+#include "otql/machine.h"
+
+namespace otql::cli {
+
+void add_run_options(CLI::App* app, RunArgs& args) {
+  app->add_option("--config", args.config, "YAML config file (default: built-in defaults)")->check(CLI::ExistingFile);
+  app->add_option("--out", args.out, "run directory (default: runs/<command>-<time>)");
+  app->add_option("--json", args.json, "also write the figures as JSON to this file");
+  app->add_flag("--overwrite", args.overwrite, "reuse an existing non-empty run directory");
+  app->add_option("overrides", args.overrides, "config overrides section.key=value");
+}
+
+void write_report_json(const std::string& path, const Json& rows, const Json& extra) {
+  if (path.empty()) return;
+  Json j = Json::object();
+  j.set("machine", machine_info());
+  if (extra.kind() == Json::Kind::Object) j.set("settings", extra);
+  j.set("rows", rows);
+  write_file_atomic(path, j.dump() + "\n");
+  spdlog::info("wrote {}", path);
+}
+
+int guarded(const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const ConfigError& e) {
+    std::cerr << "otql: config error: " << e.what() << "\n";
+    return 2;
+  } catch (const H5Error& e) {
+    std::cerr << "otql: data error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "otql: invalid input: " << e.what() << "\n";
+    return 2;
+  } catch (const NumericalError& e) {
+    std::cerr << "otql: numerical error: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "otql: error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace otql::cli

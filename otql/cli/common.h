@@ -1,0 +1,36 @@
+// Options every work-running subcommand shares: --config FILE, key=value overrides, --out DIR,
+// --json FILE, --overwrite; and the error-to-exit-code mapping (bad input: 2).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "otql/json.h"
+
+namespace otql::cli {
+
+struct RunArgs {
+  std::string config;
+  std::vector<std::string> overrides;
+  std::string out;
+  std::string json;
+  bool overwrite = false;
+};
+
+void add_run_options(CLI::App* app, RunArgs& args);
+
+// {"machine": {...}, "rows": [...]} written atomically to `path` (no-op if path is empty).
+void write_report_json(const std::string& path, const Json& rows, const Json& extra = Json());
+
+// Runs `body`, mapping errors to exit codes: bad input (config, file, argument) → 2,
+// numerical failure (NaN/Inf) → 3, anything else → 1. Prints one clear line.
+int guarded(const std::function<int()>& body);
+
+// Subcommand registration (one file each).
+void register_toy(CLI::App& app, std::function<int()>& action);
+void register_bench(CLI::App& app, std::function<int()>& action);
+
+}  // namespace otql::cli

@@ -1,0 +1,25 @@
+// otql: one CLI with subcommands (`otql --help`, `otql <command> --help`).
+#include <CLI/CLI.hpp>
+
+#include <functional>
+
+#include "otql/cli/common.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"otql: optimal-transport Q-learning for flow policies"};
+  app.require_subcommand(1);
+  std::function<int()> action;
+  otql::cli::register_toy(app, action);
+  otql::cli::register_bench(app, action);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;  // a bad flag is bad input, like a bad config
+  }
+  return otql::cli::guarded(action);
+}

@@ -1,0 +1,13 @@
+// Error types shared across otql (torch-free, so any TU can catch them).
+#pragma once
+
+#include <stdexcept>
+
+namespace otql {
+
+// A NaN/Inf detected in a loss, a plan or a network output: never continued past silently.
+struct NumericalError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace otql

@@ -1,0 +1,12 @@
+// File helpers: every result file is written atomically (temp file + fsync + rename), so a
+// killed run never leaves a half-written config, summary or checkpoint behind.
+#pragma once
+
+#include <string>
+
+namespace otql {
+
+void write_file_atomic(const std::string& path, const std::string& content);
+std::string read_file(const std::string& path);  // throws std::runtime_error naming the file
+
+}  // namespace otql

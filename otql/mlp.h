@@ -1,0 +1,33 @@
+// MLP blocks shared by flows and critics: Linear → activation (→ LayerNorm), Glorot-uniform init.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+namespace otql {
+
+struct MLPOptions {
+  int64_t in = 0, out = 0;
+  std::vector<int64_t> hidden;
+  std::string activation = "gelu";  // gelu | relu | silu | tanh
+  bool layer_norm = false;
+};
+
+class MLPImpl : public torch::nn::Module {
+ public:
+  explicit MLPImpl(const MLPOptions& opt);
+  torch::Tensor forward(const torch::Tensor& x);
+
+ private:
+  torch::nn::Sequential net_{nullptr};
+};
+TORCH_MODULE(MLP);
+
+torch::nn::AnyModule make_activation(const std::string& name);  // throws on an unknown name
+
+// Multiply-accumulates of one forward pass of an MLP on one sample (for FLOP counts).
+int64_t mlp_macs(const MLPOptions& opt);
+
+}  // namespace otql

@@ -1,0 +1,30 @@
+// Settings every run shares: seed, intra-op threads, device. Seeds torch's generators so the
+// same seed on the same machine gives the same results on CPU.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <string>
+
+#include "otql/config.h"
+
+namespace otql {
+
+struct RuntimeConfig {
+  int64_t seed = 0;
+  int64_t threads = 0;         // 0 = all cores
+  std::string device = "cpu";  // cpu | cuda | cuda:N
+
+  template <class V>
+  void visit(V& v) {
+    v("seed", seed, at_least(0));
+    v("threads", threads, at_least(0));
+    v("device", device);
+  }
+};
+
+// Applies threads and seed; returns the device, or throws ConfigError if it is unusable here.
+torch::Device apply_runtime(const RuntimeConfig& rt, const std::string& config_file);
+
+}  // namespace otql

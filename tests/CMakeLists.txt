@@ -1,0 +1,15 @@
+# One Catch2 binary; every TEST_CASE becomes its own ctest test (catch_discover_tests).
+file(GLOB OTQL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(otql_tests ${OTQL_TEST_SOURCES})
+target_link_libraries(otql_tests PRIVATE otql_envs Catch2::Catch2)
+target_compile_definitions(otql_tests PRIVATE OTQL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_precompile_headers(otql_tests REUSE_FROM otql_core)
+otql_set_warnings(otql_tests)
+
+include(Catch)
+catch_discover_tests(otql_tests PROPERTIES TIMEOUT 300)
+
+# CLI contract tests: exit codes and messages of the real binary.
+add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors.sh $<TARGET_FILE:otql_cli>
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_errors PROPERTIES TIMEOUT 300)
