@@ -11,6 +11,11 @@
 
 #include "otql/fast_math.h"
 
+#if defined(__x86_64__) || defined(__SSE2__)
+#include <xmmintrin.h>
+#define OTQL_HAVE_MXCSR 1
+#endif
+
 // Hot kernels are compiled for AVX-512, AVX2+FMA and baseline x86-64 and picked at load time,
 // so one binary is fast here and still runs on any x86-64 machine (and builds elsewhere).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
@@ -39,78 +44,114 @@ constexpr float kNegInf = -std::numeric_limits<float>::infinity();
 // Scalings outside this range are absorbed into the log potentials before they lose precision.
 constexpr float kAbsorbHi = 1e15f, kAbsorbLo = 1e-15f;
 
+OTQL_MULTIVERSION double cost_scale(EpsMode mode, const float* C, int64_t count) {
+  if (mode == EpsMode::RelativeMax) {
+    float mx = 0;
+#pragma omp simd reduction(max : mx)
+    for (int64_t k = 0; k < count; ++k) mx = std::max(mx, C[k]);
+    return mx;
+  }
+  // Mean in blocks of float partial sums, accumulated in double.
+  double acc = 0;
+  for (int64_t k0 = 0; k0 < count; k0 += 4096) {
+    const int64_t k1 = std::min(count, k0 + 4096);
+    float s = 0;
+#pragma omp simd reduction(+ : s)
+    for (int64_t k = k0; k < k1; ++k) s += C[k];
+    acc += s;
+  }
+  return acc / double(count);
+}
+
 double resolve_eps(double eps_opt, EpsMode mode, const float* C, int64_t count) {
   if (mode == EpsMode::Absolute) return eps_opt;
-  double acc = 0;
-  for (int64_t k = 0; k < count; ++k) acc = mode == EpsMode::RelativeMean ? acc + C[k] : std::max(acc, double(C[k]));
-  const double scale = mode == EpsMode::RelativeMean ? acc / double(count) : acc;
+  const double scale = cost_scale(mode, C, count);
   // A zero cost matrix makes every plan optimal; any positive ε then gives the product plan.
   return scale > 0 ? eps_opt * scale : 1.0;
 }
 
 // ---- kernels (raw loops, vectorized) ---------------------------------------------------------
+// The scaled cost S = C/ε is never stored: kernels read C and multiply by inv = 1/ε, which
+// saves a pass over memory and keeps one n×m array fewer in cache.
 
-// K_ij = exp(F_i + G_j − S_ij)
-OTQL_MULTIVERSION void rebuild_kernel(float* K, const float* S, const float* F, const float* G, int n, int m) {
+// K_ij = exp(F_i + G_j − inv·C_ij)
+OTQL_MULTIVERSION void rebuild_kernel(float* K, const float* C, float inv, const float* F, const float* G, int n,
+                                      int m) {
   for (int i = 0; i < n; ++i) {
     const float fi = F[i];
     float* Ki = K + int64_t(i) * m;
-    const float* Si = S + int64_t(i) * m;
+    const float* Ci = C + int64_t(i) * m;
 #pragma omp simd
-    for (int j = 0; j < m; ++j) Ki[j] = fm::exp(fi + G[j] - Si[j]);
+    for (int j = 0; j < m; ++j) Ki[j] = fm::exp(fi + G[j] - inv * Ci[j]);
   }
 }
 
-OTQL_MULTIVERSION void scale_copy(float* dst, const float* src, float s, int64_t count) {
-#pragma omp simd
-  for (int64_t k = 0; k < count; ++k) dst[k] = src[k] * s;
-}
-
-// Log-domain row update F_i = log a_i − LSE_j(G_j − S_ij); `tmp` holds m floats.
-OTQL_MULTIVERSION void logdomain_rows(float* F, const float* S, const float* G, const float* log_a, int n, int m,
-                                      float* tmp) {
+// Log-domain row update F_i = log a_i − LSE_j(G_j − inv·C_ij).
+OTQL_MULTIVERSION void logdomain_rows(float* F, const float* C, float inv, const float* G, const float* log_a, int n,
+                                      int m) {
   for (int i = 0; i < n; ++i) {
-    const float* Si = S + int64_t(i) * m;
+    const float* Ci = C + int64_t(i) * m;
     float mx = kNegInf;
-    for (int j = 0; j < m; ++j) mx = std::max(mx, G[j] - Si[j]);
+#pragma omp simd reduction(max : mx)
+    for (int j = 0; j < m; ++j) mx = std::max(mx, G[j] - inv * Ci[j]);
     float s = 0;
 #pragma omp simd reduction(+ : s)
-    for (int j = 0; j < m; ++j) s += fm::exp(G[j] - Si[j] - mx);
+    for (int j = 0; j < m; ++j) s += fm::exp(G[j] - inv * Ci[j] - mx);
     F[i] = log_a[i] - (mx + std::log(s));
   }
-  (void)tmp;
 }
 
-// Log-domain column update G_j = log b_j − LSE_i(F_i − S_ij); `mx`, `acc` hold m floats.
-OTQL_MULTIVERSION void logdomain_cols(float* G, const float* S, const float* F, const float* log_b, int n, int m,
-                                      float* mx, float* acc) {
+// Log-domain column update G_j = log b_j − LSE_i(F_i − inv·C_ij); `mx`, `acc` hold m floats.
+OTQL_MULTIVERSION void logdomain_cols(float* G, const float* C, float inv, const float* F, const float* log_b, int n,
+                                      int m, float* mx, float* acc) {
   for (int j = 0; j < m; ++j) mx[j] = kNegInf, acc[j] = 0;
   for (int i = 0; i < n; ++i) {
-    const float* Si = S + int64_t(i) * m;
+    const float* Ci = C + int64_t(i) * m;
 #pragma omp simd
-    for (int j = 0; j < m; ++j) mx[j] = std::max(mx[j], F[i] - Si[j]);
+    for (int j = 0; j < m; ++j) mx[j] = std::max(mx[j], F[i] - inv * Ci[j]);
   }
   for (int i = 0; i < n; ++i) {
-    const float* Si = S + int64_t(i) * m;
+    const float* Ci = C + int64_t(i) * m;
 #pragma omp simd
-    for (int j = 0; j < m; ++j) acc[j] += fm::exp(F[i] - Si[j] - mx[j]);
+    for (int j = 0; j < m; ++j) acc[j] += fm::exp(F[i] - inv * Ci[j] - mx[j]);
   }
   for (int j = 0; j < m; ++j) G[j] = log_b[j] - (mx[j] + std::log(acc[j]));
 }
 
-// One fused Sinkhorn iteration over K: u_i = a_i / (K v)_i, then w = Kᵀ u while row i is hot.
+// One fused Sinkhorn iteration over K: u_i = a_i / (K v)_i, then w = Kᵀ u while the rows are
+// hot in cache. Rows go in blocks of 4 so the four dot products are independent dependency
+// chains (a single-row dot product is latency-bound) and w is loaded/stored once per block.
 // Returns false if a row sum under- or overflowed (the caller then stabilizes in log domain).
 OTQL_MULTIVERSION bool fused_row_pass(const float* K, const float* a, const float* v, float* u, float* w, int n,
                                       int m) {
   for (int j = 0; j < m; ++j) w[j] = 0;
   bool ok = true;
-  for (int i = 0; i < n; ++i) {
+  const auto check = [&](float d, float ui) { ok &= (d > 0) & (ui <= std::numeric_limits<float>::max()); };
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const float* K0 = K + int64_t(i) * m;
+    const float* K1 = K0 + m;
+    const float* K2 = K1 + m;
+    const float* K3 = K2 + m;
+    float d0 = 0, d1 = 0, d2 = 0, d3 = 0;
+#pragma omp simd reduction(+ : d0, d1, d2, d3)
+    for (int j = 0; j < m; ++j) {
+      const float vj = v[j];
+      d0 += K0[j] * vj, d1 += K1[j] * vj, d2 += K2[j] * vj, d3 += K3[j] * vj;
+    }
+    const float u0 = a[i] / d0, u1 = a[i + 1] / d1, u2 = a[i + 2] / d2, u3 = a[i + 3] / d3;
+    check(d0, u0), check(d1, u1), check(d2, u2), check(d3, u3);
+    u[i] = u0, u[i + 1] = u1, u[i + 2] = u2, u[i + 3] = u3;
+#pragma omp simd
+    for (int j = 0; j < m; ++j) w[j] += u0 * K0[j] + u1 * K1[j] + u2 * K2[j] + u3 * K3[j];
+  }
+  for (; i < n; ++i) {
     const float* Ki = K + int64_t(i) * m;
     float d = 0;
 #pragma omp simd reduction(+ : d)
     for (int j = 0; j < m; ++j) d += Ki[j] * v[j];
     const float ui = a[i] / d;
-    ok &= (d > 0) & (ui <= std::numeric_limits<float>::max());
+    check(d, ui);
     u[i] = ui;
 #pragma omp simd
     for (int j = 0; j < m; ++j) w[j] += ui * Ki[j];
@@ -118,35 +159,37 @@ OTQL_MULTIVERSION bool fused_row_pass(const float* K, const float* a, const floa
   return ok;
 }
 
-// Row initialisation: K_ij = a_i exp(min_j S_ij − S_ij) / Σ_j(...), F_i accordingly.
-OTQL_MULTIVERSION void init_rows(float* K, const float* S, float* F, const float* a, const float* log_a, int n, int m) {
+// Start, in one pass over memory: G = 0, F_i from an exact row update
+// (F_i = log a_i + inv·min_j C_ij − log Σ_j e^{inv(min − C_ij)}), K = e^{F_i − inv·C_ij}
+// (rows sum to a_i), and w = column sums of K. Returns false if C holds NaN/Inf.
+OTQL_MULTIVERSION bool init_rows(float* K, const float* C, float inv, float* F, const float* a, const float* log_a,
+                                 float* w, int n, int m) {
+  for (int j = 0; j < m; ++j) w[j] = 0;
+  int bad = 0;
   for (int i = 0; i < n; ++i) {
-    const float* Si = S + int64_t(i) * m;
+    const float* Ci = C + int64_t(i) * m;
     float* Ki = K + int64_t(i) * m;
-    float mn = Si[0];
-#pragma omp simd reduction(min : mn)
-    for (int j = 0; j < m; ++j) mn = std::min(mn, Si[j]);
+    float mn = std::numeric_limits<float>::max();
+#pragma omp simd reduction(min : mn) reduction(| : bad)
+    for (int j = 0; j < m; ++j) {
+      mn = std::min(mn, Ci[j]);
+      bad |= (Ci[j] - Ci[j]) != 0.f;  // x − x is NaN exactly for NaN and ±Inf
+    }
     float s = 0;
 #pragma omp simd reduction(+ : s)
     for (int j = 0; j < m; ++j) {
-      Ki[j] = fm::exp(mn - Si[j]);
+      Ki[j] = fm::exp(inv * (mn - Ci[j]));
       s += Ki[j];
     }
     const float scale = a[i] / s;
 #pragma omp simd
-    for (int j = 0; j < m; ++j) Ki[j] *= scale;
-    F[i] = log_a[i] + mn - std::log(s);
+    for (int j = 0; j < m; ++j) {
+      Ki[j] *= scale;
+      w[j] += Ki[j];
+    }
+    F[i] = log_a[i] + inv * mn - std::log(s);
   }
-}
-
-// w_j = Σ_i K_ij
-OTQL_MULTIVERSION void column_sums(const float* K, float* w, int n, int m) {
-  for (int j = 0; j < m; ++j) w[j] = 0;
-  for (int i = 0; i < n; ++i) {
-    const float* Ki = K + int64_t(i) * m;
-#pragma omp simd
-    for (int j = 0; j < m; ++j) w[j] += Ki[j];
-  }
+  return bad == 0;
 }
 
 // K_ij *= u_i v_j (the final plan), returning the L1 row error; `w` receives column sums.
@@ -168,17 +211,43 @@ OTQL_MULTIVERSION float scale_plan(float* K, const float* u, const float* v, con
   return row_err;
 }
 
-// One problem, compacted to its positive-weight rows and columns.
+// Flushes denormals to zero while alive. Converged plans have many entries near the bottom of
+// float's range; arithmetic on denormals is slow, and values below 1e-38 carry no mass worth
+// keeping.
+class DenormalsAreZero {
+ public:
+#ifdef OTQL_HAVE_MXCSR
+  DenormalsAreZero() : saved_(_mm_getcsr()) { _mm_setcsr(saved_ | 0x8040); }  // FTZ | DAZ
+  ~DenormalsAreZero() { _mm_setcsr(saved_); }
+
+ private:
+  unsigned saved_;
+#endif
+};
+
+// One problem, compacted to its positive-weight rows and columns. C points at the input cost
+// (dense problems) or at a compacted copy; K at the output plan (dense) or at a buffer.
+// Buffers keep their capacity across calls (the workspace is per thread), so repeated solves
+// do not pay page faults.
 struct Problem {
   int n = 0, m = 0;
-  std::vector<float> S, K;              // scaled cost C/ε and kernel, n×m
+  const float* C = nullptr;
+  float inv = 1;                        // 1/ε
+  float* K = nullptr;
+  std::vector<float> Cbuf, Kbuf;
   std::vector<float> log_a, log_b, a, b;
   std::vector<float> F, G, u, v, w;     // absorbed log potentials (units of ε) and scalings
   std::vector<float> bestF, bestG, tmp1, tmp2;
 
-  void resize(int n_, int m_) {
+  void resize(int n_, int m_, float* out, bool own_cost) {
     n = n_, m = m_;
-    S.resize(size_t(n) * m), K.resize(size_t(n) * m);
+    if (own_cost) Cbuf.resize(size_t(n) * m), C = Cbuf.data();
+    if (out) {
+      K = out;
+    } else {
+      Kbuf.resize(size_t(n) * m);
+      K = Kbuf.data();
+    }
     for (auto* x : {&log_a, &a, &F, &u, &bestF}) x->assign(n, 0.f);
     for (auto* x : {&log_b, &b, &G, &v, &w, &bestG, &tmp1, &tmp2}) x->assign(m, 0.f);
   }
@@ -186,25 +255,24 @@ struct Problem {
   void absorb_scalings() {
     for (int i = 0; i < n; ++i) F[i] += std::log(u[i]), u[i] = 1;
     for (int j = 0; j < m; ++j) G[j] += std::log(v[j]), v[j] = 1;
-    rebuild_kernel(K.data(), S.data(), F.data(), G.data(), n, m);
+    rebuild_kernel(K, C, inv, F.data(), G.data(), n, m);
   }
 
   // Exact log-domain half-steps from the current potentials, then a fresh kernel.
   void stabilize_log_domain() {
-    logdomain_rows(F.data(), S.data(), G.data(), log_a.data(), n, m, tmp1.data());
-    logdomain_cols(G.data(), S.data(), F.data(), log_b.data(), n, m, tmp1.data(), tmp2.data());
-    rebuild_kernel(K.data(), S.data(), F.data(), G.data(), n, m);
+    logdomain_rows(F.data(), C, inv, G.data(), log_a.data(), n, m);
+    logdomain_cols(G.data(), C, inv, F.data(), log_b.data(), n, m, tmp1.data(), tmp2.data());
+    rebuild_kernel(K, C, inv, F.data(), G.data(), n, m);
     std::fill(u.begin(), u.end(), 1.f);
     std::fill(v.begin(), v.end(), 1.f);
   }
 
-  // Start: G = 0 and F from an exact row update, computed with one exp pass (K = a_i E_ij / Σ_j E_ij).
+  // First column update in kernel domain if no column underflowed, else in log domain.
   void initialize() {
     std::fill(G.begin(), G.end(), 0.f);
     std::fill(u.begin(), u.end(), 1.f);
-    init_rows(K.data(), S.data(), F.data(), a.data(), log_a.data(), n, m);
-    // First column update in kernel domain if no column underflowed, else in log domain.
-    column_sums(K.data(), w.data(), n, m);
+    if (!init_rows(K, C, inv, F.data(), a.data(), log_a.data(), w.data(), n, m))
+      throw std::invalid_argument("sinkhorn: cost matrix contains NaN or Inf");
     bool ok = true;
     for (int j = 0; j < m; ++j) ok &= std::isnormal(w[j]);
     if (ok) {
@@ -218,7 +286,6 @@ struct Problem {
     int iters = 0;
     bool converged = false;
     float err = 0;
-    bool from_best = false;  // plan rebuilt from the best snapshot
   };
 
   Outcome solve(double tol, int check_every, int max_iter, bool l2_norm) {
@@ -228,18 +295,18 @@ struct Problem {
     bool have_best = false;
     for (int it = 1; it <= max_iter; ++it) {
       out.iters = it;
-      if (!fused_row_pass(K.data(), a.data(), v.data(), u.data(), w.data(), n, m)) {
+      if (!fused_row_pass(K, a.data(), v.data(), u.data(), w.data(), n, m)) {
         stabilize_log_domain();
         continue;
       }
       if (it % check_every == 0 || it == max_iter) {
+        // Column violation of diag(u) K diag(v) (rows are exact after the u update).
         float err = 0;
-        if (l2_norm) {
-          for (int j = 0; j < m; ++j) err += (v[j] * w[j] - b[j]) * (v[j] * w[j] - b[j]);
-          err = std::sqrt(err);
-        } else {
-          for (int j = 0; j < m; ++j) err += std::fabs(v[j] * w[j] - b[j]);
+        for (int j = 0; j < m; ++j) {
+          const float d = v[j] * w[j] - b[j];
+          err += l2_norm ? d * d : std::fabs(d);
         }
+        if (l2_norm) err = std::sqrt(err);
         if (std::isfinite(err) && err < best_err) {
           best_err = err, have_best = true;
           for (int i = 0; i < n; ++i) bestF[i] = F[i] + std::log(u[i]);
@@ -247,7 +314,6 @@ struct Problem {
         }
         if (err <= tol) {
           out.converged = true;
-          out.err = err;
           break;  // keep v: (u, v) has exact rows and columns within tol
         }
       }
@@ -257,8 +323,7 @@ struct Problem {
         vmin = std::min(vmin, v[j]), vmax = std::max(vmax, v[j]);
       }
       for (int i = 0; i < n; ++i) umin = std::min(umin, u[i]), umax = std::max(umax, u[i]);
-      const bool finite = std::isfinite(vmax) && vmin > 0;
-      if (!finite) {
+      if (!(std::isfinite(vmax) && vmin > 0)) {
         stabilize_log_domain();
       } else if (vmax > kAbsorbHi || vmin < kAbsorbLo || umax > kAbsorbHi || umin < kAbsorbLo) {
         absorb_scalings();
@@ -268,15 +333,15 @@ struct Problem {
       for (int i = 0; i < n; ++i) F[i] += std::log(u[i]);
       for (int j = 0; j < m; ++j) G[j] += std::log(v[j]);
     } else {
+      // Not converged: return the best plan seen (one exact log-domain pass if none was finite).
       if (have_best) F = bestF, G = bestG;
-      else stabilize_log_domain();  // never had a finite error: one exact pass
-      rebuild_kernel(K.data(), S.data(), F.data(), G.data(), n, m);
+      else stabilize_log_domain();
+      rebuild_kernel(K, C, inv, F.data(), G.data(), n, m);
       std::fill(u.begin(), u.end(), 1.f);
       std::fill(v.begin(), v.end(), 1.f);
-      out.from_best = true;
     }
     // The returned plan and its own L1 error (worse of the two marginals).
-    const float row_err = scale_plan(K.data(), u.data(), v.data(), a.data(), tmp1.data(), n, m);
+    const float row_err = scale_plan(K, u.data(), v.data(), a.data(), tmp1.data(), n, m);
     float col_err = 0;
     for (int j = 0; j < m; ++j) col_err += std::fabs(tmp1[j] - b[j]);
     out.err = std::max(row_err, col_err);
@@ -309,7 +374,9 @@ void check_inputs(const torch::Tensor& C, const torch::Tensor& la, const torch::
   TORCH_CHECK(lb.dim() == 2 && lb.size(0) == C.size(0) && lb.size(1) == C.size(2),
               "sinkhorn: log_b must be [B,m] = ", C.size(0), "x", C.size(2), ", got ", lb.sizes());
   TORCH_CHECK(C.size(1) > 0 && C.size(2) > 0, "sinkhorn: empty problem");
-  if (!torch::isfinite(C).all().item<bool>())
+  // The CPU solver checks finiteness while it scales the cost (torch::isfinite costs ~2 ms per
+  // 1M entries on Debian's LibTorch); other devices check here.
+  if (!C.device().is_cpu() && !torch::isfinite(C).all().item<bool>())
     throw std::invalid_argument("sinkhorn: cost matrix contains NaN or Inf");
 }
 
@@ -333,7 +400,8 @@ SinkhornResult sinkhorn_cpu(const torch::Tensor& cost, const torch::Tensor& log_
   std::vector<std::string> errors(B);
 
   at::parallel_for(0, B, 1, [&](int64_t b0, int64_t b1) {
-    Problem p;
+    thread_local Problem p;
+    DenormalsAreZero ftz;
     std::vector<float> la_n, lb_n;
     for (int64_t bi = b0; bi < b1; ++bi) {
       try {
@@ -344,16 +412,21 @@ SinkhornResult sinkhorn_cpu(const torch::Tensor& cost, const torch::Tensor& log_
         if (!(eps > 0) || !std::isfinite(eps)) throw std::invalid_argument("sinkhorn: eps must be positive and finite");
         const float inv = float(1.0 / eps);
         const int nr = int(rows.size()), mc = int(cols.size());
-        p.resize(nr, mc);
         const bool dense = nr == n && mc == m;  // all weights positive: no gather/scatter
+        float* P = plan.data_ptr<float>() + bi * int64_t(n) * m;
+        p.resize(nr, mc, dense && !opt.log_plan ? P : nullptr, /*own_cost=*/!dense);
+        p.inv = inv;
         for (int r = 0; r < nr; ++r) p.log_a[r] = la_n[r], p.a[r] = std::exp(la_n[r]);
         if (dense) {
-          scale_copy(p.S.data(), Cb, inv, int64_t(n) * m);
+          p.C = Cb;
         } else {
+          // Zero-weight rows/columns still enter the c-transform potentials: check them all.
+          for (int64_t k = 0; k < int64_t(n) * m; ++k)
+            if (!std::isfinite(Cb[k])) throw std::invalid_argument("sinkhorn: cost matrix contains NaN or Inf");
           for (int r = 0; r < nr; ++r) {
             const float* Crow = Cb + int64_t(rows[r]) * m;
-            float* Srow = p.S.data() + int64_t(r) * mc;
-            for (int c = 0; c < mc; ++c) Srow[c] = Crow[cols[c]] * inv;
+            float* Cc = p.Cbuf.data() + int64_t(r) * mc;
+            for (int c = 0; c < mc; ++c) Cc[c] = Crow[cols[c]];
           }
         }
         for (int c = 0; c < mc; ++c) p.log_b[c] = lb_n[c], p.b[c] = std::exp(lb_n[c]);
@@ -361,16 +434,15 @@ SinkhornResult sinkhorn_cpu(const torch::Tensor& cost, const torch::Tensor& log_
                                  opt.stop_norm == StopNorm::L2);
 
         // Scatter back to full size; zero-weight points get the soft c-transform potential.
-        float* P = plan.data_ptr<float>() + bi * int64_t(n) * m;
         float* fb = f.data_ptr<float>() + bi * n;
         float* gb = g.data_ptr<float>() + bi * m;
         if (opt.log_plan) {
           std::fill(P, P + int64_t(n) * m, kNegInf);
           for (int r = 0; r < nr; ++r)
             for (int c = 0; c < mc; ++c)
-              P[int64_t(rows[r]) * m + cols[c]] = p.F[r] + p.G[c] - p.S[int64_t(r) * mc + c];
+              P[int64_t(rows[r]) * m + cols[c]] = p.F[r] + p.G[c] - inv * p.C[int64_t(r) * mc + c];
         } else if (dense) {
-          std::copy(p.K.begin(), p.K.end(), P);
+          // the plan was computed in place
         } else {
           std::fill(P, P + int64_t(n) * m, 0.f);
           for (int r = 0; r < nr; ++r)
