@@ -24,6 +24,8 @@ target_link_libraries(otql_core PUBLIC ${TORCH_LIBRARIES} ${OTQL_YAML_TARGET} sp
 # are compiled with -fopenmp (Debian's LibTorch uses the OpenMP backend). It also lets
 # '#pragma omp simd reduction' vectorize the Sinkhorn kernels without -ffast-math.
 target_link_libraries(otql_core PUBLIC OpenMP::OpenMP_CXX)
+# Where scripts/ lives (helper scripts called by benchmarks and studies).
+target_compile_definitions(otql_core PUBLIC OTQL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 # One precompiled header for torch, reused by every target (a torch TU: ~24 s -> ~7 s).
 target_precompile_headers(otql_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/otql/pch.h)
 otql_set_warnings(otql_core)
@@ -47,7 +49,6 @@ file(GLOB OTQL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/otql/cl
 add_executable(otql_cli ${OTQL_CLI_SOURCES})
 set_target_properties(otql_cli PROPERTIES OUTPUT_NAME otql RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 target_link_libraries(otql_cli PRIVATE otql_envs CLI11::CLI11)
-target_compile_definitions(otql_cli PRIVATE OTQL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_precompile_headers(otql_cli REUSE_FROM otql_core)
 otql_set_warnings(otql_cli)
 

@@ -115,7 +115,7 @@ void ConfigTree::apply_override(const std::string& assignment, int arg_index) {
   YAML::Node cur = wrapped;
   for (size_t i = 0; i + 1 < parts.size(); ++i) {
     cur[parts[i]] = YAML::Node(YAML::NodeType::Map);
-    cur = cur[parts[i]];
+    cur.reset(cur[parts[i]]);  // rebind (operator= would overwrite the node's content)
   }
   cur[parts.back()] = value;
   merge_node(wrapped, "", origin.file);

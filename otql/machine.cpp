@@ -3,14 +3,31 @@
 #include <torch/torch.h>
 #include <torch/version.h>
 
+#include <spdlog/spdlog.h>
+
+#include <dlfcn.h>
+#include <malloc.h>
+
 #include <fstream>
+
+#include "otql/files.h"
 #include <thread>
 
 namespace otql {
 
-int configure_threads(int requested) {
+void tune_allocator() {
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  mallopt(M_TOP_PAD, 64 << 20);
+}
+
+int configure_threads(int requested, int blas_threads) {
   const int n = requested > 0 ? requested : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   at::set_num_threads(n);
+  // Looked up at run time: the BLAS behind libblas.so.3 is chosen by Debian's alternatives.
+  using SetThreads = void (*)(int);
+  if (auto* f = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
+    f(blas_threads > 0 ? blas_threads : n);
   return n;
 }
 
@@ -54,6 +71,16 @@ Json machine_info() {
 std::string machine_line() {
   return cpu_model() + ", " + std::to_string(std::thread::hardware_concurrency()) + " cores, " +
          std::to_string(at::get_num_threads()) + " threads, " + blas_in_use() + ", LibTorch " + TORCH_VERSION;
+}
+
+void write_report_json(const std::string& path, const Json& rows, const Json& settings) {
+  if (path.empty()) return;
+  Json j = Json::object();
+  j.set("machine", machine_info());
+  if (settings.kind() == Json::Kind::Object) j.set("settings", settings);
+  j.set("rows", rows);
+  write_file_atomic(path, j.dump() + "\n");
+  spdlog::info("wrote {}", path);
 }
 
 }  // namespace otql

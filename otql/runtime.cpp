@@ -14,7 +14,8 @@ torch::Device apply_runtime(const RuntimeConfig& rt, const std::string& config_f
   }
   if (dev.is_cuda() && !torch::cuda::is_available())
     throw ConfigError(where + ": device: '" + rt.device + "' requested but this LibTorch build sees no CUDA device");
-  configure_threads(int(rt.threads));
+  tune_allocator();
+  configure_threads(int(rt.threads), int(rt.blas_threads));
   torch::manual_seed(uint64_t(rt.seed));
   if (dev.is_cuda()) torch::cuda::manual_seed_all(uint64_t(rt.seed));
   return dev;

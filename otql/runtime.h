@@ -14,12 +14,14 @@ namespace otql {
 struct RuntimeConfig {
   int64_t seed = 0;
   int64_t threads = 0;         // 0 = all cores
+  int64_t blas_threads = 1;    // OpenBLAS's own pool; 0 = same as threads
   std::string device = "cpu";  // cpu | cuda | cuda:N
 
   template <class V>
   void visit(V& v) {
     v("seed", seed, at_least(0));
     v("threads", threads, at_least(0));
+    v("blas_threads", blas_threads, at_least(0));
     v("device", device);
   }
 };

@@ -2,7 +2,6 @@
 file(GLOB OTQL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(otql_tests ${OTQL_TEST_SOURCES})
 target_link_libraries(otql_tests PRIVATE otql_envs Catch2::Catch2)
-target_compile_definitions(otql_tests PRIVATE OTQL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_precompile_headers(otql_tests REUSE_FROM otql_core)
 otql_set_warnings(otql_tests)
 
@@ -13,3 +12,5 @@ catch_discover_tests(otql_tests PROPERTIES TIMEOUT 300)
 add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors.sh $<TARGET_FILE:otql_cli>
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_errors PROPERTIES TIMEOUT 300)
+# Torch-free tests skip the torch PCH (see the top-level CMakeLists).
+set_source_files_properties(test_config.cpp main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

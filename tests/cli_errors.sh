@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# CLI contract: bad input → one clear message naming file/line/key, exit code 2, nothing run.
+set -u
+otql=$1
+src=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail=0
+expect() {  # expect CODE PATTERN -- command...
+  local code=$1 pattern=$2
+  shift 3
+  local out rc
+  out=$("$@" 2>&1)
+  rc=$?
+  if [ "$rc" -ne "$code" ] || ! grep -qF -- "$pattern" <<<"$out"; then
+    echo "FAIL: $* -> rc=$rc (want $code), output:"
+    echo "$out" | tail -5
+    fail=1
+  else
+    echo "ok: $* -> $rc"
+  fi
+}
+printf 'train:\n  steps: 5\n  stpes: 6\n' >"$tmp/unknown.yaml"
+printf 'train:\n  steps: lots\n' >"$tmp/type.yaml"
+expect 2 "$tmp/unknown.yaml:3: train.stpes: unknown key" -- "$otql" toy moons --config "$tmp/unknown.yaml" --out "$tmp/r1"
+expect 2 "$tmp/type.yaml:2: train.steps: expected an integer, got 'lots'" -- "$otql" toy moons --config "$tmp/type.yaml" --out "$tmp/r2"
+expect 2 "train.steps: value 0 must be >= 1" -- "$otql" toy moons train.steps=0 --out "$tmp/r3"
+expect 2 "bench.oops: unknown key" -- "$otql" bench sinkhorn sizes=[4] --out "$tmp/r4" bench.oops=1
+expect 2 "--nonsense" -- "$otql" toy moons --nonsense
+expect 2 "File does not exist" -- "$otql" toy moons --config "$tmp/missing.yaml"
+# Nothing was started for the rejected runs: no run directory was created.
+for r in r1 r2 r3 r4; do
+  if [ -e "$tmp/$r" ]; then echo "FAIL: run directory $r created for a rejected config"; fail=1; fi
+done
+expect 0 "Usage" -- "$otql" toy moons --help
+exit $fail

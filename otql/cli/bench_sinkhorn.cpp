@@ -200,7 +200,7 @@ int run(const RunArgs& args) {
 void register_bench(CLI::App& app, std::function<int()>& action) {
   auto* bench = app.add_subcommand("bench", "benchmarks (speed figures; not tests)");
   bench->require_subcommand(1);
-  static RunArgs args;
+  static RunArgs args;  // CLI11 binds options to storage that outlives parsing
   auto* sk = bench->add_subcommand("sinkhorn", "batched Sinkhorn vs POT on the same problems");
   add_run_options(sk, args);
   sk->callback([&action] { action = [] { return run(args); }; });

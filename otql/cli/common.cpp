@@ -1,14 +1,11 @@
 #include "otql/cli/common.h"
 
-#include <spdlog/spdlog.h>
 
 #include <iostream>
 
 #include "otql/config.h"
-#include "otql/files.h"
 #include "otql/h5.h"
 #include "otql/errors.h"
-#include "otql/machine.h"
 
 namespace otql::cli {
 
@@ -18,16 +15,6 @@ void add_run_options(CLI::App* app, RunArgs& args) {
   app->add_option("--json", args.json, "also write the figures as JSON to this file");
   app->add_flag("--overwrite", args.overwrite, "reuse an existing non-empty run directory");
   app->add_option("overrides", args.overrides, "config overrides section.key=value");
-}
-
-void write_report_json(const std::string& path, const Json& rows, const Json& extra) {
-  if (path.empty()) return;
-  Json j = Json::object();
-  j.set("machine", machine_info());
-  if (extra.kind() == Json::Kind::Object) j.set("settings", extra);
-  j.set("rows", rows);
-  write_file_atomic(path, j.dump() + "\n");
-  spdlog::info("wrote {}", path);
 }
 
 int guarded(const std::function<int()>& body) {

@@ -22,9 +22,6 @@ struct RunArgs {
 
 void add_run_options(CLI::App* app, RunArgs& args);
 
-// {"machine": {...}, "rows": [...]} written atomically to `path` (no-op if path is empty).
-void write_report_json(const std::string& path, const Json& rows, const Json& extra = Json());
-
 // Runs `body`, mapping errors to exit codes: bad input (config, file, argument) → 2,
 // numerical failure (NaN/Inf) → 3, anything else → 1. Prints one clear line.
 int guarded(const std::function<int()>& body);
