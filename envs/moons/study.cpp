@@ -42,9 +42,12 @@ MoonsProblem make_problem(const MoonsStudyConfig& cfg, bool energy_inside) {
 }
 
 // One training run of `method`; `run_id` tags its rows in metrics.csv.
+// Data are sampled on the CPU (the same draws on every device) and moved to `dev`, where the
+// network, the coupling and the loss run.
 VectorField train_method(const std::string& method, const MoonsProblem& prob, const MoonsStudyConfig& cfg,
-                         RunDir& run_dir, int run_id, const std::string& label) {
+                         RunDir& run_dir, int run_id, const std::string& label, const torch::Device& dev) {
   VectorField field(2, 2, cfg.flow);
+  field->to(dev);
   torch::optim::Adam opt(field->parameters(), torch::optim::AdamOptions(cfg.train.lr));
   CouplingConfig cc = cfg.coupling;
   cc.kind = method == "otcfm" ? "ot" : method == "wcot" ? "wcot" : "independent";
@@ -54,11 +57,12 @@ VectorField train_method(const std::string& method, const MoonsProblem& prob, co
   int64_t acc_n = 0;
   for (int64_t step = 1; step <= cfg.train.steps; ++step) {
     auto theta = torch::rand({B}) * (2 * M_PI);
-    auto a = prob.sample_target(theta);
-    auto c = MoonsProblem::condition(theta);
-    auto z = prob.sample_source(B);
-    auto adv = -prob.energy(a);  // A = −E
-    auto t = torch::rand({B});
+    auto a_cpu = prob.sample_target(theta);
+    auto adv = (-prob.energy(a_cpu)).to(dev);  // A = −E
+    auto a = a_cpu.to(dev);
+    auto c = MoonsProblem::condition(theta).to(dev);
+    auto z = prob.sample_source(B).to(dev);
+    auto t = torch::rand({B}).to(dev);
     torch::Tensor weights;
     CouplingBatch batch{z, a, c, method == "wcot" ? adv : torch::Tensor()};
     auto pairs = couple(cc, batch);
@@ -105,7 +109,7 @@ std::vector<float> to_vec(const torch::Tensor& t) {
 
 }  // namespace
 
-void run_study(const MoonsStudyConfig& cfg, RunDir& run_dir, const std::string& json_path) {
+void run_study(const MoonsStudyConfig& cfg, const torch::Device& dev, RunDir& run_dir, const std::string& json_path) {
   std::vector<std::pair<std::string, bool>> energies;
   if (cfg.moons.energy != "outside") energies.push_back({"inside", true});
   if (cfg.moons.energy != "inside") energies.push_back({"outside", false});
@@ -117,7 +121,7 @@ void run_study(const MoonsStudyConfig& cfg, RunDir& run_dir, const std::string& 
   int run_id = 0;
   for (const auto& m : {"icfm", "otcfm"}) {
     torch::manual_seed(uint64_t(cfg.runtime.seed) * 1000 + run_id);
-    shared.emplace(m, train_method(m, make_problem(cfg, true), cfg, run_dir, run_id++, m));
+    shared.emplace(m, train_method(m, make_problem(cfg, true), cfg, run_dir, run_id++, m, dev));
   }
 
   std::vector<Row> rows;
@@ -127,7 +131,7 @@ void run_study(const MoonsStudyConfig& cfg, RunDir& run_dir, const std::string& 
     std::map<std::string, VectorField> fields = shared;
     for (const auto& m : {"ewfm", "wcot"}) {
       torch::manual_seed(uint64_t(cfg.runtime.seed) * 1000 + run_id);
-      fields.emplace(m, train_method(m, prob, cfg, run_dir, run_id++, std::string(m) + "/" + ename));
+      fields.emplace(m, train_method(m, prob, cfg, run_dir, run_id++, std::string(m) + "/" + ename, dev));
     }
     torch::NoGradGuard no_grad;
     std::map<std::pair<std::string, int64_t>, Row> acc;
@@ -146,12 +150,13 @@ void run_study(const MoonsStudyConfig& cfg, RunDir& run_dir, const std::string& 
       auto ref_tilted = ref.index_select(0, idx);
       auto ref_base = ref.narrow(0, 0, N);
       auto z = prob.sample_source(N);
-      auto c = MoonsProblem::condition(torch::full({N}, th));
+      auto zd = z.to(dev);
+      auto c = MoonsProblem::condition(torch::full({N}, th)).to(dev);
       for (const auto& method : kMethods) {
         auto& field = fields.at(method);
-        auto x_max = euler_sample(field, z, c, nfe_max);
+        auto x_max = euler_sample(field, zd, c, nfe_max).to(torch::kCPU);
         for (int64_t nfe : cfg.eval.nfe) {
-          auto x = nfe == nfe_max ? x_max : euler_sample(field, z, c, nfe);
+          auto x = nfe == nfe_max ? x_max : euler_sample(field, zd, c, nfe).to(torch::kCPU);
           check_finite(x, method + " samples");
           Row& r = acc[{method, nfe}];
           r.energy = ename, r.method = method, r.nfe = nfe;

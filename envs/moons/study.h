@@ -2,6 +2,8 @@
 // wCOT-CFM trained with the same network, batch and steps, evaluated on held-out conditions.
 #pragma once
 
+#include <torch/torch.h>
+
 #include <string>
 #include <vector>
 
@@ -95,7 +97,7 @@ struct MoonsStudyConfig {
 std::vector<std::string> quick_overrides();
 
 // Trains, evaluates, writes results.csv/json, samples.h5 and the PNGs into the run directory.
-// Returns the result rows (also printed as a table).
-void run_study(const MoonsStudyConfig& cfg, RunDir& run_dir, const std::string& json_path);
+// The table is also printed. Networks, couplings and losses run on `dev`.
+void run_study(const MoonsStudyConfig& cfg, const torch::Device& dev, RunDir& run_dir, const std::string& json_path);
 
 }  // namespace otql::moons
