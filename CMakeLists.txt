@@ -34,7 +34,8 @@ otql_set_warnings(otql_core)
 # such a file takes to compile (~3 s).
 set_source_files_properties(
   otql/config.cpp otql/json.cpp otql/files.cpp otql/run_dir.cpp otql/h5.cpp
-  otql/cli/main.cpp otql/cli/common.cpp
+  otql/cli/main.cpp otql/cli/common.cpp otql/cli/list.cpp envs/env.cpp envs/mujoco_model.cpp envs/registry.cpp
+  envs/pointmaze/maze.cpp envs/pointmaze/pointmaze_env.cpp
   PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
 # ---- tasks (envs/): toy problems now, MuJoCo tasks later --------------------------------------

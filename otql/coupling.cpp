@@ -10,8 +10,7 @@ namespace otql {
 SinkhornOptions CouplingConfig::sinkhorn_options() const {
   SinkhornOptions o;
   o.eps = eps;
-  o.eps_mode = eps_mode == "absolute" ? EpsMode::Absolute : eps_mode == "max" ? EpsMode::RelativeMax
-                                                                              : EpsMode::RelativeMean;
+  o.eps_mode = parse_eps_mode(eps_mode);
   o.tol = tol;
   o.max_iter = int(max_iter);
   o.check_every = int(check_every);

@@ -556,6 +556,13 @@ SinkhornResult sinkhorn(const torch::Tensor& cost, const torch::Tensor& log_a, c
   return sinkhorn_generic(cost, log_a, log_b, opt);
 }
 
+EpsMode parse_eps_mode(const std::string& name) {
+  if (name == "absolute") return EpsMode::Absolute;
+  if (name == "mean") return EpsMode::RelativeMean;
+  if (name == "max") return EpsMode::RelativeMax;
+  throw std::invalid_argument("eps_mode: '" + name + "' is not one of: absolute, mean, max");
+}
+
 torch::Tensor uniform_log_weights(int64_t batch, int64_t n, const torch::Tensor& like) {
   return torch::full({batch, n}, -std::log(double(n)), like.options());
 }

@@ -46,6 +46,9 @@ struct SinkhornResult {
 SinkhornResult sinkhorn(const torch::Tensor& cost, const torch::Tensor& log_a, const torch::Tensor& log_b,
                         const SinkhornOptions& opt = {});
 
+// "absolute" | "mean" | "max" (the config spelling) → EpsMode; throws on anything else.
+EpsMode parse_eps_mode(const std::string& name);
+
 // Uniform log-weights (−log n) of shape [B,n] on the device of `like`.
 torch::Tensor uniform_log_weights(int64_t batch, int64_t n, const torch::Tensor& like);
 

@@ -94,9 +94,7 @@ int run(const RunArgs& args) {
   spdlog::info("machine: {}", machine_line());
 
   SinkhornOptions opt;
-  opt.eps_mode = cfg.eps_mode == "absolute" ? EpsMode::Absolute
-                 : cfg.eps_mode == "max"    ? EpsMode::RelativeMax
-                                            : EpsMode::RelativeMean;
+  opt.eps_mode = parse_eps_mode(cfg.eps_mode);
   opt.tol = cfg.tol;
   opt.max_iter = int(cfg.max_iter);
   opt.check_every = int(cfg.check_every);

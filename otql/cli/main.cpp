@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   std::function<int()> action;
   otql::cli::register_toy(app, action);
   otql::cli::register_bench(app, action);
+  otql::cli::register_list(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,46 @@
+// The task interface shared by every environment (torch-free). Observations and actions are
+// float vectors written into caller-owned buffers, so stepping allocates nothing.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace otql {
+
+struct BoxSpace {
+  int dim = 0;
+  std::vector<float> low, high;
+};
+
+struct StepResult {
+  double reward = 0;
+  bool terminated = false;  // success or an unrecoverable state
+  bool truncated = false;   // time limit
+  bool success = false;
+  bool unstable = false;    // the simulator reported bad accelerations (mjWARN_BADQACC)
+};
+
+class Env {
+ public:
+  virtual ~Env() = default;
+  virtual std::string name() const = 0;
+  virtual const BoxSpace& observation_space() const = 0;
+  virtual const BoxSpace& action_space() const = 0;
+  virtual int max_episode_steps() const = 0;
+  // Starts an episode; the same seed gives the same start.
+  virtual void reset(uint64_t seed, float* obs) = 0;
+  // Applies one action (clipped to the action space) and writes the next observation.
+  virtual StepResult step(const float* action, float* obs) = 0;
+};
+
+// An action chunk a_{t:t+H} executed open loop; stops early when the episode ends.
+struct ChunkResult {
+  double discounted_reward = 0;  // Σ_{i<steps} γ^i r_{t+i}
+  int steps = 0;
+  bool terminated = false, truncated = false, success = false, unstable = false;
+};
+ChunkResult run_chunk(Env& env, const float* actions, int horizon, double gamma, float* obs);
+
+}  // namespace otql

@@ -1,0 +1,45 @@
+#include "envs/mujoco_model.h"
+
+#include <cstring>
+#include <stdexcept>
+
+namespace otql {
+
+namespace {
+struct VfsDeleter {
+  void operator()(mjVFS* v) const {
+    mj_deleteVFS(v);
+    delete v;
+  }
+};
+}  // namespace
+
+MjModelPtr load_model_from_xml(const std::string& xml, const std::string& name) {
+  // mjVFS holds 2000 file slots (~2 MB): heap, not stack.
+  std::unique_ptr<mjVFS, VfsDeleter> vfs(new mjVFS);
+  mj_defaultVFS(vfs.get());
+  const std::string file = "model.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), file.c_str(), int(xml.size())) != 0)
+    throw std::runtime_error(name + ": MuJoCo: cannot create the in-memory model file");
+  const int idx = mj_findFileVFS(vfs.get(), file.c_str());
+  std::memcpy(vfs->filedata[idx], xml.data(), xml.size());
+  char err[1024] = {0};
+  mjModel* m = mj_loadXML(file.c_str(), vfs.get(), err, sizeof err);
+  if (!m) throw std::runtime_error(name + ": MuJoCo: " + err);
+  return MjModelPtr(m, MjModelDeleter());
+}
+
+MjModelPtr load_model_from_file(const std::string& path) {
+  char err[1024] = {0};
+  mjModel* m = mj_loadXML(path.c_str(), nullptr, err, sizeof err);
+  if (!m) throw std::runtime_error(path + ": MuJoCo: " + err);
+  return MjModelPtr(m, MjModelDeleter());
+}
+
+MjDataPtr make_data(const mjModel* m) {
+  mjData* d = mj_makeData(m);
+  if (!d) throw std::runtime_error("MuJoCo: mj_makeData failed");
+  return MjDataPtr(d);
+}
+
+}  // namespace otql

@@ -1,0 +1,95 @@
+#include "envs/pointmaze/pointmaze_env.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace otql::pointmaze {
+
+PointMazeEnv::PointMazeEnv(std::string name, std::shared_ptr<const Maze> maze, MjModelPtr model, Cell start,
+                           Cell goal, PointMazeOptions opt)
+    : name_(std::move(name)), maze_(std::move(maze)), model_(std::move(model)), start_(start), goal_(goal),
+      opt_(opt) {
+  if (!maze_->free(start.i, start.j) || !maze_->free(goal.i, goal.j))
+    throw std::invalid_argument(name_ + ": start and goal must be free cells");
+  if (model_->nq != 2) throw std::invalid_argument(name_ + ": point-maze model must have 2 slide joints");
+  data_ = make_data(model_.get());
+  Maze::center(goal_, goal_x_, goal_y_);
+  const float ext = float(Maze::kCellSize * std::max(maze_->height(), maze_->width()));
+  obs_space_ = {2, {-ext, -ext}, {ext, ext}};
+  act_space_ = {2, {-1.f, -1.f}, {1.f, 1.f}};
+}
+
+void PointMazeEnv::write_obs(float* obs) const {
+  obs[0] = float(data_->qpos[0]);
+  obs[1] = float(data_->qpos[1]);
+}
+
+bool PointMazeEnv::is_success(double x, double y) const {
+  return std::hypot(x - goal_x_, y - goal_y_) <= opt_.goal_tolerance;
+}
+
+void PointMazeEnv::reset(uint64_t seed, float* obs) {
+  mj_resetData(model_.get(), data_.get());
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> noise(-opt_.start_noise, opt_.start_noise);
+  double x, y;
+  Maze::center(start_, x, y);
+  data_->qpos[0] = x + noise(rng);
+  data_->qpos[1] = y + noise(rng);
+  mj_forward(model_.get(), data_.get());
+  t_ = 0;
+  write_obs(obs);
+}
+
+StepResult PointMazeEnv::step(const float* action, float* obs) {
+  StepResult r;
+  for (int k = 0; k < 2; ++k) {
+    const double a = std::clamp(double(action[k]), -1.0, 1.0);
+    data_->qpos[k] += opt_.action_scale * (std::isfinite(a) ? a : 0.0);
+    data_->qvel[k] = 0;
+  }
+  data_->warning[mjWARN_BADQACC].number = 0;
+  for (int s = 0; s < opt_.physics_steps; ++s) mj_step(model_.get(), data_.get());
+  ++t_;
+  write_obs(obs);
+  r.unstable = data_->warning[mjWARN_BADQACC].number > 0 || !std::isfinite(obs[0]) || !std::isfinite(obs[1]);
+  r.success = !r.unstable && is_success(data_->qpos[0], data_->qpos[1]);
+  r.reward = r.success ? 0.0 : -1.0;
+  r.terminated = r.success || r.unstable;  // an unstable state ends the episode, flagged
+  r.truncated = !r.terminated && t_ >= opt_.max_steps;
+  return r;
+}
+
+MazeExpert::MazeExpert(std::shared_ptr<const Maze> maze) : maze_(std::move(maze)) {}
+
+void MazeExpert::set_goal(const Cell& goal) {
+  goal_ = goal;
+  dist_ = maze_->bfs_distances(goal);
+}
+
+bool MazeExpert::at_goal(double x, double y) const { return maze_->cell_at(x, y) == goal_; }
+
+void MazeExpert::act(double x, double y, float* action) const {
+  Cell c = maze_->cell_at(x, y);
+  Cell target = goal_;
+  const int w = maze_->width();
+  if (maze_->free(c.i, c.j) && !(c == goal_)) {
+    const int di[4] = {1, -1, 0, 0}, dj[4] = {0, 0, 1, -1};
+    int best = dist_[size_t(c.i * w + c.j)];
+    for (int k = 0; k < 4; ++k) {
+      const int ni = c.i + di[k], nj = c.j + dj[k];
+      if (!maze_->free(ni, nj)) continue;
+      const int d = dist_[size_t(ni * w + nj)];
+      if (d >= 0 && (best < 0 || d < best)) best = d, target = {ni, nj};
+    }
+  }
+  double tx, ty;
+  Maze::center(target, tx, ty);
+  // Unit-speed heading toward the target centre (|a| ≤ 1 per axis after the clip).
+  const double dx = tx - x, dy = ty - y, n = std::max(1e-9, std::hypot(dx, dy));
+  action[0] = float(std::clamp(dx / n, -1.0, 1.0));
+  action[1] = float(std::clamp(dy / n, -1.0, 1.0));
+}
+
+}  // namespace otql::pointmaze

@@ -1,0 +1,73 @@
+// A single-task point maze: reach the goal cell from the start cell (OGBench pointmaze dynamics).
+// Each control step adds 0.2·action to the position, zeroes the velocity and runs 5 physics
+// steps of 0.02 s (10 Hz control), so contacts push the point back out of walls.
+// Observation: the 2-D position. Reward: success − 1; the episode ends at success or after
+// max_steps. Success: within goal_tolerance of the goal cell's centre (the same test the
+// dataset relabelling applies to stored states).
+#pragma once
+
+#include <memory>
+#include <random>
+
+#include "envs/env.h"
+#include "envs/mujoco_model.h"
+#include "envs/pointmaze/maze.h"
+
+namespace otql::pointmaze {
+
+struct PointMazeOptions {
+  double start_noise = 1.0;     // uniform ±noise per axis on the start position
+  double goal_tolerance = 1.0;
+  int max_steps = 1000;
+  double action_scale = 0.2;
+  int physics_steps = 5;
+  double point_radius = 0.5;
+};
+
+class PointMazeEnv : public Env {
+ public:
+  PointMazeEnv(std::string name, std::shared_ptr<const Maze> maze, MjModelPtr model, Cell start, Cell goal,
+               PointMazeOptions opt = {});
+
+  std::string name() const override { return name_; }
+  const BoxSpace& observation_space() const override { return obs_space_; }
+  const BoxSpace& action_space() const override { return act_space_; }
+  int max_episode_steps() const override { return opt_.max_steps; }
+  void reset(uint64_t seed, float* obs) override;
+  StepResult step(const float* action, float* obs) override;
+
+  const Maze& maze() const { return *maze_; }
+  Cell goal_cell() const { return goal_; }
+  bool is_success(double x, double y) const;
+  const mjData* data() const { return data_.get(); }
+
+ private:
+  void write_obs(float* obs) const;
+  std::string name_;
+  std::shared_ptr<const Maze> maze_;
+  MjModelPtr model_;
+  MjDataPtr data_;
+  Cell start_, goal_;
+  double goal_x_ = 0, goal_y_ = 0;
+  PointMazeOptions opt_;
+  BoxSpace obs_space_, act_space_;
+  int t_ = 0;
+};
+
+// The navigate-style BFS oracle: heads for the neighbouring cell with the lowest BFS distance
+// to its goal cell, then for the goal cell's centre. Noise is the caller's business.
+class MazeExpert {
+ public:
+  explicit MazeExpert(std::shared_ptr<const Maze> maze);
+  void set_goal(const Cell& goal);
+  const Cell& goal() const { return goal_; }
+  bool at_goal(double x, double y) const;  // inside the goal cell
+  void act(double x, double y, float* action) const;
+
+ private:
+  std::shared_ptr<const Maze> maze_;
+  Cell goal_;
+  std::vector<int> dist_;
+};
+
+}  // namespace otql::pointmaze

@@ -1,0 +1,21 @@
+// `otql list tasks`: the task registry.
+#include <iostream>
+
+#include "envs/registry.h"
+#include "otql/cli/common.h"
+
+namespace otql::cli {
+
+void register_list(CLI::App& app, std::function<int()>& action) {
+  auto* list = app.add_subcommand("list", "print a registry");
+  list->require_subcommand(1);
+  auto* tasks = list->add_subcommand("tasks", "registered tasks");
+  tasks->callback([&action] {
+    action = [] {
+      for (const auto& t : registered_tasks()) std::cout << t.name << "  " << t.description << "\n";
+      return 0;
+    };
+  });
+}
+
+}  // namespace otql::cli

@@ -1,0 +1,112 @@
+// The task layer: registry smoke test, reset/step contracts, determinism, walls, the expert.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "envs/mujoco_model.h"
+#include "envs/pointmaze/pointmaze_env.h"
+#include "envs/registry.h"
+
+using namespace otql;
+
+TEST_CASE("every registered task resets and steps (smoke test over the registry)", "[envs]") {
+  const auto tasks = registered_tasks();
+  REQUIRE(tasks.size() >= 10);
+  std::mt19937 rng(0);
+  std::uniform_real_distribution<float> u(-1.f, 1.f);
+  for (const auto& t : tasks) {
+    INFO(t.name);
+    auto env = make_task(t.name);
+    REQUIRE(env->name() == t.name);
+    REQUIRE(env->observation_space().dim == 2);
+    REQUIRE(env->action_space().dim == 2);
+    float obs[2], act[2];
+    env->reset(1, obs);
+    for (int k = 0; k < 30; ++k) {
+      act[0] = u(rng), act[1] = u(rng);
+      const auto r = env->step(act, obs);
+      CHECK(std::isfinite(obs[0]));
+      CHECK(std::isfinite(obs[1]));
+      CHECK((r.reward == -1.0 || r.reward == 0.0));
+      CHECK_FALSE(r.unstable);
+      if (r.terminated || r.truncated) break;
+    }
+  }
+}
+
+TEST_CASE("unknown task names fail with the list of known names", "[envs]") {
+  CHECK_THROWS_WITH(make_task("pointmaze-tiny-task9"), Catch::Contains("known: pointmaze-medium-task1"));
+}
+
+TEST_CASE("same seed, same trajectory", "[envs]") {
+  auto a = make_task("pointmaze-medium-task1"), b = make_task("pointmaze-medium-task1");
+  float oa[2], ob[2];
+  a->reset(42, oa);
+  b->reset(42, ob);
+  CHECK(oa[0] == ob[0]);
+  CHECK(oa[1] == ob[1]);
+  for (int k = 0; k < 40; ++k) {
+    const float act[2] = {std::sin(0.3f * k), std::cos(0.7f * k)};
+    a->step(act, oa);
+    b->step(act, ob);
+    REQUIRE(oa[0] == ob[0]);
+    REQUIRE(oa[1] == ob[1]);
+  }
+  float oc[2];
+  b->reset(43, oc);
+  a->reset(42, oa);
+  CHECK((oc[0] != oa[0] || oc[1] != oa[1]));
+}
+
+TEST_CASE("walls stop the point", "[envs]") {
+  // medium task 1 starts in cell (1,1); cell (0,1) above... row 0 is all wall, so pushing in
+  // −y for many steps must leave the point inside row 1.
+  auto env = make_task("pointmaze-medium-task1");
+  auto& pm = dynamic_cast<pointmaze::PointMazeEnv&>(*env);
+  float obs[2];
+  env->reset(3, obs);
+  const float push[2] = {0.f, -1.f};
+  for (int k = 0; k < 60; ++k) env->step(push, obs);
+  const auto cell = pm.maze().cell_at(obs[0], obs[1]);
+  CHECK(cell.i == 1);
+  CHECK(cell.j == 1);
+  // The wall's face is at y = 4·1 − 4 − 2 = −2; the point (radius 0.5) rests near y = −1.5.
+  CHECK(obs[1] > -2.0f);
+}
+
+TEST_CASE("the BFS expert solves every task without noise", "[envs]") {
+  for (const auto& t : registered_tasks()) {
+    INFO(t.name);
+    auto env = make_task(t.name);
+    auto& pm = dynamic_cast<pointmaze::PointMazeEnv&>(*env);
+    pointmaze::MazeExpert expert(std::shared_ptr<const pointmaze::Maze>(&pm.maze(), [](const pointmaze::Maze*) {}));
+    expert.set_goal(pm.goal_cell());
+    float obs[2], act[2];
+    env->reset(7, obs);
+    bool success = false;
+    for (int k = 0; k < env->max_episode_steps() && !success; ++k) {
+      expert.act(obs[0], obs[1], act);
+      const auto r = env->step(act, obs);
+      success = r.success;
+      CHECK((r.terminated == r.success));
+    }
+    CHECK(success);
+  }
+}
+
+TEST_CASE("action chunks return the discounted reward and stop at the episode end", "[envs]") {
+  auto env = make_task("pointmaze-medium-task3");  // (5,3) -> (4,2): short
+  float obs[2];
+  env->reset(0, obs);
+  const float zero[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  const auto r = run_chunk(*env, zero, 4, 0.5, obs);
+  CHECK(r.steps == 4);
+  CHECK(r.discounted_reward == Approx(-(1 + 0.5 + 0.25 + 0.125)));
+}
+
+TEST_CASE("a broken MJCF reports MuJoCo's error and the model name", "[envs]") {
+  CHECK_THROWS_WITH(load_model_from_xml("<mujoco><worldbody><geom type='nonsense'/></worldbody></mujoco>", "broken"),
+                    Catch::Contains("broken: MuJoCo:"));
+  CHECK_THROWS_WITH(pointmaze::Maze("bad", {"111", "10"}), Catch::Contains("bad: maze row 1"));
+}
