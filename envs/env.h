@@ -33,6 +33,8 @@ class Env {
   virtual void reset(uint64_t seed, float* obs) = 0;
   // Applies one action (clipped to the action space) and writes the next observation.
   virtual StepResult step(const float* action, float* obs) = 0;
+  // The task's success test on a stored observation (single-task relabelling of datasets).
+  virtual bool success_from_obs(const float* obs) const = 0;
 };
 
 // An action chunk a_{t:t+H} executed open loop; stops early when the episode ends.

@@ -42,8 +42,15 @@ void PointMazeEnv::reset(uint64_t seed, float* obs) {
   write_obs(obs);
 }
 
-StepResult PointMazeEnv::step(const float* action, float* obs) {
-  StepResult r;
+void PointMazeEnv::reset_to(double x, double y) {
+  mj_resetData(model_.get(), data_.get());
+  data_->qpos[0] = x;
+  data_->qpos[1] = y;
+  mj_forward(model_.get(), data_.get());
+  t_ = 0;
+}
+
+bool PointMazeEnv::physics_step(const float* action) {
   for (int k = 0; k < 2; ++k) {
     const double a = std::clamp(double(action[k]), -1.0, 1.0);
     data_->qpos[k] += opt_.action_scale * (std::isfinite(a) ? a : 0.0);
@@ -51,9 +58,15 @@ StepResult PointMazeEnv::step(const float* action, float* obs) {
   }
   data_->warning[mjWARN_BADQACC].number = 0;
   for (int s = 0; s < opt_.physics_steps; ++s) mj_step(model_.get(), data_.get());
+  return data_->warning[mjWARN_BADQACC].number == 0 && std::isfinite(data_->qpos[0]) && std::isfinite(data_->qpos[1]);
+}
+
+StepResult PointMazeEnv::step(const float* action, float* obs) {
+  StepResult r;
+  const bool stable = physics_step(action);
   ++t_;
   write_obs(obs);
-  r.unstable = data_->warning[mjWARN_BADQACC].number > 0 || !std::isfinite(obs[0]) || !std::isfinite(obs[1]);
+  r.unstable = !stable;
   r.success = !r.unstable && is_success(data_->qpos[0], data_->qpos[1]);
   r.reward = r.success ? 0.0 : -1.0;
   r.terminated = r.success || r.unstable;  // an unstable state ends the episode, flagged

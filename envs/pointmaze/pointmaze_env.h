@@ -39,6 +39,10 @@ class PointMazeEnv : public Env {
   const Maze& maze() const { return *maze_; }
   Cell goal_cell() const { return goal_; }
   bool is_success(double x, double y) const;
+  bool success_from_obs(const float* obs) const override { return is_success(obs[0], obs[1]); }
+  // Dynamics only (no reward, no time limit): for dataset collection.
+  void reset_to(double x, double y);
+  bool physics_step(const float* action);  // false if the simulator became unstable
   const mjData* data() const { return data_.get(); }
 
  private:

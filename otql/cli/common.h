@@ -30,5 +30,6 @@ int guarded(const std::function<int()>& body);
 void register_toy(CLI::App& app, std::function<int()>& action);
 void register_bench(CLI::App& app, std::function<int()>& action);
 void register_list(CLI::App& app, std::function<int()>& action);
+void register_collect(CLI::App& app, std::function<int()>& action);
 
 }  // namespace otql::cli

@@ -1,0 +1,59 @@
+#include "envs/pointmaze/collect.h"
+
+#include <algorithm>
+#include <random>
+#include <stdexcept>
+
+#include "envs/pointmaze/pointmaze_env.h"
+#include "envs/registry.h"
+
+namespace otql::pointmaze {
+
+TransitionData collect_navigate(const std::string& task, const NavigateOptions& opt) {
+  auto env = make_task(task);
+  auto* pm = dynamic_cast<PointMazeEnv*>(env.get());
+  if (!pm) throw std::invalid_argument(task + ": navigate collection needs a point-maze task");
+  const auto maze = std::shared_ptr<const Maze>(&pm->maze(), [](const Maze*) {});  // owned by the env
+  const auto cells = maze->free_cells();
+  MazeExpert expert(maze);
+  std::mt19937_64 rng(opt.seed);
+  std::uniform_int_distribution<size_t> pick(0, cells.size() - 1);
+  std::uniform_real_distribution<double> jitter(-1.0, 1.0);
+  std::normal_distribution<double> noise(0.0, opt.noise);
+
+  TransitionData d;
+  d.n = int64_t(opt.episodes) * opt.episode_steps;
+  d.obs_dim = 2, d.act_dim = 2, d.nq = 2, d.nv = 2;
+  d.task = task;
+  d.generator = "otql navigate BFS expert, noise " + std::to_string(opt.noise);
+  d.seed = int64_t(opt.seed);
+  for (auto* v : {&d.observations, &d.actions, &d.next_observations, &d.qpos, &d.qvel}) v->reserve(size_t(d.n) * 2);
+  d.rewards.assign(size_t(d.n), 0.f);
+  d.terminals.assign(size_t(d.n), 0);
+  d.timeouts.assign(size_t(d.n), 0);
+
+  const mjData* data = pm->data();
+  for (int ep = 0; ep < opt.episodes; ++ep) {
+    double x, y;
+    Maze::center(cells[pick(rng)], x, y);
+    pm->reset_to(x + jitter(rng), y + jitter(rng));
+    expert.set_goal(cells[pick(rng)]);
+    for (int t = 0; t < opt.episode_steps; ++t) {
+      const double px = data->qpos[0], py = data->qpos[1];
+      while (expert.at_goal(px, py)) expert.set_goal(cells[pick(rng)]);  // arrived: next goal
+      float a[2];
+      expert.act(px, py, a);
+      for (float& ak : a) ak = float(std::clamp(double(ak) + noise(rng), -1.0, 1.0));
+      d.observations.insert(d.observations.end(), {float(px), float(py)});
+      d.qpos.insert(d.qpos.end(), {float(px), float(py)});
+      d.qvel.insert(d.qvel.end(), {float(data->qvel[0]), float(data->qvel[1])});
+      d.actions.insert(d.actions.end(), {a[0], a[1]});
+      if (!pm->physics_step(a)) throw std::runtime_error(task + ": simulation became unstable during collection");
+      d.next_observations.insert(d.next_observations.end(), {float(data->qpos[0]), float(data->qpos[1])});
+    }
+    d.timeouts[size_t(int64_t(ep + 1) * opt.episode_steps - 1)] = 1;
+  }
+  return d;
+}
+
+}  // namespace otql::pointmaze

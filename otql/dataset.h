@@ -1,0 +1,32 @@
+// Offline datasets on disk: HDF5 in a D4RL-like layout, readable by h5py.
+//   observations [N,do], actions [N,da], rewards [N], terminals [N], timeouts [N],
+//   next_observations [N,do], qpos [N,nq], qvel [N,nv]; attributes task, seed, generator, version.
+// Loading validates every key and rejects, naming the file and the key: a missing key,
+// mismatched lengths or shapes, NaN/Inf values, an empty file, a file that is not HDF5.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace otql {
+
+struct TransitionData {
+  int64_t n = 0, obs_dim = 0, act_dim = 0, nq = 0, nv = 0;
+  std::vector<float> observations, actions, rewards, next_observations, qpos, qvel;
+  std::vector<uint8_t> terminals, timeouts;
+  std::string task, generator;
+  int64_t seed = 0;
+};
+
+void write_dataset(const std::string& path, const TransitionData& d);
+
+// Reads and validates; `expect_obs_dim`/`expect_act_dim` (if > 0) must match the task's.
+TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim = 0, int64_t expect_act_dim = 0);
+
+// Single-task relabelling from stored states ("pre" timing, as OGBench): success_t is the
+// task's success test on observations[t]; rewards = success − 1, terminals = success.
+void relabel_single_task(TransitionData& d, const std::function<bool(const float*)>& success);
+
+}  // namespace otql
