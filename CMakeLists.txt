@@ -45,11 +45,18 @@ target_link_libraries(otql_envs PUBLIC otql_core mujoco::mujoco)
 target_precompile_headers(otql_envs REUSE_FROM otql_core)
 otql_set_warnings(otql_envs)
 
+# ---- agents (agents/): one file pair per algorithm, created by name through the registry ------
+file(GLOB OTQL_AGENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/agents/*.cpp)
+add_library(otql_agents STATIC ${OTQL_AGENT_SOURCES})
+target_link_libraries(otql_agents PUBLIC otql_core)
+target_precompile_headers(otql_agents REUSE_FROM otql_core)
+otql_set_warnings(otql_agents)
+
 # ---- the CLI: build/otql ----------------------------------------------------------------------
 file(GLOB OTQL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/otql/cli/*.cpp)
 add_executable(otql_cli ${OTQL_CLI_SOURCES})
 set_target_properties(otql_cli PROPERTIES OUTPUT_NAME otql RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
-target_link_libraries(otql_cli PRIVATE otql_envs CLI11::CLI11)
+target_link_libraries(otql_cli PRIVATE otql_envs otql_agents CLI11::CLI11)
 target_precompile_headers(otql_cli REUSE_FROM otql_core)
 otql_set_warnings(otql_cli)
 

@@ -9,10 +9,11 @@ void check_finite(const torch::Tensor& x, const std::string& what) {
 }
 
 torch::Tensor cfm_loss(VectorField& field, const torch::Tensor& z, const torch::Tensor& a, const torch::Tensor& c,
-                       const torch::Tensor& t, const torch::Tensor& weights) {
+                       const torch::Tensor& t, const torch::Tensor& weights, const torch::Tensor& dim_mask) {
   auto tt = t.reshape({-1, 1});
   auto xt = tt * a + (1 - tt) * z;
-  auto err = (field->forward(t, xt, c) - (a - z)).pow(2).sum(1);
+  auto sq = (field->forward(t, xt, c) - (a - z)).pow(2);
+  auto err = (dim_mask.defined() ? sq * dim_mask : sq).sum(1);
   return weights.defined() ? (weights * err).mean() : err.mean();
 }
 

@@ -1,0 +1,58 @@
+#include "agents/flow_bc.h"
+
+#include "otql/losses.h"
+
+namespace otql {
+
+ObsNormalizerImpl::ObsNormalizerImpl(const AgentContext& ctx) {
+  auto m = ctx.obs_mean.empty() ? torch::zeros({ctx.obs_dim}) : torch::tensor(ctx.obs_mean);
+  auto s = ctx.obs_std.empty() ? torch::ones({ctx.obs_dim}) : torch::tensor(ctx.obs_std);
+  mean_ = register_buffer("mean", m.reshape({1, ctx.obs_dim}));
+  std_ = register_buffer("std", s.reshape({1, ctx.obs_dim}));
+}
+
+FlowPolicyImpl::FlowPolicyImpl(const AgentContext& ctx, const FlowConfig& c)
+    : cfg(c), chunk_dim(ctx.horizon * ctx.act_dim) {
+  normalizer = register_module("normalizer", ObsNormalizer(ctx));
+  field = register_module("field", VectorField(chunk_dim, ctx.obs_dim, c));
+}
+
+torch::Tensor FlowPolicyImpl::sample(const torch::Tensor& c, int64_t nfe) {
+  auto z = torch::randn({c.size(0), chunk_dim}, c.options());
+  return euler_sample(field, z, c, nfe, cfg.clip, cfg.clip_value);
+}
+
+Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const CouplingConfig& coupling,
+                 const ChunkBatch& batch, const torch::Tensor& advantage) {
+  const int64_t B = batch.obs.size(0), D = policy->chunk_dim;
+  auto c = policy->normalizer->forward(batch.obs);
+  auto z = torch::randn({B, D}, batch.actions.options());
+  auto pairs = couple(coupling, {z, batch.actions, c, advantage});
+  // Per-dimension mask of the chunk tail: step i of H covers dims [i·da, (i+1)·da).
+  auto mask = batch.valid.repeat_interleave(D / batch.valid.size(1), 1);
+  auto t = torch::rand({B}, batch.actions.options());
+  auto loss = cfm_loss(policy->field, z.index_select(0, pairs.z_idx), batch.actions.index_select(0, pairs.a_idx),
+                       c.index_select(0, pairs.a_idx), t, {}, mask.index_select(0, pairs.a_idx));
+  check_finite(loss, "CFM loss");
+  opt.zero_grad();
+  loss.backward();
+  opt.step();
+  return {{"actor_loss", loss.item<double>()},
+          {"ess", pairs.ess},
+          {"distinct_frac", pairs.distinct_frac},
+          {"sinkhorn_iters", double(pairs.sinkhorn_iters)}};
+}
+
+FlowBCAgent::FlowBCAgent(const FlowBCConfig& cfg, const AgentContext& ctx)
+    : cfg_(cfg), policy_(ctx, cfg.flow), opt_(policy_->parameters(), torch::optim::AdamOptions(cfg.lr)) {
+  policy_->to(ctx.device);
+}
+
+Metrics FlowBCAgent::update(const ChunkBatch& batch) { return cfm_step(policy_, opt_, cfg_.coupling, batch, {}); }
+
+torch::Tensor FlowBCAgent::act(const torch::Tensor& obs) {
+  torch::NoGradGuard g;
+  return policy_->sample(policy_->normalizer->forward(obs), cfg_.flow.nfe);
+}
+
+}  // namespace otql

@@ -1,0 +1,63 @@
+// flow_bc: conditional flow matching on action chunks (the base flow v_θ̄ of OTQL).
+//   L(θ) = E ‖v_θ(t, x_t | s) − (a − z)‖²,  x_t = t a + (1 − t) z   (OTQL paper eq. 1)
+// with any coupling of otql/coupling.h between noise z and dataset chunks a, conditioned on
+// the normalized state. Inference: Euler with `flow.nfe` steps, clipped to [−1, 1].
+#pragma once
+
+#include "agents/agent.h"
+#include "otql/coupling.h"
+#include "otql/flow.h"
+
+namespace otql {
+
+struct FlowBCConfig {
+  FlowConfig flow;
+  CouplingConfig coupling;
+  double lr = 3e-4;
+
+  FlowBCConfig() {
+    coupling.kind = "independent";
+    flow.clip = true;
+  }
+  template <class V>
+  void visit(V& v) {
+    v.section("flow", flow);
+    v.section("coupling", coupling);
+    v("lr", lr, positive());
+  }
+};
+
+// The networks of a flow policy: normalizer + vector field (shared by flow_bc and otql).
+class FlowPolicyImpl : public torch::nn::Module {
+ public:
+  FlowPolicyImpl(const AgentContext& ctx, const FlowConfig& cfg);
+  // Euler samples for normalized conditions c [B, do] from fresh noise: [B, H·da].
+  torch::Tensor sample(const torch::Tensor& c, int64_t nfe);
+  ObsNormalizer normalizer{nullptr};
+  VectorField field{nullptr};
+  FlowConfig cfg;
+  int64_t chunk_dim;
+};
+TORCH_MODULE(FlowPolicy);
+
+// One CFM step on a batch through `coupling` (advantage only for wcot); returns loss and
+// coupling diagnostics. Shared by flow_bc and otql, which differ only in the coupling.
+Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const CouplingConfig& coupling,
+                 const ChunkBatch& batch, const torch::Tensor& advantage);
+
+class FlowBCAgent : public Agent {
+ public:
+  FlowBCAgent(const FlowBCConfig& cfg, const AgentContext& ctx);
+  Metrics update(const ChunkBatch& batch) override;
+  torch::Tensor act(const torch::Tensor& obs) override;
+  int64_t nfe_per_chunk() const override { return cfg_.flow.nfe; }
+  torch::nn::Module& model() override { return *policy_; }
+  std::vector<torch::optim::Optimizer*> optimizers() override { return {&opt_}; }
+
+ private:
+  FlowBCConfig cfg_;
+  FlowPolicy policy_;
+  torch::optim::Adam opt_;
+};
+
+}  // namespace otql

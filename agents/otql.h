@@ -1,0 +1,75 @@
+// OTQL (Algorithm 1): steer a base flow toward π̃(a|s) ∝ π(a|s) e^{λA(s,a)} by changing only
+// the coupling of its CFM loss. Each update:
+//   1. critic:     y = R + γ^H·m·(mean_k Q̄_k − ρ std_k Q̄_k)(s′, a′),  a′ = best of N flow samples
+//                  (Euler, NFE steps, ranked by the online critic)                    (eq. 6)
+//                  L_Q = Σ_k mean_j (Q_k(s_j, a_j) − y_j)²
+//   2. advantage:  A_j = Q(s_j, a_j) − V̂(s_j),  V̂(s) = mean over K_v samples â ~ π_θ(·|s) of Q(s, â)
+//   3. coupling:   wCOT with p_j ∝ min(e^{λA_j}, w_max), c̄_i ~ Cat(p), α, ε      (eqs. 3–7)
+//   4. actor:      CFM loss on the drawn pairs (z_i, a_j | s_j)                      (eq. 1)
+//   5. target:     Q̄ ← (1 − τ) Q̄ + τ Q
+// Inference: best of N samples of v_θ ranked by Q.
+#pragma once
+
+#include "agents/flow_bc.h"
+#include "otql/critic.h"
+
+namespace otql {
+
+struct OTQLConfig {
+  FlowConfig flow;           // flow.nfe: Euler steps at inference and for a′
+  CriticConfig critic;
+  CouplingConfig coupling;   // lambda, w_max, alpha, eps of the wCOT coupling
+  double actor_lr = 3e-4;
+  double critic_lr = 3e-4;
+  int64_t num_samples = 5;        // N: best-of-N at inference and for a′ (1 disables)
+  int64_t num_value_samples = 4;  // K_v: samples of π_θ for V̂
+  int64_t bc_steps = 0;           // updates with uniform-weight OT-CFM before the tilt starts
+  std::string base_checkpoint;    // a flow_bc checkpoint to initialize v_θ from
+
+  OTQLConfig() {
+    flow.clip = true;
+    coupling.kind = "wcot";
+  }
+  template <class V>
+  void visit(V& v) {
+    v.section("flow", flow);
+    v.section("critic", critic);
+    v.section("coupling", coupling);
+    v("actor_lr", actor_lr, positive());
+    v("critic_lr", critic_lr, positive());
+    v("num_samples", num_samples, at_least(1));
+    v("num_value_samples", num_value_samples, at_least(1));
+    v("bc_steps", bc_steps, at_least(0));
+    v("base_checkpoint", base_checkpoint);
+  }
+};
+
+class OTQLModelImpl : public torch::nn::Module {
+ public:
+  OTQLModelImpl(const AgentContext& ctx, const OTQLConfig& cfg);
+  FlowPolicy policy{nullptr};
+  CriticEnsemble critic{nullptr}, target_critic{nullptr};
+};
+TORCH_MODULE(OTQLModel);
+
+class OTQLAgent : public Agent {
+ public:
+  OTQLAgent(const OTQLConfig& cfg, const AgentContext& ctx);
+  Metrics update(const ChunkBatch& batch) override;
+  torch::Tensor act(const torch::Tensor& obs) override;
+  int64_t nfe_per_chunk() const override { return cfg_.flow.nfe * cfg_.num_samples; }
+  torch::nn::Module& model() override { return *model_; }
+  std::vector<torch::optim::Optimizer*> optimizers() override { return {&actor_opt_, &critic_opt_}; }
+
+  // Best of N flow samples for normalized states c [B, do], ranked by the online critic.
+  torch::Tensor best_of_n(const torch::Tensor& c, int64_t n);
+
+ private:
+  OTQLConfig cfg_;
+  AgentContext ctx_;
+  OTQLModel model_;
+  torch::optim::Adam actor_opt_, critic_opt_;
+  int64_t steps_ = 0;
+};
+
+}  // namespace otql

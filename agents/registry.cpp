@@ -1,0 +1,42 @@
+// The agent registry: plain data, one entry per agent file pair.
+#include <stdexcept>
+
+#include "agents/agent.h"
+#include "agents/flow_bc.h"
+#include "agents/otql.h"
+
+namespace otql {
+
+namespace {
+template <class Cfg, class A>
+AgentEntry entry(const std::string& name, const std::string& description) {
+  return {name, description, [] { return std::make_shared<AgentParamsOf<Cfg>>(); },
+          [](const AgentParams& p, const AgentContext& ctx) -> std::unique_ptr<Agent> {
+            return std::make_unique<A>(dynamic_cast<const AgentParamsOf<Cfg>&>(p).cfg, ctx);
+          }};
+}
+}  // namespace
+
+const std::vector<AgentEntry>& registered_agents() {
+  static const std::vector<AgentEntry> agents{
+      entry<FlowBCConfig, FlowBCAgent>("flow_bc", "conditional flow matching on action chunks (the base flow)"),
+      entry<OTQLConfig, OTQLAgent>("otql", "optimal-transport Q-learning: wCOT-weighted CFM + critic ensemble"),
+  };
+  return agents;
+}
+
+std::vector<std::string> agent_names() {
+  std::vector<std::string> out;
+  for (const auto& a : registered_agents()) out.push_back(a.name);
+  return out;
+}
+
+const AgentEntry& find_agent(const std::string& name) {
+  for (const auto& a : registered_agents())
+    if (a.name == name) return a;
+  std::string known;
+  for (const auto& a : registered_agents()) known += (known.empty() ? "" : ", ") + a.name;
+  throw std::invalid_argument("unknown agent '" + name + "' (known: " + known + ")");
+}
+
+}  // namespace otql
