@@ -34,7 +34,7 @@ otql_set_warnings(otql_core)
 # such a file takes to compile (~3 s).
 set_source_files_properties(
   otql/config.cpp otql/json.cpp otql/files.cpp otql/run_dir.cpp otql/h5.cpp
-  otql/cli/main.cpp otql/cli/common.cpp otql/cli/list.cpp envs/env.cpp envs/mujoco_model.cpp envs/registry.cpp
+  otql/cli/main.cpp otql/cli/common.cpp envs/env.cpp envs/mujoco_model.cpp envs/registry.cpp
   envs/pointmaze/maze.cpp envs/pointmaze/pointmaze_env.cpp envs/pointmaze/collect.cpp otql/dataset.cpp
   PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
@@ -52,11 +52,18 @@ target_link_libraries(otql_agents PUBLIC otql_core)
 target_precompile_headers(otql_agents REUSE_FROM otql_core)
 otql_set_warnings(otql_agents)
 
+# ---- runner (otql/runner/): ties tasks, data, buffer and agents together -------------------------
+file(GLOB OTQL_RUNNER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/otql/runner/*.cpp)
+add_library(otql_runner STATIC ${OTQL_RUNNER_SOURCES})
+target_link_libraries(otql_runner PUBLIC otql_envs otql_agents)
+target_precompile_headers(otql_runner REUSE_FROM otql_core)
+otql_set_warnings(otql_runner)
+
 # ---- the CLI: build/otql ----------------------------------------------------------------------
 file(GLOB OTQL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/otql/cli/*.cpp)
 add_executable(otql_cli ${OTQL_CLI_SOURCES})
 set_target_properties(otql_cli PROPERTIES OUTPUT_NAME otql RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
-target_link_libraries(otql_cli PRIVATE otql_envs otql_agents CLI11::CLI11)
+target_link_libraries(otql_cli PRIVATE otql_runner CLI11::CLI11)
 target_precompile_headers(otql_cli REUSE_FROM otql_core)
 otql_set_warnings(otql_cli)
 

@@ -1,7 +1,7 @@
 # One Catch2 binary; every TEST_CASE becomes its own ctest test (catch_discover_tests).
 file(GLOB OTQL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(otql_tests ${OTQL_TEST_SOURCES})
-target_link_libraries(otql_tests PRIVATE otql_envs otql_agents Catch2::Catch2)
+target_link_libraries(otql_tests PRIVATE otql_runner Catch2::Catch2)
 target_precompile_headers(otql_tests REUSE_FROM otql_core)
 otql_set_warnings(otql_tests)
 

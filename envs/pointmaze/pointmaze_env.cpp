@@ -81,7 +81,11 @@ void MazeExpert::set_goal(const Cell& goal) {
   dist_ = maze_->bfs_distances(goal);
 }
 
-bool MazeExpert::at_goal(double x, double y) const { return maze_->cell_at(x, y) == goal_; }
+bool MazeExpert::at_goal(double x, double y) const {
+  double gx, gy;
+  Maze::center(goal_, gx, gy);
+  return std::hypot(x - gx, y - gy) <= arrival_radius_;
+}
 
 void MazeExpert::act(double x, double y, float* action) const {
   Cell c = maze_->cell_at(x, y);

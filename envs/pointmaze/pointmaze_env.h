@@ -65,7 +65,10 @@ class MazeExpert {
   explicit MazeExpert(std::shared_ptr<const Maze> maze);
   void set_goal(const Cell& goal);
   const Cell& goal() const { return goal_; }
-  bool at_goal(double x, double y) const;  // inside the goal cell
+  // Arrived: within `arrival_radius` of the goal cell's centre (the tasks' success radius, so
+  // that navigate data pass through success states of every cell).
+  bool at_goal(double x, double y) const;
+  double arrival_radius_ = 1.0;
   void act(double x, double y, float* action) const;
 
  private:

@@ -31,5 +31,6 @@ void register_toy(CLI::App& app, std::function<int()>& action);
 void register_bench(CLI::App& app, std::function<int()>& action);
 void register_list(CLI::App& app, std::function<int()>& action);
 void register_collect(CLI::App& app, std::function<int()>& action);
+void register_train(CLI::App& app, std::function<int()>& action);
 
 }  // namespace otql::cli

@@ -1,6 +1,7 @@
 // `otql list tasks`: the task registry.
 #include <iostream>
 
+#include "agents/agent.h"
 #include "envs/registry.h"
 #include "otql/cli/common.h"
 
@@ -13,6 +14,13 @@ void register_list(CLI::App& app, std::function<int()>& action) {
   tasks->callback([&action] {
     action = [] {
       for (const auto& t : registered_tasks()) std::cout << t.name << "  " << t.description << "\n";
+      return 0;
+    };
+  });
+  auto* agents = list->add_subcommand("agents", "registered agents");
+  agents->callback([&action] {
+    action = [] {
+      for (const auto& a : registered_agents()) std::cout << a.name << "  " << a.description << "\n";
       return 0;
     };
   });

@@ -1,0 +1,8 @@
+# Navigate data for the large maze: `otql collect --config configs/pointmaze/collect_large.yaml`
+# (1000 episodes x 1000 steps, as OGBench; ~10 s here).
+base: ../base.yaml
+task: pointmaze-large-task1   # picks the maze; rewards are relabelled per task at load time
+episodes: 1000
+episode_steps: 1000
+noise: 0.5
+path: datasets/pointmaze-large-navigate.h5
