@@ -4,13 +4,6 @@
 
 namespace otql {
 
-ObsNormalizerImpl::ObsNormalizerImpl(const AgentContext& ctx) {
-  auto m = ctx.obs_mean.empty() ? torch::zeros({ctx.obs_dim}) : torch::tensor(ctx.obs_mean);
-  auto s = ctx.obs_std.empty() ? torch::ones({ctx.obs_dim}) : torch::tensor(ctx.obs_std);
-  mean_ = register_buffer("mean", m.reshape({1, ctx.obs_dim}));
-  std_ = register_buffer("std", s.reshape({1, ctx.obs_dim}));
-}
-
 FlowPolicyImpl::FlowPolicyImpl(const AgentContext& ctx, const FlowConfig& c)
     : cfg(c), chunk_dim(ctx.horizon * ctx.act_dim) {
   normalizer = register_module("normalizer", ObsNormalizer(ctx));

@@ -1,4 +1,5 @@
-// The agent registry: plain data, one entry per agent file pair.
+// The agent registry (plain data, one entry per agent file pair) and the shared pieces of
+// agents/agent.h.
 #include <stdexcept>
 
 #include "agents/agent.h"
@@ -23,6 +24,13 @@ const std::vector<AgentEntry>& registered_agents() {
       entry<OTQLConfig, OTQLAgent>("otql", "optimal-transport Q-learning: wCOT-weighted CFM + critic ensemble"),
   };
   return agents;
+}
+
+ObsNormalizerImpl::ObsNormalizerImpl(const AgentContext& ctx) {
+  auto m = ctx.obs_mean.empty() ? torch::zeros({ctx.obs_dim}) : torch::tensor(ctx.obs_mean);
+  auto s = ctx.obs_std.empty() ? torch::ones({ctx.obs_dim}) : torch::tensor(ctx.obs_std);
+  mean_ = register_buffer("mean", m.reshape({1, ctx.obs_dim}));
+  std_ = register_buffer("std", s.reshape({1, ctx.obs_dim}));
 }
 
 std::vector<std::string> agent_names() {

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "otql/mlp.h"
+
 namespace otql {
 
 EnsembleLinearImpl::EnsembleLinearImpl(int64_t k, int64_t in, int64_t out) {
@@ -26,23 +28,13 @@ CriticEnsembleImpl::CriticEnsembleImpl(int64_t obs_dim, int64_t chunk_dim, const
   }
 }
 
-namespace {
-torch::Tensor activate(const torch::Tensor& x, const std::string& name) {
-  if (name == "gelu") return torch::gelu(x);
-  if (name == "relu") return torch::relu(x);
-  if (name == "silu") return torch::silu(x);
-  if (name == "tanh") return torch::tanh(x);
-  throw std::invalid_argument("unknown activation '" + name + "'");
-}
-}  // namespace
-
 torch::Tensor CriticEnsembleImpl::forward(const torch::Tensor& obs, const torch::Tensor& chunk) {
   // One [B, in] input shared by all heads: expand (a view, no copy) to [K, B, in].
   auto x = torch::cat({obs, chunk}, 1).unsqueeze(0).expand({k_, obs.size(0), obs.size(1) + chunk.size(1)});
   for (size_t l = 0; l < layers_.size(); ++l) {
     x = layers_[l]->forward(x);
     if (l + 1 < layers_.size()) {
-      x = activate(x, activation_);
+      x = apply_activation(activation_, x);
       if (layer_norm_) x = torch::layer_norm(x, {x.size(-1)});
     }
   }

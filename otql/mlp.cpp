@@ -12,6 +12,14 @@ torch::nn::AnyModule make_activation(const std::string& name) {
   throw std::invalid_argument("unknown activation '" + name + "' (known: gelu, relu, silu, tanh)");
 }
 
+torch::Tensor apply_activation(const std::string& name, const torch::Tensor& x) {
+  if (name == "gelu") return torch::gelu(x);
+  if (name == "relu") return torch::relu(x);
+  if (name == "silu") return torch::silu(x);
+  if (name == "tanh") return torch::tanh(x);
+  throw std::invalid_argument("unknown activation '" + name + "' (known: gelu, relu, silu, tanh)");
+}
+
 MLPImpl::MLPImpl(const MLPOptions& opt) {
   if (opt.in <= 0 || opt.out <= 0) throw std::invalid_argument("MLP: input and output sizes must be positive");
   net_ = torch::nn::Sequential();
