@@ -30,7 +30,7 @@ AgentContext bandit_ctx() {
 }
 }  // namespace
 
-TEST_CASE("agents are created by name; unknown names list the known ones", "[agents]") {
+TEST_CASE("agents are created by name, and unknown names list the known ones", "[agents]") {
   CHECK(agent_names() == std::vector<std::string>{"flow_bc", "otql"});
   CHECK_THROWS_WITH(find_agent("sac"), Catch::Contains("known: flow_bc, otql"));
   auto params = find_agent("otql").make_params();

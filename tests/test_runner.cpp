@@ -55,5 +55,16 @@ TEST_CASE("every registered agent trains and evaluates on a point-maze task", "[
     int rows = 0;
     while (std::getline(eval, line)) ++rows;
     CHECK(rows == 2);  // header + one evaluation
+    // `otql eval` path: the run directory alone re-creates the agent and its checkpoint.
+    TrainConfig back;
+    auto agent = load_run_agent(out, "", back, torch::kCPU);
+    CHECK(back.agent.name == name);
+    const auto r = evaluate(*agent, back.task, 1, back.runner.horizon, 5, torch::kCPU);
+    CHECK(r.mean_length > 0);
   }
+  // A checkpoint of one agent does not load into another: a clear error naming the file.
+  TrainConfig cfg;
+  const auto bc_ckpt = (dir / "flow_bc" / "checkpoints" / "step_6.pt").string();
+  CHECK_THROWS_WITH(load_run_agent((dir / "otql").string(), bc_ckpt, cfg, torch::kCPU),
+                    Catch::Contains(bc_ckpt + ": cannot load checkpoint"));
 }

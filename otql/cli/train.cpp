@@ -1,6 +1,8 @@
 // `otql train --config FILE [key=value ...]`: the YAML-configured runner.
 #include <spdlog/spdlog.h>
 
+#include <iostream>
+
 #include "envs/registry.h"
 #include "otql/cli/common.h"
 #include "otql/h5.h"
@@ -13,6 +15,7 @@ namespace otql::cli {
 namespace {
 RunArgs g_args;
 
+
 int run_train() {
   const auto cfg = load_config<TrainConfig>(g_args.config, g_args.overrides);
   const auto device = apply_runtime(cfg.runtime, g_args.config);
@@ -24,12 +27,56 @@ int run_train() {
   run_training(cfg, device, run_dir);
   return 0;
 }
+
+struct EvalArgs {
+  std::string run, checkpoint, json, device = "cpu";
+  int64_t episodes = 0;  // 0: the run's runner.eval_episodes
+  int64_t seed = 12345;
+} g_eval;
+
+int run_eval() {
+  TrainConfig cfg;
+  torch::Device device(torch::kCPU);
+  try {
+    device = torch::Device(g_eval.device);
+  } catch (const std::exception&) {
+    throw std::invalid_argument("--device: '" + g_eval.device + "' is not a device (cpu, cuda, cuda:N)");
+  }
+  auto agent = load_run_agent(g_eval.run, g_eval.checkpoint, cfg, device);
+  const int64_t episodes = g_eval.episodes > 0 ? g_eval.episodes : cfg.runner.eval_episodes;
+  const auto r = evaluate(*agent, cfg.task, episodes, cfg.runner.horizon, uint64_t(g_eval.seed), device);
+  std::cout << fmt::format("{} {}: success {:.3f}, return {:.1f}, length {:.1f}, NFE/action {:g}, {:.2f} ms/chunk\n",
+                           cfg.task, cfg.agent.name, r.success_rate, r.mean_return, r.mean_length, r.nfe_per_action,
+                           r.ms_per_chunk);
+  Json row = Json::object();
+  row.set("run", g_eval.run);
+  row.set("task", cfg.task);
+  row.set("agent", cfg.agent.name);
+  row.set("episodes", episodes);
+  row.set("success_rate", r.success_rate);
+  row.set("mean_return", r.mean_return);
+  row.set("mean_length", r.mean_length);
+  row.set("nfe_per_action", r.nfe_per_action);
+  row.set("ms_per_chunk", r.ms_per_chunk);
+  Json rows = Json::array();
+  rows.push(row);
+  write_report_json(g_eval.json, rows);
+  return 0;
+}
 }  // namespace
 
 void register_train(CLI::App& app, std::function<int()>& action) {
   auto* t = app.add_subcommand("train", "train an agent (offline mode) with periodic evaluation");
   add_run_options(t, g_args);
   t->callback([&action] { action = run_train; });
+  auto* e = app.add_subcommand("eval", "re-evaluate a saved policy of a run directory");
+  e->add_option("--run", g_eval.run, "run directory of `otql train`")->required()->check(CLI::ExistingDirectory);
+  e->add_option("--checkpoint", g_eval.checkpoint, "checkpoint file (default: checkpoints/last)");
+  e->add_option("--episodes", g_eval.episodes, "episodes (default: the run's runner.eval_episodes)");
+  e->add_option("--seed", g_eval.seed, "seed of the evaluation episodes");
+  e->add_option("--device", g_eval.device, "cpu | cuda");
+  e->add_option("--json", g_eval.json, "write the figures as JSON");
+  e->callback([&action] { action = run_eval; });
 }
 
 }  // namespace otql::cli

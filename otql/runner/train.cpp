@@ -77,6 +77,41 @@ void save_checkpoint(Agent& agent, const std::string& path) {
   fs::rename(tmp, path);
 }
 
+void load_checkpoint(Agent& agent, const std::string& path) {
+  if (!fs::exists(path)) throw std::invalid_argument(path + ": checkpoint not found");
+  try {
+    torch::serialize::InputArchive in;
+    in.load_from(path);
+    agent.model().load(in);
+    int k = 0;
+    for (auto* opt : agent.optimizers()) {
+      torch::serialize::InputArchive o;
+      if (in.try_read("optimizer" + std::to_string(k++), o)) opt->load(o);
+    }
+  } catch (const c10::Error& e) {
+    throw std::invalid_argument(path + ": cannot load checkpoint into this agent: " + e.what_without_backtrace());
+  }
+}
+
+std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::string& checkpoint, TrainConfig& cfg,
+                                      const torch::Device& device) {
+  cfg = load_config<TrainConfig>(run_dir + "/config.yaml", {});
+  auto env = make_task(cfg.task);
+  AgentContext ctx;
+  ctx.obs_dim = env->observation_space().dim, ctx.act_dim = env->action_space().dim;
+  ctx.horizon = cfg.runner.horizon, ctx.gamma = cfg.runner.gamma, ctx.device = device;
+  auto agent = find_agent(cfg.agent.name).make(*cfg.agent.params, ctx);  // statistics come from the checkpoint
+  std::string ckpt = checkpoint;
+  if (ckpt.empty()) {
+    std::ifstream last(run_dir + "/checkpoints/last");
+    if (!last) throw std::invalid_argument(run_dir + ": no checkpoints/last (was the run started?)");
+    std::getline(last, ckpt);
+    ckpt = run_dir + "/checkpoints/" + ckpt;
+  }
+  load_checkpoint(*agent, ckpt);
+  return agent;
+}
+
 void run_training(const TrainConfig& cfg, const torch::Device& device, RunDir& run_dir) {
   auto env = make_task(cfg.task);
   const int64_t do_ = env->observation_space().dim, da = env->action_space().dim;

@@ -78,5 +78,13 @@ void run_training(const TrainConfig& cfg, const torch::Device& device, RunDir& r
 
 // Writes the agent's model and optimizers to `path` atomically (temp + rename).
 void save_checkpoint(Agent& agent, const std::string& path);
+// Restores what save_checkpoint wrote (model, and optimizers when present); throws
+// std::invalid_argument naming the file if it cannot be read or does not fit the agent.
+void load_checkpoint(Agent& agent, const std::string& path);
+
+// Re-creates the agent of a run directory (its config.yaml) and loads `checkpoint`
+// (default: the one named by checkpoints/last).
+std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::string& checkpoint, TrainConfig& cfg,
+                                      const torch::Device& device);
 
 }  // namespace otql
