@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "agents/agent.h"
+#include "agents/catalog.h"
 #include "agents/flow_bc.h"
 #include "agents/otql.h"
 
@@ -31,6 +32,12 @@ ObsNormalizerImpl::ObsNormalizerImpl(const AgentContext& ctx) {
   auto s = ctx.obs_std.empty() ? torch::ones({ctx.obs_dim}) : torch::tensor(ctx.obs_std);
   mean_ = register_buffer("mean", m.reshape({1, ctx.obs_dim}));
   std_ = register_buffer("std", s.reshape({1, ctx.obs_dim}));
+}
+
+std::vector<std::pair<std::string, std::string>> agent_catalog() {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& a : registered_agents()) out.emplace_back(a.name, a.description);
+  return out;
 }
 
 std::vector<std::string> agent_names() {

@@ -1,10 +1,12 @@
 #include "otql/runtime.h"
 
+#include <torch/torch.h>
+
 #include "otql/machine.h"
 
 namespace otql {
 
-torch::Device apply_runtime(const RuntimeConfig& rt, const std::string& config_file) {
+std::string apply_runtime(const RuntimeConfig& rt, const std::string& config_file) {
   const std::string where = config_file.empty() ? "config" : config_file;
   torch::Device dev(torch::kCPU);
   try {
@@ -18,7 +20,7 @@ torch::Device apply_runtime(const RuntimeConfig& rt, const std::string& config_f
   configure_threads(int(rt.threads), int(rt.blas_threads));
   torch::manual_seed(uint64_t(rt.seed));
   if (dev.is_cuda()) torch::cuda::manual_seed_all(uint64_t(rt.seed));
-  return dev;
+  return dev.str();
 }
 
 }  // namespace otql

@@ -1,8 +1,7 @@
 // Settings every run shares: seed, intra-op threads, device. Seeds torch's generators so the
-// same seed on the same machine gives the same results on CPU.
+// same seed on the same machine gives the same results on CPU. Torch-free header (a TU that
+// includes torch costs ~20 s to compile here): the device comes back as its name.
 #pragma once
-
-#include <torch/torch.h>
 
 #include <cstdint>
 #include <string>
@@ -26,7 +25,8 @@ struct RuntimeConfig {
   }
 };
 
-// Applies threads and seed; returns the device, or throws ConfigError if it is unusable here.
-torch::Device apply_runtime(const RuntimeConfig& rt, const std::string& config_file);
+// Applies threads and seed; returns the device name (use torch::Device(name)), or throws
+// ConfigError if the device is unusable here.
+std::string apply_runtime(const RuntimeConfig& rt, const std::string& config_file);
 
 }  // namespace otql

@@ -13,4 +13,5 @@ add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors.sh 
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_errors PROPERTIES TIMEOUT 300)
 # Torch-free tests skip the torch PCH (see the top-level CMakeLists).
-set_source_files_properties(test_config.cpp main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+set_source_files_properties(test_config.cpp test_envs.cpp test_dataset.cpp main.cpp
+                            PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

@@ -89,7 +89,7 @@ void merge_pot(const std::string& csv, std::vector<Row>& rows) {
 
 int run(const RunArgs& args) {
   const auto cfg = load_config<SinkhornBenchConfig>(args.config, args.overrides);
-  const auto device = apply_runtime(cfg.runtime, args.config);
+  const torch::Device device(apply_runtime(cfg.runtime, args.config));
   RunDir run_dir({args.out, "bench-sinkhorn", args.overwrite}, dump_config(cfg));
   spdlog::info("machine: {}", machine_line());
 

@@ -1,7 +1,7 @@
 // `otql list tasks`: the task registry.
 #include <iostream>
 
-#include "agents/agent.h"
+#include "agents/catalog.h"
 #include "envs/registry.h"
 #include "otql/cli/common.h"
 
@@ -20,7 +20,7 @@ void register_list(CLI::App& app, std::function<int()>& action) {
   auto* agents = list->add_subcommand("agents", "registered agents");
   agents->callback([&action] {
     action = [] {
-      for (const auto& a : registered_agents()) std::cout << a.name << "  " << a.description << "\n";
+      for (const auto& [name, description] : agent_catalog()) std::cout << name << "  " << description << "\n";
       return 0;
     };
   });

@@ -16,7 +16,7 @@ int run_moons() {
   std::vector<std::string> overrides = g_quick ? moons::quick_overrides() : std::vector<std::string>{};
   overrides.insert(overrides.end(), g_args.overrides.begin(), g_args.overrides.end());
   const auto cfg = load_config<moons::MoonsStudyConfig>(g_args.config, overrides);
-  const auto device = apply_runtime(cfg.runtime, g_args.config);
+  const torch::Device device(apply_runtime(cfg.runtime, g_args.config));
   RunDir run_dir({g_args.out, "toy-moons", g_args.overwrite}, dump_config(cfg));
   spdlog::info("machine: {}", machine_line());
   moons::run_study(cfg, device, run_dir, g_args.json);

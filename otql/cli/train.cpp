@@ -18,7 +18,7 @@ RunArgs g_args;
 
 int run_train() {
   const auto cfg = load_config<TrainConfig>(g_args.config, g_args.overrides);
-  const auto device = apply_runtime(cfg.runtime, g_args.config);
+  const torch::Device device(apply_runtime(cfg.runtime, g_args.config));
   // Bad inputs stop before a run directory exists: the task name and the dataset file.
   make_task(cfg.task);
   if (!cfg.dataset.path.empty()) H5Reader probe(cfg.dataset.path);
