@@ -53,11 +53,7 @@ int run_eval() {
   row.set("task", cfg.task);
   row.set("agent", cfg.agent.name);
   row.set("episodes", episodes);
-  row.set("success_rate", r.success_rate);
-  row.set("mean_return", r.mean_return);
-  row.set("mean_length", r.mean_length);
-  row.set("nfe_per_action", r.nfe_per_action);
-  row.set("ms_per_chunk", r.ms_per_chunk);
+  add_eval_fields(row, r);
   Json rows = Json::array();
   rows.push(row);
   write_report_json(g_eval.json, rows);

@@ -63,6 +63,15 @@ EvalResult evaluate(Agent& agent, const std::string& task, int64_t episodes, int
   return r;
 }
 
+void add_eval_fields(Json& j, const EvalResult& r) {
+  j.set("success_rate", r.success_rate);
+  j.set("mean_return", r.mean_return);
+  j.set("mean_length", r.mean_length);
+  j.set("nfe_per_action", r.nfe_per_action);
+  j.set("ms_per_chunk", r.ms_per_chunk);
+  j.set("unstable_episodes", r.unstable);
+}
+
 void save_checkpoint(Agent& agent, const std::string& path) {
   torch::serialize::OutputArchive out;
   agent.model().save(out);
@@ -172,11 +181,7 @@ void run_training(const TrainConfig& cfg, const torch::Device& device, RunDir& r
                    r.mean_return, r.mean_length, r.ms_per_chunk);
       Json j = Json::object();
       j.set("step", step);
-      j.set("success_rate", r.success_rate);
-      j.set("mean_return", r.mean_return);
-      j.set("mean_length", r.mean_length);
-      j.set("nfe_per_action", r.nfe_per_action);
-      j.set("ms_per_chunk", r.ms_per_chunk);
+      add_eval_fields(j, r);
       last = j;
       if (r.success_rate > best_success) best_success = r.success_rate, best = j;
     }

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "agents/agent.h"
+#include "otql/json.h"
 #include "otql/config.h"
 #include "otql/runtime.h"
 
@@ -71,6 +72,9 @@ struct EvalResult {
   double success_rate = 0, mean_return = 0, mean_length = 0, nfe_per_action = 0, ms_per_chunk = 0;
   int64_t unstable = 0;
 };
+// The result's figures as JSON fields appended to `j` (summary.json, `otql eval --json`).
+void add_eval_fields(Json& j, const EvalResult& r);
+
 EvalResult evaluate(Agent& agent, const std::string& task, int64_t episodes, int64_t horizon, uint64_t seed,
                     const torch::Device& device);
 
