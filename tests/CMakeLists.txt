@@ -15,3 +15,8 @@ set_tests_properties(cli_errors PROPERTIES TIMEOUT 300)
 # Torch-free tests skip the torch PCH (see the top-level CMakeLists).
 set_source_files_properties(test_config.cpp test_envs.cpp test_dataset.cpp main.cpp
                             PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+# The torch tests are compiled in unity batches: each torch TU costs ~15–20 s here even with
+# the PCH, so 7 files in 2 batches save about a minute of a clean build.
+set_target_properties(otql_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
+set_source_files_properties(test_config.cpp test_envs.cpp test_dataset.cpp main.cpp
+                            PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
