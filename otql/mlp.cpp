@@ -42,10 +42,4 @@ MLPImpl::MLPImpl(const MLPOptions& opt) {
 
 torch::Tensor MLPImpl::forward(const torch::Tensor& x) { return net_->forward(x); }
 
-int64_t mlp_macs(const MLPOptions& opt) {
-  int64_t prev = opt.in, macs = 0;
-  for (int64_t h : opt.hidden) macs += prev * h, prev = h;
-  return macs + prev * opt.out;
-}
-
 }  // namespace otql

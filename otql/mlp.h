@@ -28,7 +28,4 @@ TORCH_MODULE(MLP);
 torch::nn::AnyModule make_activation(const std::string& name);  // throws on an unknown name
 torch::Tensor apply_activation(const std::string& name, const torch::Tensor& x);  // functional form
 
-// Multiply-accumulates of one forward pass of an MLP on one sample (for FLOP counts).
-int64_t mlp_macs(const MLPOptions& opt);
-
 }  // namespace otql
