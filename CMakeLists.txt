@@ -35,7 +35,7 @@ otql_set_warnings(otql_core)
 set_source_files_properties(
   otql/config.cpp otql/json.cpp otql/files.cpp otql/run_dir.cpp otql/h5.cpp
   otql/cli/main.cpp otql/cli/common.cpp otql/cli/list.cpp otql/cli/collect.cpp envs/env.cpp envs/mujoco_model.cpp envs/registry.cpp
-  envs/pointmaze/maze.cpp envs/pointmaze/pointmaze_env.cpp envs/pointmaze/collect.cpp otql/dataset.cpp
+  envs/pointmaze/maze.cpp envs/pointmaze/pointmaze_env.cpp envs/pointmaze/collect.cpp otql/dataset.cpp envs/vec_env.cpp
   PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
 # ---- tasks (envs/): toy problems now, MuJoCo tasks later --------------------------------------

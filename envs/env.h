@@ -35,6 +35,9 @@ class Env {
   virtual StepResult step(const float* action, float* obs) = 0;
   // The task's success test on a stored observation (single-task relabelling of datasets).
   virtual bool success_from_obs(const float* obs) const = 0;
+  // The simulator and episode state, so that a resumed run continues an episode exactly.
+  virtual std::vector<double> get_state() const = 0;
+  virtual void set_state(const std::vector<double>& state) = 0;
 };
 
 // An action chunk a_{t:t+H} executed open loop; stops early when the episode ends.
@@ -43,6 +46,18 @@ struct ChunkResult {
   int steps = 0;
   bool terminated = false, truncated = false, success = false, unstable = false;
 };
-ChunkResult run_chunk(Env& env, const float* actions, int horizon, double gamma, float* obs);
+
+// The transitions of executed steps, for the replay buffer (actions as applied: clipped).
+struct Trace {
+  std::vector<float> obs, act, next_obs, reward;
+  std::vector<uint8_t> terminal, end;  // terminal: success/unrecoverable; end: last step of an episode
+  int64_t size() const { return int64_t(reward.size()); }
+  void clear();
+  void append(const Trace& other);
+};
+
+// `obs` holds s_t on entry and the last observation on return; `trace` (optional) gets
+// every executed step.
+ChunkResult run_chunk(Env& env, const float* actions, int horizon, double gamma, float* obs, Trace* trace = nullptr);
 
 }  // namespace otql

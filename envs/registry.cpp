@@ -29,11 +29,56 @@ const CompiledMaze& compiled_maze(const pointmaze::MazeSpec& spec) {
   return it->second;
 }
 
+std::mutex g_custom_mu;
+std::vector<pointmaze::MazeSpec> g_custom;
+
+// The reference mazes, then the custom ones of this process.
+std::vector<pointmaze::MazeSpec> all_mazes() {
+  auto out = pointmaze::reference_mazes();
+  std::lock_guard<std::mutex> lock(g_custom_mu);
+  out.insert(out.end(), g_custom.begin(), g_custom.end());
+  return out;
+}
+
 }  // namespace
+
+void register_custom_maze(const MazeConfig& cfg, const std::string& where) {
+  if (cfg.name.empty() && cfg.rows.empty() && cfg.tasks.empty()) return;
+  const auto fail = [&](const std::string& key, const std::string& what) {
+    throw ConfigError(where + ": maze." + key + ": " + what);
+  };
+  if (cfg.name.empty()) fail("name", "a custom maze needs a name");
+  for (const auto& r : pointmaze::reference_mazes())
+    if (r.name == cfg.name) fail("name", "'" + cfg.name + "' is a reference maze; pick another name");
+  pointmaze::MazeSpec spec{cfg.name, cfg.rows, {}};
+  try {
+    pointmaze::Maze probe(cfg.name, cfg.rows);
+    if (cfg.tasks.empty() || cfg.tasks.size() % 4 != 0)
+      fail("tasks", "expected (start row, start col, goal row, goal col) quadruples, got " +
+                        std::to_string(cfg.tasks.size()) + " numbers");
+    for (size_t k = 0; k < cfg.tasks.size(); k += 4) {
+      const pointmaze::Cell s{int(cfg.tasks[k]), int(cfg.tasks[k + 1])}, g{int(cfg.tasks[k + 2]), int(cfg.tasks[k + 3])};
+      if (!probe.free(s.i, s.j) || !probe.free(g.i, g.j))
+        fail("tasks", "task " + std::to_string(k / 4 + 1) + ": start and goal must be free cells");
+      if (probe.bfs_distances(g)[size_t(s.i * probe.width() + s.j)] < 0)
+        fail("tasks", "task " + std::to_string(k / 4 + 1) + ": the goal cannot be reached from the start");
+      spec.tasks.push_back({s, g});
+    }
+  } catch (const std::invalid_argument& e) {
+    fail("rows", e.what());
+  }
+  std::lock_guard<std::mutex> lock(g_custom_mu);
+  for (const auto& c : g_custom)
+    if (c.name == cfg.name) {
+      if (c.rows != spec.rows || !(c.tasks.size() == spec.tasks.size())) fail("name", "registered twice, differently");
+      return;
+    }
+  g_custom.push_back(std::move(spec));
+}
 
 std::vector<TaskInfo> registered_tasks() {
   std::vector<TaskInfo> out;
-  for (const auto& spec : pointmaze::reference_mazes())
+  for (const auto& spec : all_mazes())
     for (size_t k = 0; k < spec.tasks.size(); ++k) {
       const auto& [s, g] = spec.tasks[k];
       out.push_back({"pointmaze-" + spec.name + "-task" + std::to_string(k + 1),
@@ -45,7 +90,7 @@ std::vector<TaskInfo> registered_tasks() {
 }
 
 std::unique_ptr<Env> make_task(const std::string& name) {
-  for (const auto& spec : pointmaze::reference_mazes())
+  for (const auto& spec : all_mazes())
     for (size_t k = 0; k < spec.tasks.size(); ++k) {
       if (name != "pointmaze-" + spec.name + "-task" + std::to_string(k + 1)) continue;
       const auto& cm = compiled_maze(spec);

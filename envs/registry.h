@@ -6,8 +6,28 @@
 #include <vector>
 
 #include "envs/env.h"
+#include "otql/config.h"
 
 namespace otql {
+
+// A custom point-maze grid from YAML (the `maze:` section of train and collect configs):
+//   maze: {name: corridor, rows: ["11111", "10001", "11111"], tasks: [1, 1, 1, 3]}
+// `tasks` lists (start row, start col, goal row, goal col) quadruples; task k becomes
+// pointmaze-<name>-task<k>. Registered once per process; the reference names are reserved.
+struct MazeConfig {
+  std::string name;
+  std::vector<std::string> rows;
+  std::vector<int64_t> tasks;
+  template <class V>
+  void visit(V& v) {
+    v("name", name);
+    v("rows", rows);
+    v("tasks", tasks);
+  }
+};
+// Registers `cfg` when it names a maze (no-op for an empty section); throws ConfigError naming
+// `where` (the config file) and the key for a bad grid or task.
+void register_custom_maze(const MazeConfig& cfg, const std::string& where);
 
 struct TaskInfo {
   std::string name;         // e.g. pointmaze-medium-task1

@@ -167,13 +167,15 @@ template <> struct TypeName<double> { static constexpr const char* value = "a nu
 template <> struct TypeName<std::string> { static constexpr const char* value = "a string"; };
 template <> struct TypeName<std::vector<int64_t>> { static constexpr const char* value = "a list of integers"; };
 template <> struct TypeName<std::vector<double>> { static constexpr const char* value = "a list of numbers"; };
+template <> struct TypeName<std::vector<std::string>> { static constexpr const char* value = "a list of strings"; };
 std::string describe(const YAML::Node& n);
 }  // namespace detail
 
 template <class T>
 T ConfigReader::convert(const ConfigTree::Entry& e, const std::string& path) const {
   const auto& n = e.node;
-  constexpr bool is_list = std::is_same_v<T, std::vector<int64_t>> || std::is_same_v<T, std::vector<double>>;
+  constexpr bool is_list = std::is_same_v<T, std::vector<int64_t>> || std::is_same_v<T, std::vector<double>> ||
+                          std::is_same_v<T, std::vector<std::string>>;
   const bool shape_ok = is_list ? n.IsSequence() : n.IsScalar();
   if (shape_ok) {
     try {

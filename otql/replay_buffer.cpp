@@ -1,5 +1,7 @@
 #include "otql/replay_buffer.h"
 
+#include "otql/archive.h"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -114,6 +116,40 @@ ChunkBatch ReplayBuffer::sample(int64_t batch, const torch::Device& device) cons
     for (auto* t : {&b.obs, &b.actions, &b.reward, &b.next_obs, &b.discount, &b.bootstrap, &b.valid, &b.is_online})
       *t = t->to(device);
   return b;
+}
+
+namespace {
+template <class T>
+void from_tensor(torch::serialize::InputArchive& in, const char* key, std::vector<T>& v, int64_t n) {
+  const auto t = read_tensor(in, key);
+  if (t.numel() != n) throw std::invalid_argument(std::string("online buffer: '") + key + "' has the wrong size");
+  std::copy(t.data_ptr<T>(), t.data_ptr<T>() + n, v.begin());
+}
+}  // namespace
+
+// Only the filled prefix of the ring is written (slots ≥ n_on_ are unused until it wraps).
+void ReplayBuffer::save_online(torch::serialize::OutputArchive& out) const {
+  out.write("counters", torch::tensor({n_on_, head_, opt_.online_capacity, do_, da_}, torch::kLong));
+  out.write("obs", vector_tensor(on_.obs, torch::kFloat, n_on_ * do_));
+  out.write("next_obs", vector_tensor(on_.next_obs, torch::kFloat, n_on_ * do_));
+  out.write("act", vector_tensor(on_.act, torch::kFloat, n_on_ * da_));
+  out.write("rew", vector_tensor(on_.rew, torch::kFloat, n_on_));
+  out.write("terminal", vector_tensor(on_.terminal, torch::kUInt8, n_on_));
+  out.write("end", vector_tensor(on_.end, torch::kUInt8, n_on_));
+}
+
+void ReplayBuffer::load_online(torch::serialize::InputArchive& in) {
+  const auto c = read_tensor(in, "counters");
+  const auto* cp = c.data_ptr<int64_t>();
+  if (c.numel() != 5 || cp[2] != opt_.online_capacity || cp[3] != do_ || cp[4] != da_)
+    throw std::invalid_argument("online buffer: capacity or dimensions differ from this run's");
+  n_on_ = cp[0], head_ = cp[1];
+  from_tensor(in, "obs", on_.obs, n_on_ * do_);
+  from_tensor(in, "next_obs", on_.next_obs, n_on_ * do_);
+  from_tensor(in, "act", on_.act, n_on_ * da_);
+  from_tensor(in, "rew", on_.rew, n_on_);
+  from_tensor(in, "terminal", on_.terminal, n_on_);
+  from_tensor(in, "end", on_.end, n_on_);
 }
 
 void ReplayBuffer::offline_stats(std::vector<float>& obs_mean, std::vector<float>& obs_std,

@@ -60,6 +60,11 @@ class ReplayBuffer {
   void gather(int64_t index, float* obs, float* actions, float& reward, float* next_obs, float& discount,
               float& bootstrap, float* valid) const;
 
+  // The online part and its ring position, for checkpoints (a resumed run continues with
+  // the same buffer). load_online throws std::invalid_argument if the archive does not fit.
+  void save_online(torch::serialize::OutputArchive& out) const;
+  void load_online(torch::serialize::InputArchive& in);
+
   // Mean and std (floored at 1e-6) of observations and actions over the offline data.
   void offline_stats(std::vector<float>& obs_mean, std::vector<float>& obs_std, std::vector<float>& act_mean,
                      std::vector<float>& act_std) const;

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <ctime>
+#include <sstream>
 #include <filesystem>
 #include <stdexcept>
 
@@ -26,13 +27,17 @@ std::string timestamp() {
 RunDir::RunDir(const RunDirOptions& opt, const std::string& resolved_config_yaml)
     : start_(std::chrono::steady_clock::now()) {
   path_ = opt.out.empty() ? "runs/" + opt.name + "-" + timestamp() : opt.out;
-  if (fs::exists(path_) && !fs::is_empty(path_)) {
+  if (opt.resume) {
+    if (!fs::exists(file("config.yaml")))
+      throw std::invalid_argument(path_ + ": nothing to resume (no config.yaml; was the run started?)");
+  } else if (fs::exists(path_) && !fs::is_empty(path_)) {
     if (!opt.overwrite)
       throw std::invalid_argument(path_ + ": run directory exists and is not empty (use --overwrite)");
-    for (const char* f : {"config.yaml", "log.txt", "metrics.csv", "summary.json"}) fs::remove(path_ + "/" + f);
+    for (const char* f : {"config.yaml", "log.txt", "metrics.csv", "eval.csv", "summary.json"}) fs::remove(path_ + "/" + f);
+    fs::remove_all(path_ + "/checkpoints");  // a stale checkpoints/last must not be resumed
   }
   fs::create_directories(path_);
-  write_file_atomic(file("config.yaml"), resolved_config_yaml);
+  if (!opt.resume) write_file_atomic(file("config.yaml"), resolved_config_yaml);
 
   auto console = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
   auto logfile = std::make_shared<spdlog::sinks::basic_file_sink_mt>(file("log.txt"), true);
@@ -40,7 +45,17 @@ RunDir::RunDir(const RunDirOptions& opt, const std::string& resolved_config_yaml
   logger->set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
   logger->flush_on(spdlog::level::info);
   spdlog::set_default_logger(logger);
-  spdlog::info("run directory: {}", path_);
+  spdlog::info("{} run directory: {}", opt.resume ? "resuming" : "new", path_);
+}
+
+void RunDir::truncate_csv_after(const std::string& name, int64_t step) const {
+  std::ifstream in(file(name));
+  if (!in) return;
+  std::string line, kept;
+  for (bool header = true; std::getline(in, line); header = false)
+    if (header || (!line.empty() && std::stoll(line.substr(0, line.find(','))) <= step)) kept += line + "\n";
+  in.close();
+  write_file_atomic(file(name), kept);
 }
 
 RunDir::~RunDir() {
@@ -51,10 +66,20 @@ RunDir::~RunDir() {
 }
 
 double RunDir::elapsed_s() const {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  return offset_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
 void RunDir::log_metrics(int64_t step, const std::vector<std::pair<std::string, double>>& scalars) {
+  if (!metrics_.is_open() && fs::exists(file("metrics.csv")) && fs::file_size(file("metrics.csv")) > 0) {
+    // A resumed run continues the columns of the existing file.
+    std::ifstream in(file("metrics.csv"));
+    std::string header;
+    std::getline(in, header);
+    std::stringstream cols(header);
+    for (std::string c; std::getline(cols, c, ',');) columns_.push_back(c);
+    columns_.erase(columns_.begin(), columns_.begin() + std::min<size_t>(2, columns_.size()));  // step, wall_time_s
+    metrics_.open(file("metrics.csv"), std::ios::out | std::ios::app);
+  }
   if (!metrics_.is_open()) {
     metrics_.open(file("metrics.csv"), std::ios::out | std::ios::trunc);
     metrics_ << "step,wall_time_s";

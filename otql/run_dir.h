@@ -16,6 +16,7 @@ struct RunDirOptions {
   std::string out;         // directory; empty: runs/<name>-<timestamp>
   std::string name = "run";
   bool overwrite = false;  // an existing non-empty directory is refused unless set
+  bool resume = false;     // continue a run in `out`: keep config.yaml, append to the logs
 };
 
 class RunDir {
@@ -26,7 +27,11 @@ class RunDir {
 
   const std::string& path() const { return path_; }
   std::string file(const std::string& name) const { return path_ + "/" + name; }
-  double elapsed_s() const;
+  double elapsed_s() const;  // including the time of the segments before a resume
+  void set_elapsed_offset(double s) { offset_s_ = s; }
+  // A resumed run rewrites its CSV logs without the rows written after its checkpoint
+  // (step > `step`), so that the logs read as one uninterrupted run.
+  void truncate_csv_after(const std::string& name, int64_t step) const;
 
   // Appends one row to metrics.csv; the first call fixes the columns (later rows must match).
   void log_metrics(int64_t step, const std::vector<std::pair<std::string, double>>& scalars);
@@ -37,6 +42,7 @@ class RunDir {
   std::ofstream metrics_;
   std::vector<std::string> columns_;
   std::chrono::steady_clock::time_point start_;
+  double offset_s_ = 0;
 };
 
 // A console progress line for long loops: rate and ETA, at most every `interval_s` seconds.

@@ -13,10 +13,13 @@ add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors.sh 
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_errors PROPERTIES TIMEOUT 300)
 # Torch-free tests skip the torch PCH (see the top-level CMakeLists).
-set_source_files_properties(test_config.cpp test_envs.cpp test_dataset.cpp main.cpp
+set_source_files_properties(test_config.cpp test_envs.cpp test_dataset.cpp test_vec_env.cpp main.cpp
                             PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 # The torch tests are compiled in unity batches: each torch TU costs ~15–20 s here even with
 # the PCH, so 7 files in 2 batches save about a minute of a clean build.
 set_target_properties(otql_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
-set_source_files_properties(test_config.cpp test_envs.cpp test_dataset.cpp main.cpp
+set_source_files_properties(test_config.cpp test_envs.cpp test_dataset.cpp test_vec_env.cpp main.cpp
                             PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+# Kill-and-resume equivalence with the real binary and SIGKILL.
+add_test(NAME resume_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_sigkill.sh $<TARGET_FILE:otql_cli>)
+set_tests_properties(resume_sigkill PROPERTIES TIMEOUT 300)

@@ -84,6 +84,9 @@ TEST_CASE("the BFS expert solves every task without noise", "[envs]") {
     expert.set_goal(pm.goal_cell());
     float obs[2], act[2];
     env->reset(7, obs);
+    double gx, gy;
+    pm.goal_position(gx, gy);  // the episode's noisy goal
+    expert.set_goal_point(gx, gy);
     bool success = false;
     for (int k = 0; k < env->max_episode_steps() && !success; ++k) {
       expert.act(obs[0], obs[1], act);

@@ -59,7 +59,9 @@ TEST_CASE("every registered agent trains and evaluates on a point-maze task", "[
     TrainConfig back;
     auto agent = load_run_agent(out, "", back, torch::kCPU);
     CHECK(back.agent.name == name);
-    const auto r = evaluate(*agent, back.task, 1, back.runner.horizon, 5, torch::kCPU);
+    auto eo = eval_options(back, 5);
+    eo.episodes = 1;
+    const auto r = evaluate(*agent, back.task, eo, torch::kCPU);
     CHECK(r.mean_length > 0);
   }
   // A checkpoint of one agent does not load into another: a clear error naming the file.

@@ -14,7 +14,8 @@ PointMazeEnv::PointMazeEnv(std::string name, std::shared_ptr<const Maze> maze, M
     throw std::invalid_argument(name_ + ": start and goal must be free cells");
   if (model_->nq != 2) throw std::invalid_argument(name_ + ": point-maze model must have 2 slide joints");
   data_ = make_data(model_.get());
-  Maze::center(goal_, goal_x_, goal_y_);
+  Maze::center(goal_, centre_x_, centre_y_);
+  goal_x_ = centre_x_, goal_y_ = centre_y_;
   const float ext = float(Maze::kCellSize * std::max(maze_->height(), maze_->width()));
   obs_space_ = {2, {-ext, -ext}, {ext, ext}};
   act_space_ = {2, {-1.f, -1.f}, {1.f, 1.f}};
@@ -29,6 +30,29 @@ bool PointMazeEnv::is_success(double x, double y) const {
   return std::hypot(x - goal_x_, y - goal_y_) <= opt_.goal_tolerance;
 }
 
+bool PointMazeEnv::success_from_obs(const float* obs) const {
+  return std::hypot(obs[0] - centre_x_, obs[1] - centre_y_) <= opt_.goal_tolerance;
+}
+
+// Everything that decides the future of an episode: position, velocity, the solver's warm
+// start (contacts are solved from it, so it changes the next steps' bits), time, goal.
+std::vector<double> PointMazeEnv::get_state() const {
+  return {data_->qpos[0], data_->qpos[1], data_->qvel[0], data_->qvel[1], data_->qacc_warmstart[0],
+          data_->qacc_warmstart[1], data_->time, double(t_), goal_x_, goal_y_};
+}
+
+void PointMazeEnv::set_state(const std::vector<double>& s) {
+  if (s.size() != 10)
+    throw std::invalid_argument(name_ + ": env state has " + std::to_string(s.size()) + " values, expected 10");
+  mj_resetData(model_.get(), data_.get());
+  data_->qpos[0] = s[0], data_->qpos[1] = s[1], data_->qvel[0] = s[2], data_->qvel[1] = s[3];
+  mj_forward(model_.get(), data_.get());
+  data_->qacc_warmstart[0] = s[4], data_->qacc_warmstart[1] = s[5];
+  data_->time = s[6];
+  t_ = int(s[7]);
+  goal_x_ = s[8], goal_y_ = s[9];
+}
+
 void PointMazeEnv::reset(uint64_t seed, float* obs) {
   mj_resetData(model_.get(), data_.get());
   std::mt19937_64 rng(seed);
@@ -37,6 +61,9 @@ void PointMazeEnv::reset(uint64_t seed, float* obs) {
   Maze::center(start_, x, y);
   data_->qpos[0] = x + noise(rng);
   data_->qpos[1] = y + noise(rng);
+  std::uniform_real_distribution<double> goal_noise(-opt_.goal_noise, opt_.goal_noise);
+  goal_x_ = centre_x_ + goal_noise(rng);
+  goal_y_ = centre_y_ + goal_noise(rng);
   mj_forward(model_.get(), data_.get());
   t_ = 0;
   write_obs(obs);
@@ -78,13 +105,12 @@ MazeExpert::MazeExpert(std::shared_ptr<const Maze> maze) : maze_(std::move(maze)
 
 void MazeExpert::set_goal(const Cell& goal) {
   goal_ = goal;
+  Maze::center(goal_, goal_x_, goal_y_);
   dist_ = maze_->bfs_distances(goal);
 }
 
 bool MazeExpert::at_goal(double x, double y) const {
-  double gx, gy;
-  Maze::center(goal_, gx, gy);
-  return std::hypot(x - gx, y - gy) <= arrival_radius_;
+  return std::hypot(x - goal_x_, y - goal_y_) <= arrival_radius_;
 }
 
 void MazeExpert::act(double x, double y, float* action) const {
@@ -101,8 +127,8 @@ void MazeExpert::act(double x, double y, float* action) const {
       if (d >= 0 && (best < 0 || d < best)) best = d, target = {ni, nj};
     }
   }
-  double tx, ty;
-  Maze::center(target, tx, ty);
+  double tx = goal_x_, ty = goal_y_;
+  if (!(target == goal_)) Maze::center(target, tx, ty);
   // Unit-speed heading toward the target centre (|a| ≤ 1 per axis after the clip).
   const double dx = tx - x, dy = ty - y, n = std::max(1e-9, std::hypot(dx, dy));
   action[0] = float(std::clamp(dx / n, -1.0, 1.0));

@@ -2,8 +2,9 @@
 // Each control step adds 0.2·action to the position, zeroes the velocity and runs 5 physics
 // steps of 0.02 s (10 Hz control), so contacts push the point back out of walls.
 // Observation: the 2-D position. Reward: success − 1; the episode ends at success or after
-// max_steps. Success: within goal_tolerance of the goal cell's centre (the same test the
-// dataset relabelling applies to stored states).
+// max_steps. Success: within goal_tolerance of the episode's goal, which is the goal cell's
+// centre plus uniform ±goal_noise per axis drawn at reset (OGBench). Dataset relabelling has
+// one fixed goal for all stored states (OGBench uses one noisy draw); ours is the centre.
 #pragma once
 
 #include <memory>
@@ -17,6 +18,7 @@ namespace otql::pointmaze {
 
 struct PointMazeOptions {
   double start_noise = 1.0;     // uniform ±noise per axis on the start position
+  double goal_noise = 1.0;      // uniform ±noise per axis on the goal position
   double goal_tolerance = 1.0;
   int max_steps = 1000;
   double action_scale = 0.2;
@@ -38,8 +40,11 @@ class PointMazeEnv : public Env {
 
   const Maze& maze() const { return *maze_; }
   Cell goal_cell() const { return goal_; }
-  bool is_success(double x, double y) const;
-  bool success_from_obs(const float* obs) const override { return is_success(obs[0], obs[1]); }
+  bool is_success(double x, double y) const;  // against this episode's (noisy) goal
+  bool success_from_obs(const float* obs) const override;  // against the goal cell's centre
+  std::vector<double> get_state() const override;
+  void set_state(const std::vector<double>& state) override;
+  void goal_position(double& x, double& y) const { x = goal_x_, y = goal_y_; }
   // Dynamics only (no reward, no time limit): for dataset collection.
   void reset_to(double x, double y);
   bool physics_step(const float* action);  // false if the simulator became unstable
@@ -52,7 +57,8 @@ class PointMazeEnv : public Env {
   MjModelPtr model_;
   MjDataPtr data_;
   Cell start_, goal_;
-  double goal_x_ = 0, goal_y_ = 0;
+  double goal_x_ = 0, goal_y_ = 0;    // this episode's goal
+  double centre_x_ = 0, centre_y_ = 0;  // the goal cell's centre
   PointMazeOptions opt_;
   BoxSpace obs_space_, act_space_;
   int t_ = 0;
@@ -63,7 +69,9 @@ class PointMazeEnv : public Env {
 class MazeExpert {
  public:
   explicit MazeExpert(std::shared_ptr<const Maze> maze);
-  void set_goal(const Cell& goal);
+  void set_goal(const Cell& goal);  // heads for the goal cell's centre
+  // Inside the goal cell, head for this point instead (an episode's noisy goal).
+  void set_goal_point(double x, double y) { goal_x_ = x, goal_y_ = y; }
   const Cell& goal() const { return goal_; }
   // Arrived: within `arrival_radius` of the goal cell's centre (the tasks' success radius, so
   // that navigate data pass through success states of every cell).
@@ -74,6 +82,7 @@ class MazeExpert {
  private:
   std::shared_ptr<const Maze> maze_;
   Cell goal_;
+  double goal_x_ = 0, goal_y_ = 0;
   std::vector<int> dist_;
 };
 

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "envs/pointmaze/collect.h"
+#include "envs/registry.h"
 #include "otql/cli/common.h"
 #include "otql/config.h"
 #include "otql/machine.h"
@@ -21,11 +22,13 @@ struct CollectConfig {
   int64_t episode_steps = 1000;
   double noise = 0.5;
   std::string path;  // default: datasets/<maze>-navigate-seed<seed>.h5
+  MazeConfig maze;   // optional custom grid
 
   template <class V>
   void visit(V& v) {
     runtime.visit(v);
     v("task", task);
+    v.section("maze", maze);
     v("episodes", episodes, at_least(1));
     v("episode_steps", episode_steps, at_least(2));
     v("noise", noise, at_least(0));
@@ -38,6 +41,8 @@ RunArgs g_args;
 int run_collect() {
   auto cfg = load_config<CollectConfig>(g_args.config, g_args.overrides);
   apply_runtime(cfg.runtime, g_args.config);
+  register_custom_maze(cfg.maze, g_args.config);
+  make_task(cfg.task);  // an unknown task stops before the run directory exists
   if (cfg.path.empty()) cfg.path = "datasets/" + cfg.task + "-navigate-seed" + std::to_string(cfg.runtime.seed) + ".h5";
   RunDir run_dir({g_args.out, "collect", g_args.overwrite}, dump_config(cfg));
   pointmaze::NavigateOptions opt{int(cfg.episodes), int(cfg.episode_steps), cfg.noise, uint64_t(cfg.runtime.seed)};

@@ -1,6 +1,7 @@
 // `otql train --config FILE [key=value ...]`: the YAML-configured runner.
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
 #include <iostream>
 
 #include "envs/registry.h"
@@ -14,13 +15,29 @@ namespace otql::cli {
 
 namespace {
 RunArgs g_args;
-
+bool g_resume = false;
 
 int run_train() {
+  if (g_resume) {
+    // The run's own config.yaml decides everything; a different one would not resume it.
+    if (g_args.out.empty()) throw std::invalid_argument("--resume: needs --out DIR (the run to continue)");
+    if (!g_args.config.empty() || !g_args.overrides.empty())
+      throw std::invalid_argument("--resume: the run continues with its own config.yaml; drop --config and overrides");
+    const std::string file = g_args.out + "/config.yaml";
+    if (!std::filesystem::exists(file)) throw std::invalid_argument(g_args.out + ": nothing to resume (no config.yaml)");
+    const auto cfg = load_config<TrainConfig>(file, {});
+    const torch::Device device(apply_runtime(cfg.runtime, file));
+    validate_train_config(cfg, file);
+    last_checkpoint(g_args.out);  // no checkpoint yet: say so before touching the logs
+    RunDir run_dir({g_args.out, "", false, true}, "");
+    spdlog::info("machine: {}", machine_line());
+    run_training(cfg, device, run_dir, true);
+    return 0;
+  }
   const auto cfg = load_config<TrainConfig>(g_args.config, g_args.overrides);
   const torch::Device device(apply_runtime(cfg.runtime, g_args.config));
-  // Bad inputs stop before a run directory exists: the task name and the dataset file.
-  make_task(cfg.task);
+  // Bad inputs stop before a run directory exists: the task, the mode's needs, the dataset.
+  validate_train_config(cfg, g_args.config.empty() ? "<defaults>" : g_args.config);
   if (!cfg.dataset.path.empty()) H5Reader probe(cfg.dataset.path);
   RunDir run_dir({g_args.out, "train-" + cfg.agent.name, g_args.overwrite}, dump_config(cfg));
   spdlog::info("machine: {}", machine_line());
@@ -31,7 +48,7 @@ int run_train() {
 struct EvalArgs {
   std::string run, checkpoint, json, device = "cpu";
   int64_t episodes = 0;  // 0: the run's runner.eval_episodes
-  int64_t seed = 12345;
+  int64_t seed = -1;  // -1: the run's own evaluation seed (runtime.seed + 1)
 } g_eval;
 
 int run_eval() {
@@ -44,7 +61,9 @@ int run_eval() {
   }
   auto agent = load_run_agent(g_eval.run, g_eval.checkpoint, cfg, device);
   const int64_t episodes = g_eval.episodes > 0 ? g_eval.episodes : cfg.runner.eval_episodes;
-  const auto r = evaluate(*agent, cfg.task, episodes, cfg.runner.horizon, uint64_t(g_eval.seed), device);
+  auto opt = eval_options(cfg, uint64_t(g_eval.seed >= 0 ? g_eval.seed : cfg.runtime.seed + 1));
+  opt.episodes = episodes;
+  const auto r = evaluate(*agent, cfg.task, opt, device);
   std::cout << fmt::format("{} {}: success {:.3f}, return {:.1f}, length {:.1f}, NFE/action {:g}, {:.2f} ms/chunk\n",
                            cfg.task, cfg.agent.name, r.success_rate, r.mean_return, r.mean_length, r.nfe_per_action,
                            r.ms_per_chunk);
@@ -62,14 +81,15 @@ int run_eval() {
 }  // namespace
 
 void register_train(CLI::App& app, std::function<int()>& action) {
-  auto* t = app.add_subcommand("train", "train an agent (offline mode) with periodic evaluation");
+  auto* t = app.add_subcommand("train", "train an agent (offline, online, offline_to_online, rounds)");
   add_run_options(t, g_args);
+  t->add_flag("--resume", g_resume, "continue the killed run in --out from checkpoints/last");
   t->callback([&action] { action = run_train; });
   auto* e = app.add_subcommand("eval", "re-evaluate a saved policy of a run directory");
   e->add_option("--run", g_eval.run, "run directory of `otql train`")->required()->check(CLI::ExistingDirectory);
   e->add_option("--checkpoint", g_eval.checkpoint, "checkpoint file (default: checkpoints/last)");
   e->add_option("--episodes", g_eval.episodes, "episodes (default: the run's runner.eval_episodes)");
-  e->add_option("--seed", g_eval.seed, "seed of the evaluation episodes");
+  e->add_option("--seed", g_eval.seed, "seed of the evaluation episodes (default: the one training used)");
   e->add_option("--device", g_eval.device, "cpu | cuda");
   e->add_option("--json", g_eval.json, "write the figures as JSON");
   e->callback([&action] { action = run_eval; });

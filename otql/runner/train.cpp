@@ -1,13 +1,12 @@
 #include "otql/runner/train.h"
 
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
-#include "envs/registry.h"
 #include "otql/dataset.h"
 #include "otql/files.h"
 #include "otql/machine.h"
@@ -16,52 +15,6 @@
 namespace fs = std::filesystem;
 
 namespace otql {
-
-EvalResult evaluate(Agent& agent, const std::string& task, int64_t episodes, int64_t horizon, uint64_t seed,
-                    const torch::Device& device) {
-  std::vector<std::unique_ptr<Env>> envs;
-  for (int64_t e = 0; e < episodes; ++e) envs.push_back(make_task(task));
-  const int64_t do_ = envs[0]->observation_space().dim, da = envs[0]->action_space().dim;
-  std::vector<float> obs(size_t(episodes * do_));
-  std::vector<char> active(size_t(episodes), 1);
-  std::vector<double> ret(size_t(episodes), 0), len(size_t(episodes), 0);
-  std::vector<char> success(size_t(episodes), 0);
-  EvalResult r;
-  for (int64_t e = 0; e < episodes; ++e) envs[size_t(e)]->reset(seed * 100003 + uint64_t(e), obs.data() + e * do_);
-  double act_ms = 0;
-  int64_t chunks = 0;
-  for (;;) {
-    std::vector<int64_t> idx;
-    for (int64_t e = 0; e < episodes; ++e)
-      if (active[size_t(e)]) idx.push_back(e);
-    if (idx.empty()) break;
-    auto batch = torch::empty({int64_t(idx.size()), do_});
-    for (size_t k = 0; k < idx.size(); ++k)
-      std::copy(obs.begin() + idx[k] * do_, obs.begin() + (idx[k] + 1) * do_, batch.data_ptr<float>() + k * do_);
-    const auto t0 = std::chrono::steady_clock::now();
-    auto chunk = agent.act(batch.to(device)).to(torch::kCPU).contiguous();
-    act_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    ++chunks;
-    for (size_t k = 0; k < idx.size(); ++k) {
-      const int64_t e = idx[k];
-      const auto cr = run_chunk(*envs[size_t(e)], chunk.data_ptr<float>() + int64_t(k) * horizon * da, int(horizon),
-                                1.0, obs.data() + e * do_);
-      ret[size_t(e)] += cr.discounted_reward;
-      len[size_t(e)] += cr.steps;
-      success[size_t(e)] |= cr.success;
-      r.unstable += cr.unstable;
-      if (cr.terminated || cr.truncated) active[size_t(e)] = 0;
-    }
-  }
-  for (int64_t e = 0; e < episodes; ++e) {
-    r.success_rate += success[size_t(e)] / double(episodes);
-    r.mean_return += ret[size_t(e)] / double(episodes);
-    r.mean_length += len[size_t(e)] / double(episodes);
-  }
-  r.nfe_per_action = double(agent.nfe_per_chunk()) / double(horizon);
-  r.ms_per_chunk = act_ms / double(std::max<int64_t>(chunks, 1));
-  return r;
-}
 
 void add_eval_fields(Json& j, const EvalResult& r) {
   j.set("success_rate", r.success_rate);
@@ -72,137 +25,273 @@ void add_eval_fields(Json& j, const EvalResult& r) {
   j.set("unstable_episodes", r.unstable);
 }
 
-void save_checkpoint(Agent& agent, const std::string& path) {
-  torch::serialize::OutputArchive out;
-  agent.model().save(out);
-  int k = 0;
-  for (auto* opt : agent.optimizers()) {
-    torch::serialize::OutputArchive o;
-    opt->save(o);
-    out.write("optimizer" + std::to_string(k++), o);
-  }
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  out.save_to(tmp);
-  fs::rename(tmp, path);
+RolloutOptions eval_options(const TrainConfig& cfg, uint64_t seed) {
+  RolloutOptions o;
+  o.episodes = cfg.runner.eval_episodes;
+  o.num_envs = cfg.runner.eval_envs;
+  o.horizon = cfg.runner.horizon;
+  o.seed = seed;
+  o.threads = torch::get_num_threads();
+  return o;
 }
 
-void load_checkpoint(Agent& agent, const std::string& path) {
-  if (!fs::exists(path)) throw std::invalid_argument(path + ": checkpoint not found");
+void validate_train_config(const TrainConfig& cfg, const std::string& file) {
+  register_custom_maze(cfg.maze, file);
   try {
-    torch::serialize::InputArchive in;
-    in.load_from(path);
-    agent.model().load(in);
-    int k = 0;
-    for (auto* opt : agent.optimizers()) {
-      torch::serialize::InputArchive o;
-      if (in.try_read("optimizer" + std::to_string(k++), o)) opt->load(o);
-    }
-  } catch (const c10::Error& e) {
-    throw std::invalid_argument(path + ": cannot load checkpoint into this agent: " + e.what_without_backtrace());
+    make_task(cfg.task);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(file + ": task: " + e.what());
   }
+  const auto& r = cfg.runner;
+  if (cfg.dataset.path.empty() && (r.mode == "offline" || r.mode == "offline_to_online"))
+    throw ConfigError(file + ": dataset.path: a dataset file is needed for runner.mode=" + r.mode);
+  if (cfg.dataset.path.empty() && r.mode == "rounds" && r.steps > 0)
+    throw ConfigError(file + ": dataset.path: runner.steps > 0 trains on a dataset before the first round");
 }
 
 std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::string& checkpoint, TrainConfig& cfg,
                                       const torch::Device& device) {
-  cfg = load_config<TrainConfig>(run_dir + "/config.yaml", {});
+  const std::string file = run_dir + "/config.yaml";
+  cfg = load_config<TrainConfig>(file, {});
+  register_custom_maze(cfg.maze, file);
   auto env = make_task(cfg.task);
   AgentContext ctx;
   ctx.obs_dim = env->observation_space().dim, ctx.act_dim = env->action_space().dim;
   ctx.horizon = cfg.runner.horizon, ctx.gamma = cfg.runner.gamma, ctx.device = device;
   auto agent = find_agent(cfg.agent.name).make(*cfg.agent.params, ctx);  // statistics come from the checkpoint
-  std::string ckpt = checkpoint;
-  if (ckpt.empty()) {
-    std::ifstream last(run_dir + "/checkpoints/last");
-    if (!last) throw std::invalid_argument(run_dir + ": no checkpoints/last (was the run started?)");
-    std::getline(last, ckpt);
-    ckpt = run_dir + "/checkpoints/" + ckpt;
-  }
-  load_checkpoint(*agent, ckpt);
+  load_checkpoint(checkpoint.empty() ? last_checkpoint(run_dir) : checkpoint, *agent, nullptr, nullptr, nullptr,
+                  device);
   return agent;
 }
 
-void run_training(const TrainConfig& cfg, const torch::Device& device, RunDir& run_dir) {
-  auto env = make_task(cfg.task);
-  const int64_t do_ = env->observation_space().dim, da = env->action_space().dim;
-  if (cfg.dataset.path.empty()) throw ConfigError("dataset.path: a dataset file is needed for mode=offline");
-  auto data = read_dataset(cfg.dataset.path, do_, da);
-  relabel_single_task(data, [&](const float* o) { return env->success_from_obs(o); });
-  int64_t successes = 0;
-  for (auto t : data.terminals) successes += t;
-  spdlog::info("dataset {}: {} transitions, {} success states for {}", cfg.dataset.path, data.n, successes, cfg.task);
+namespace {
 
-  ReplayBufferOptions bo;
-  bo.horizon = cfg.runner.horizon;
-  bo.gamma = cfg.runner.gamma;
-  bo.online_capacity = 0;
-  bo.offline_ratio = cfg.runner.offline_ratio;
-  ReplayBuffer buffer(do_, da, bo);
-  buffer.add_offline(data);
-  data = TransitionData{};  // the buffer holds the only copy
+bool crossed(int64_t before, int64_t now, int64_t every) { return before / every != now / every; }
 
-  AgentContext ctx;
-  ctx.obs_dim = do_, ctx.act_dim = da, ctx.horizon = cfg.runner.horizon, ctx.gamma = cfg.runner.gamma;
-  ctx.device = device;
-  std::vector<float> am, as;
-  buffer.offline_stats(ctx.obs_mean, ctx.obs_std, am, as);
-  auto agent = find_agent(cfg.agent.name).make(*cfg.agent.params, ctx);
+// One training run: the phases of the configured mode, driven by the counters in TrainState
+// so that a resumed run picks up exactly where its checkpoint left off.
+class Trainer {
+ public:
+  Trainer(const TrainConfig& cfg, const torch::Device& device, RunDir& run_dir)
+      : cfg_(cfg), rc_(cfg.runner), device_(device), run_dir_(run_dir) {}
 
-  fs::create_directories(run_dir.file("checkpoints"));
-  std::ofstream eval_csv(run_dir.file("eval.csv"));
-  eval_csv << "step,wall_time_s,success_rate,mean_return,mean_length,nfe_per_action,ms_per_chunk,unstable\n";
-  Json best = Json::object(), last = Json::object();
-  double best_success = -1;
-  Progress progress("train " + cfg.agent.name, cfg.runner.steps, 10.0);
-  Metrics acc;
-  int64_t acc_n = 0;
-  const auto t_start = std::chrono::steady_clock::now();
-  for (int64_t step = 1; step <= cfg.runner.steps; ++step) {
-    const auto m = agent->update(buffer.sample(cfg.runner.batch, device));
-    if (acc.empty()) acc = m, std::for_each(acc.begin(), acc.end(), [](auto& kv) { kv.second = 0; });
-    for (size_t k = 0; k < m.size(); ++k) acc[k].second += m[k].second;
-    ++acc_n;
-    if (step % cfg.runner.log_every == 0 || step == cfg.runner.steps) {
-      for (auto& kv : acc) kv.second /= double(acc_n);
-      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-      auto row = acc;
-      row.push_back({"steps_per_s", double(step) / el});
-      run_dir.log_metrics(step, row);
-      progress.update(step, fmt::format("{} {:.4f}", acc[0].first, acc[0].second));
-      for (auto& kv : acc) kv.second = 0;
-      acc_n = 0;
+  void run(bool resume) {
+    setup();
+    if (resume) restore();
+    segment_start_ = std::chrono::steady_clock::now();
+    segment_step0_ = st_.step;
+    const int64_t offline_steps = rc_.mode == "online" ? 0 : rc_.steps;
+    while (st_.step < offline_steps) step_once();
+    if (rc_.mode == "online" || rc_.mode == "offline_to_online") online_phase();
+    if (rc_.mode == "rounds") rounds_phase(offline_steps);
+    if (!st_.last || st_.last->step != st_.step) evaluate_now();
+    checkpoint_now();
+    write_summary();
+  }
+
+ private:
+  void setup() {
+    env_ = make_task(cfg_.task);
+    const int64_t od = env_->observation_space().dim, ad = env_->action_space().dim;
+    const bool online = rc_.mode != "offline";
+    ReplayBufferOptions bo;
+    bo.horizon = rc_.horizon, bo.gamma = rc_.gamma, bo.offline_ratio = rc_.offline_ratio;
+    bo.online_capacity = online ? rc_.online.capacity : 0;
+    buffer_ = std::make_unique<ReplayBuffer>(od, ad, bo);
+
+    AgentContext ctx;
+    ctx.obs_dim = od, ctx.act_dim = ad, ctx.horizon = rc_.horizon, ctx.gamma = rc_.gamma, ctx.device = device_;
+    std::vector<float> am, as;
+    if (!cfg_.dataset.path.empty()) {
+      auto data = read_dataset(cfg_.dataset.path, od, ad);
+      relabel_single_task(data, [&](const float* o) { return env_->success_from_obs(o); });
+      int64_t successes = 0;
+      for (auto t : data.terminals) successes += t;
+      spdlog::info("dataset {}: {} transitions, {} success states for {}", cfg_.dataset.path, data.n, successes,
+                   cfg_.task);
+      if (rc_.mode == "online") {  // statistics only: the online mode learns from its own data
+        ReplayBuffer stats(od, ad, {rc_.horizon, rc_.gamma, 0, 0.5});
+        stats.add_offline(data);
+        stats.offline_stats(ctx.obs_mean, ctx.obs_std, am, as);
+      } else {
+        buffer_->add_offline(data);  // the buffer holds the only copy from here on
+        buffer_->offline_stats(ctx.obs_mean, ctx.obs_std, am, as);
+      }
+    } else {
+      // No data: statistics of a uniform distribution over the observation box (a base
+      // checkpoint, if the agent loads one, brings its own).
+      const auto& box = env_->observation_space();
+      for (int k = 0; k < box.dim; ++k) {
+        ctx.obs_mean.push_back(0.5f * (box.low[size_t(k)] + box.high[size_t(k)]));
+        ctx.obs_std.push_back(float((box.high[size_t(k)] - box.low[size_t(k)]) / std::sqrt(12.0)));
+      }
     }
-    if (step % cfg.runner.eval_every == 0 || step == cfg.runner.steps) {
-      const auto r = evaluate(*agent, cfg.task, cfg.runner.eval_episodes, cfg.runner.horizon,
-                              uint64_t(cfg.runtime.seed) + 1, device);
-      eval_csv << step << "," << run_dir.elapsed_s() << "," << r.success_rate << "," << r.mean_return << ","
-               << r.mean_length << "," << r.nfe_per_action << "," << r.ms_per_chunk << "," << r.unstable << "\n";
-      eval_csv.flush();
-      spdlog::info("eval step {}: success {:.2f}, return {:.1f}, length {:.0f}, {:.2f} ms/chunk", step, r.success_rate,
-                   r.mean_return, r.mean_length, r.ms_per_chunk);
-      Json j = Json::object();
-      j.set("step", step);
-      add_eval_fields(j, r);
-      last = j;
-      if (r.success_rate > best_success) best_success = r.success_rate, best = j;
-    }
-    if (step % cfg.runner.checkpoint_every == 0 || step == cfg.runner.steps) {
-      const std::string name = "step_" + std::to_string(step) + ".pt";
-      save_checkpoint(*agent, run_dir.file("checkpoints/" + name));
-      write_file_atomic(run_dir.file("checkpoints/last"), name + "\n");
+    agent_ = find_agent(cfg_.agent.name).make(*cfg_.agent.params, ctx);
+    if (rc_.mode == "online" || rc_.mode == "offline_to_online")
+      collector_ = std::make_unique<Collector>(cfg_.task, rc_.online.num_envs, torch::get_num_threads(),
+                                               uint64_t(cfg_.runtime.seed));
+    fs::create_directories(run_dir_.file("checkpoints"));
+  }
+
+  void restore() {
+    const std::string ckpt = last_checkpoint(run_dir_.path());
+    load_checkpoint(ckpt, *agent_, &st_, online_buffer(), collector_.get(), device_);
+    run_dir_.truncate_csv_after("metrics.csv", st_.step);
+    run_dir_.truncate_csv_after("eval.csv", st_.step);
+    run_dir_.set_elapsed_offset(st_.wall_s);
+    spdlog::info("resumed from {} at step {} ({} env steps, {} episodes)", ckpt, st_.step, st_.env_steps,
+                 st_.episodes);
+  }
+
+  const ReplayBuffer* online_buffer() const { return rc_.mode == "offline" ? nullptr : buffer_.get(); }
+  ReplayBuffer* online_buffer() { return rc_.mode == "offline" ? nullptr : buffer_.get(); }
+
+  // One gradient step, then whatever the schedule asks for at the new step count.
+  void step_once() {
+    const int64_t before = st_.step;
+    update();
+    after(before);
+  }
+
+  void update() {
+    const auto m = agent_->update(buffer_->sample(rc_.batch, device_));
+    if (st_.acc.empty())
+      for (const auto& kv : m) st_.acc.push_back({kv.first, 0.0});
+    for (size_t k = 0; k < m.size(); ++k) st_.acc[k].second += m[k].second;
+    ++st_.acc_n;
+    ++st_.step;
+  }
+
+  void after(int64_t before) {
+    if (crossed(before, st_.step, rc_.log_every)) log_row();
+    if (crossed(before, st_.step, rc_.eval_every)) evaluate_now();
+    if (crossed(before, st_.step, rc_.checkpoint_every)) checkpoint_now();
+  }
+
+  void online_phase() {
+    const auto& on = rc_.online;
+    while (st_.env_steps < on.env_steps) {
+      const auto s = collector_->collect_chunk(*agent_, rc_.horizon, *buffer_, device_);
+      st_.env_steps += s.steps;
+      st_.episodes += s.episodes;
+      st_.train_successes += s.successes;
+      if (st_.env_steps <= on.warmup_steps || buffer_->online_size() + buffer_->offline_size() == 0) continue;
+      const int64_t before = st_.step;
+      for (int64_t k = 0; k < on.utd * s.chunks; ++k) update();
+      after(before);
     }
   }
-  Json summary = Json::object();
-  summary.set("task", cfg.task);
-  summary.set("agent", cfg.agent.name);
-  summary.set("seed", cfg.runtime.seed);
-  summary.set("final", last);
-  summary.set("best", best);
-  summary.set("wall_time_s", run_dir.elapsed_s());
-  summary.set("gradient_steps_per_s",
-              double(cfg.runner.steps) /
-                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count());
-  summary.set("machine", machine_info());
-  run_dir.write_summary(summary);
+
+  void rounds_phase(int64_t offline_steps) {
+    const auto& ro = rc_.rounds;
+    for (;;) {
+      const int64_t rounds_done = (st_.episodes + ro.episodes_per_round - 1) / ro.episodes_per_round;
+      if (st_.step < offline_steps + rounds_done * ro.steps_per_round && buffer_->online_size() > 0) {
+        step_once();
+      } else if (st_.episodes < ro.total_episodes) {
+        RolloutOptions o;
+        o.episodes = std::min(ro.episodes_per_round, ro.total_episodes - st_.episodes);
+        o.num_envs = rc_.online.num_envs;
+        o.horizon = rc_.horizon;
+        o.seed = uint64_t(cfg_.runtime.seed) * 7919 + 104729 + uint64_t(rounds_done);
+        o.threads = torch::get_num_threads();
+        const auto r = rollout_episodes(*agent_, cfg_.task, o, device_, buffer_.get());
+        st_.episodes += o.episodes;
+        st_.env_steps += int64_t(std::llround(r.mean_length * double(o.episodes)));
+        st_.train_successes += int64_t(std::llround(r.success_rate * double(o.episodes)));
+        spdlog::info("round {}: {} episodes, success {:.2f}; {} episodes, {} transitions collected", rounds_done + 1,
+                     o.episodes, r.success_rate, st_.episodes, buffer_->online_size());
+      } else {
+        break;
+      }
+    }
+  }
+
+  void log_row() {
+    if (st_.acc_n == 0) return;
+    auto row = st_.acc;
+    for (auto& kv : row) kv.second /= double(st_.acc_n);
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - segment_start_).count();
+    row.push_back({"steps_per_s", double(st_.step - segment_step0_) / std::max(el, 1e-9)});
+    row.push_back({"env_steps", double(st_.env_steps)});
+    row.push_back({"episodes", double(st_.episodes)});
+    row.push_back({"train_success", st_.episodes ? double(st_.train_successes) / double(st_.episodes) : 0.0});
+    run_dir_.log_metrics(st_.step, row);
+    spdlog::info("step {}: {} {:.4f}, {:.1f} steps/s, {} env steps", st_.step, row[0].first, row[0].second,
+                 row[row.size() - 4].second, st_.env_steps);
+    for (auto& kv : st_.acc) kv.second = 0;
+    st_.acc_n = 0;
+  }
+
+  void evaluate_now() {
+    const auto r = evaluate(*agent_, cfg_.task, eval_options(cfg_, uint64_t(cfg_.runtime.seed) + 1), device_);
+    const bool fresh = !fs::exists(run_dir_.file("eval.csv"));
+    std::ofstream csv(run_dir_.file("eval.csv"), std::ios::app);
+    if (fresh)
+      csv << "step,env_steps,episodes,wall_time_s,success_rate,mean_return,mean_length,nfe_per_action,ms_per_chunk,"
+             "unstable\n";
+    csv << st_.step << "," << st_.env_steps << "," << st_.episodes << "," << run_dir_.elapsed_s() << ","
+        << r.success_rate << "," << r.mean_return << "," << r.mean_length << "," << r.nfe_per_action << ","
+        << r.ms_per_chunk << "," << r.unstable << "\n";
+    spdlog::info("eval step {}: success {:.2f}, return {:.1f}, length {:.0f}, {:.2f} ms/chunk", st_.step,
+                 r.success_rate, r.mean_return, r.mean_length, r.ms_per_chunk);
+    st_.last = EvalRow{st_.step, st_.env_steps, st_.episodes, r};
+    if (!st_.best || r.success_rate > st_.best->r.success_rate) st_.best = st_.last;
+  }
+
+  void checkpoint_now() {
+    st_.wall_s = run_dir_.elapsed_s();
+    const std::string name = "step_" + std::to_string(st_.step) + ".pt";
+    save_checkpoint(run_dir_.file("checkpoints/" + name), *agent_, &st_, online_buffer(), collector_.get(), device_);
+    write_file_atomic(run_dir_.file("checkpoints/last"), name + "\n");
+  }
+
+  static Json row_json(const std::optional<EvalRow>& e) {
+    Json j = Json::object();
+    if (!e) return j;
+    j.set("step", e->step);
+    j.set("env_steps", e->env_steps);
+    j.set("episodes", e->episodes);
+    add_eval_fields(j, e->r);
+    return j;
+  }
+
+  void write_summary() {
+    const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - segment_start_).count();
+    Json summary = Json::object();
+    summary.set("task", cfg_.task);
+    summary.set("agent", cfg_.agent.name);
+    summary.set("mode", rc_.mode);
+    summary.set("seed", cfg_.runtime.seed);
+    summary.set("steps", st_.step);
+    summary.set("env_steps", st_.env_steps);
+    summary.set("episodes", st_.episodes);
+    summary.set("final", row_json(st_.last));
+    summary.set("best", row_json(st_.best));
+    summary.set("wall_time_s", run_dir_.elapsed_s());
+    summary.set("gradient_steps_per_s", double(st_.step - segment_step0_) / std::max(el, 1e-9));
+    summary.set("machine", machine_info());
+    run_dir_.write_summary(summary);
+  }
+
+  const TrainConfig& cfg_;
+  const RunnerConfig& rc_;
+  torch::Device device_;
+  RunDir& run_dir_;
+  std::unique_ptr<Env> env_;
+  std::unique_ptr<ReplayBuffer> buffer_;
+  std::unique_ptr<Agent> agent_;
+  std::unique_ptr<Collector> collector_;
+  TrainState st_;
+  std::chrono::steady_clock::time_point segment_start_;
+  int64_t segment_step0_ = 0;
+};
+
+}  // namespace
+
+void run_training(const TrainConfig& cfg, const torch::Device& device, RunDir& run_dir, bool resume) {
+  validate_train_config(cfg, run_dir.file("config.yaml"));
+  Trainer(cfg, device, run_dir).run(resume);
 }
 
 }  // namespace otql

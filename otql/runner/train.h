@@ -1,35 +1,76 @@
-// The YAML-configured runner: `otql train --config FILE [key=value ...]`.
-// Modes now: offline (N gradient steps on a dataset, periodic evaluation). The online,
-// offline_to_online and rounds modes are the next milestone.
+// The YAML-configured runner: `otql train --config FILE [key=value ...]`. Modes:
+//   offline            runner.steps gradient steps on the dataset
+//   online             online.warmup_steps env steps of the base policy (no updates), then
+//                      env chunks interleaved with online.utd updates per chunk, until
+//                      online.env_steps; the dataset (optional) only gives normalization stats
+//   offline_to_online  offline, then online with the dataset kept in the buffer
+//                      (runner.offline_ratio of each batch)
+//   rounds             the real-robot protocol: optional runner.steps on the dataset, then
+//                      repeat {collect rounds.episodes_per_round episodes with the current
+//                      policy, train rounds.steps_per_round steps} until rounds.total_episodes
+// Evaluation, logging and checkpoints are scheduled in gradient steps.
 #pragma once
 
 #include <string>
 
 #include "agents/agent.h"
-#include "otql/json.h"
+#include "envs/registry.h"
 #include "otql/config.h"
+#include "otql/json.h"
+#include "otql/runner/checkpoint.h"
 #include "otql/runtime.h"
 
 namespace otql {
 
 class RunDir;
 
+struct OnlineConfig {
+  int64_t env_steps = 100000;   // environment steps of the online phase
+  int64_t warmup_steps = 5000;  // first env steps: base policy only, no updates
+  int64_t num_envs = 1;         // collection envs stepped in lockstep
+  int64_t utd = 1;              // gradient updates per collected action chunk
+  int64_t capacity = 1000000;   // online part of the replay buffer (ring)
+  template <class V>
+  void visit(V& v) {
+    v("env_steps", env_steps, at_least(1));
+    v("warmup_steps", warmup_steps, at_least(0));
+    v("num_envs", num_envs, at_least(1));
+    v("utd", utd, at_least(1));
+    v("capacity", capacity, at_least(1));
+  }
+};
+
+struct RoundsConfig {
+  int64_t episodes_per_round = 10;
+  int64_t steps_per_round = 1000;
+  int64_t total_episodes = 50;
+  template <class V>
+  void visit(V& v) {
+    v("episodes_per_round", episodes_per_round, at_least(1));
+    v("steps_per_round", steps_per_round, at_least(0));
+    v("total_episodes", total_episodes, at_least(1));
+  }
+};
+
 struct RunnerConfig {
   std::string mode = "offline";
-  int64_t steps = 20000;
+  int64_t steps = 20000;      // gradient steps on the dataset (offline phase)
   int64_t batch = 256;
-  int64_t horizon = 5;       // action chunk length H
+  int64_t horizon = 5;        // action chunk length H
   double gamma = 0.99;
   double offline_ratio = 0.5;
   int64_t log_every = 500;
   int64_t eval_every = 5000;
   int64_t eval_episodes = 20;
+  int64_t eval_envs = 0;      // envs stepped at once in evaluation; 0: one per episode
   int64_t checkpoint_every = 5000;
+  OnlineConfig online;
+  RoundsConfig rounds;
 
   template <class V>
   void visit(V& v) {
-    v("mode", mode, one_of({"offline"}));
-    v("steps", steps, at_least(1));
+    v("mode", mode, one_of({"offline", "online", "offline_to_online", "rounds"}));
+    v("steps", steps, at_least(0));
     v("batch", batch, at_least(2));
     v("horizon", horizon, at_least(1));
     v("gamma", gamma, in_range(0, 1));
@@ -37,7 +78,10 @@ struct RunnerConfig {
     v("log_every", log_every, at_least(1));
     v("eval_every", eval_every, at_least(1));
     v("eval_episodes", eval_episodes, at_least(1));
+    v("eval_envs", eval_envs, at_least(0));
     v("checkpoint_every", checkpoint_every, at_least(1));
+    v.section("online", online);
+    v.section("rounds", rounds);
   }
 };
 
@@ -52,6 +96,7 @@ struct DatasetConfig {
 struct TrainConfig {
   RuntimeConfig runtime;
   std::string task = "pointmaze-medium-task1";
+  MazeConfig maze;  // optional custom grid (envs/registry.h)
   DatasetConfig dataset;
   AgentSection agent;
   RunnerConfig runner;
@@ -60,35 +105,29 @@ struct TrainConfig {
   void visit(V& v) {
     runtime.visit(v);
     v("task", task);
+    v.section("maze", maze);
     v.section("dataset", dataset);
     v.section("agent", agent);
     v.section("runner", runner);
   }
 };
 
-// Evaluation over `episodes` episodes of `task`, all envs stepped in lockstep so the policy
-// runs batched: success rate, mean return and length, NFE per action, wall time per chunk.
-struct EvalResult {
-  double success_rate = 0, mean_return = 0, mean_length = 0, nfe_per_action = 0, ms_per_chunk = 0;
-  int64_t unstable = 0;
-};
+// Checks what can be checked before a run directory exists (task, mode vs dataset);
+// throws ConfigError naming `config_file` and the key.
+void validate_train_config(const TrainConfig& cfg, const std::string& config_file);
+
+// Runs (or, with `resume`, continues from checkpoints/last) the configured training.
+void run_training(const TrainConfig& cfg, const torch::Device& device, RunDir& run_dir, bool resume = false);
+
 // The result's figures as JSON fields appended to `j` (summary.json, `otql eval --json`).
 void add_eval_fields(Json& j, const EvalResult& r);
-
-EvalResult evaluate(Agent& agent, const std::string& task, int64_t episodes, int64_t horizon, uint64_t seed,
-                    const torch::Device& device);
-
-void run_training(const TrainConfig& cfg, const torch::Device& device, RunDir& run_dir);
-
-// Writes the agent's model and optimizers to `path` atomically (temp + rename).
-void save_checkpoint(Agent& agent, const std::string& path);
-// Restores what save_checkpoint wrote (model, and optimizers when present); throws
-// std::invalid_argument naming the file if it cannot be read or does not fit the agent.
-void load_checkpoint(Agent& agent, const std::string& path);
 
 // Re-creates the agent of a run directory (its config.yaml) and loads `checkpoint`
 // (default: the one named by checkpoints/last).
 std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::string& checkpoint, TrainConfig& cfg,
                                       const torch::Device& device);
+
+// The evaluation settings of a run config.
+RolloutOptions eval_options(const TrainConfig& cfg, uint64_t seed);
 
 }  // namespace otql

@@ -1,0 +1,139 @@
+#include "otql/runner/checkpoint.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "otql/archive.h"
+
+namespace fs = std::filesystem;
+
+namespace otql {
+
+namespace {
+
+torch::Tensor eval_row_tensor(const EvalRow& e) {
+  const auto& r = e.r;
+  return torch::tensor({double(e.step), double(e.env_steps), double(e.episodes), r.success_rate, r.mean_return,
+                        r.mean_length, r.nfe_per_action, r.ms_per_chunk, double(r.unstable)},
+                       torch::kDouble);
+}
+
+EvalRow eval_row_from(const torch::Tensor& t) {
+  const double* p = t.data_ptr<double>();
+  EvalRow e;
+  e.step = int64_t(p[0]), e.env_steps = int64_t(p[1]), e.episodes = int64_t(p[2]);
+  e.r = {p[3], p[4], p[5], p[6], p[7], int64_t(p[8])};
+  return e;
+}
+
+void write_state(torch::serialize::OutputArchive& out, const TrainState& s, const torch::Device& device) {
+  out.write("counters", torch::tensor({s.step, s.env_steps, s.episodes, s.train_successes, s.acc_n}, torch::kLong));
+  out.write("wall_s", torch::tensor({s.wall_s}, torch::kDouble));
+  std::vector<double> acc;
+  std::string names;
+  for (const auto& [k, v] : s.acc) acc.push_back(v), names += k + "\n";
+  out.write("acc", torch::tensor(acc, torch::kDouble));
+  out.write("acc_names", c10::IValue(names));
+  if (s.best) out.write("best", eval_row_tensor(*s.best));
+  if (s.last) out.write("last", eval_row_tensor(*s.last));
+  for (const auto& d : random_devices(device)) {
+    auto gen = at::globalContext().defaultGenerator(d);
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    out.write("rng_" + d.str(), gen.get_state());
+  }
+}
+
+void read_state(torch::serialize::InputArchive& in, TrainState& s, const torch::Device& device) {
+  const auto counters = read_tensor(in, "counters");
+  const auto* c = counters.data_ptr<int64_t>();
+  s.step = c[0], s.env_steps = c[1], s.episodes = c[2], s.train_successes = c[3], s.acc_n = c[4];
+  s.wall_s = read_tensor(in, "wall_s").item<double>();
+  c10::IValue names;
+  in.read("acc_names", names);
+  const auto acc = read_tensor(in, "acc");
+  s.acc.clear();
+  std::stringstream ss(names.toStringRef());
+  int64_t k = 0;
+  for (std::string name; std::getline(ss, name); ++k) s.acc.push_back({name, acc.data_ptr<double>()[k]});
+  torch::Tensor best, last;
+  if (in.try_read("best", best)) s.best = eval_row_from(best);
+  if (in.try_read("last", last)) s.last = eval_row_from(last);
+  for (const auto& d : random_devices(device)) {
+    const auto t = read_tensor(in, "rng_" + d.str());
+    auto gen = at::globalContext().defaultGenerator(d);
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    gen.set_state(t);
+  }
+}
+
+}  // namespace
+
+void save_checkpoint(const std::string& path, Agent& agent, const TrainState* state, const ReplayBuffer* buffer,
+                     const Collector* collector, const torch::Device& device) {
+  torch::serialize::OutputArchive out;
+  agent.model().save(out);
+  int k = 0;
+  for (auto* opt : agent.optimizers()) {
+    torch::serialize::OutputArchive o;
+    opt->save(o);
+    out.write("optimizer" + std::to_string(k++), o);
+  }
+  if (state) {
+    torch::serialize::OutputArchive o;
+    write_state(o, *state, device);
+    out.write("runner", o);
+  }
+  if (buffer) {
+    torch::serialize::OutputArchive o;
+    buffer->save_online(o);
+    out.write("online_buffer", o);
+  }
+  if (collector) {
+    torch::serialize::OutputArchive o;
+    collector->save(o);
+    out.write("collector", o);
+  }
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  out.save_to(tmp);
+  fs::rename(tmp, path);
+}
+
+void load_checkpoint(const std::string& path, Agent& agent, TrainState* state, ReplayBuffer* buffer,
+                     Collector* collector, const torch::Device& device) {
+  if (!fs::exists(path)) throw std::invalid_argument(path + ": checkpoint not found");
+  try {
+    torch::serialize::InputArchive in;
+    in.load_from(path, device);
+    agent.model().load(in);
+    int k = 0;
+    for (auto* opt : agent.optimizers()) {
+      torch::serialize::InputArchive o;
+      if (in.try_read("optimizer" + std::to_string(k++), o)) opt->load(o);
+    }
+    const auto part = [&](const char* key, auto&& body) {
+      torch::serialize::InputArchive o;
+      if (!in.try_read(key, o)) throw std::invalid_argument(std::string("no '") + key + "' part (not a resumable checkpoint)");
+      body(o);
+    };
+    if (state) part("runner", [&](auto& o) { read_state(o, *state, device); });
+    if (buffer) part("online_buffer", [&](auto& o) { buffer->load_online(o); });
+    if (collector) part("collector", [&](auto& o) { collector->load(o); });
+  } catch (const c10::Error& e) {
+    throw std::invalid_argument(path + ": cannot load checkpoint into this agent: " + e.what_without_backtrace());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(path + ": " + e.what());
+  }
+}
+
+std::string last_checkpoint(const std::string& run_dir) {
+  std::ifstream last(run_dir + "/checkpoints/last");
+  std::string name;
+  if (!last || !std::getline(last, name) || name.empty())
+    throw std::invalid_argument(run_dir + ": no checkpoints/last (was the run started?)");
+  return run_dir + "/checkpoints/" + name;
+}
+
+}  // namespace otql
