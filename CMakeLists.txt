@@ -50,6 +50,8 @@ file(GLOB OTQL_AGENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/agent
 add_library(otql_agents STATIC ${OTQL_AGENT_SOURCES})
 target_link_libraries(otql_agents PUBLIC otql_core)
 target_precompile_headers(otql_agents REUSE_FROM otql_core)
+# Unity batches: each torch TU costs ~15 s here even with the PCH (clean-build budget).
+set_target_properties(otql_agents PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
 otql_set_warnings(otql_agents)
 
 # ---- runner (otql/runner/): ties tasks, data, buffer and agents together -------------------------
@@ -57,6 +59,7 @@ file(GLOB OTQL_RUNNER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/otql
 add_library(otql_runner STATIC ${OTQL_RUNNER_SOURCES})
 target_link_libraries(otql_runner PUBLIC otql_envs otql_agents)
 target_precompile_headers(otql_runner REUSE_FROM otql_core)
+set_target_properties(otql_runner PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
 otql_set_warnings(otql_runner)
 
 # ---- the CLI: build/otql ----------------------------------------------------------------------

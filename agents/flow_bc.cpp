@@ -15,8 +15,8 @@ torch::Tensor FlowPolicyImpl::sample(const torch::Tensor& c, int64_t nfe) {
   return euler_sample(field, z, c, nfe, cfg.clip, cfg.clip_value);
 }
 
-Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const CouplingConfig& coupling,
-                 const ChunkBatch& batch, const torch::Tensor& advantage) {
+CFMTerm cfm_term(FlowPolicy& policy, const CouplingConfig& coupling, const ChunkBatch& batch,
+                 const torch::Tensor& advantage, const torch::Tensor& weights) {
   const int64_t B = batch.obs.size(0), D = policy->chunk_dim;
   auto c = policy->normalizer->forward(batch.obs);
   auto z = torch::randn({B, D}, batch.actions.options());
@@ -24,16 +24,34 @@ Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const Couplin
   // Per-dimension mask of the chunk tail: step i of H covers dims [i·da, (i+1)·da).
   auto mask = batch.valid.repeat_interleave(D / batch.valid.size(1), 1);
   auto t = torch::rand({B}, batch.actions.options());
+  auto w = weights.defined() ? weights.index_select(0, pairs.a_idx) : torch::Tensor();
   auto loss = cfm_loss(policy->field, z.index_select(0, pairs.z_idx), batch.actions.index_select(0, pairs.a_idx),
-                       c.index_select(0, pairs.a_idx), t, {}, mask.index_select(0, pairs.a_idx));
+                       c.index_select(0, pairs.a_idx), t, w, mask.index_select(0, pairs.a_idx));
   check_finite(loss, "CFM loss");
+  return {loss,
+          {{"ess", pairs.ess}, {"distinct_frac", pairs.distinct_frac}, {"sinkhorn_iters", double(pairs.sinkhorn_iters)}}};
+}
+
+Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const CouplingConfig& coupling,
+                 const ChunkBatch& batch, const torch::Tensor& advantage, const torch::Tensor& weights) {
+  auto term = cfm_term(policy, coupling, batch, advantage, weights);
   opt.zero_grad();
-  loss.backward();
+  term.loss.backward();
   opt.step();
-  return {{"actor_loss", loss.item<double>()},
-          {"ess", pairs.ess},
-          {"distinct_frac", pairs.distinct_frac},
-          {"sinkhorn_iters", double(pairs.sinkhorn_iters)}};
+  Metrics m{{"actor_loss", term.loss.item<double>()}};
+  m.insert(m.end(), term.diagnostics.begin(), term.diagnostics.end());
+  return m;
+}
+
+void load_base_flow(FlowPolicy& policy, const std::string& path) {
+  try {
+    torch::serialize::InputArchive in;
+    in.load_from(path);
+    policy->load(in);
+  } catch (const c10::Error& e) {
+    throw std::invalid_argument("agent.base_checkpoint: " + path + ": not a flow_bc checkpoint of this shape: " +
+                                e.what_without_backtrace());
+  }
 }
 
 FlowBCAgent::FlowBCAgent(const FlowBCConfig& cfg, const AgentContext& ctx)

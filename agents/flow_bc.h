@@ -40,10 +40,22 @@ class FlowPolicyImpl : public torch::nn::Module {
 };
 TORCH_MODULE(FlowPolicy);
 
-// One CFM step on a batch through `coupling` (advantage only for wcot); returns loss and
-// coupling diagnostics. Shared by flow_bc and otql, which differ only in the coupling.
+// The CFM loss (eq. 1) on a batch through `coupling` (advantage only for wcot), with
+// optional per-sample weights (EWFM) and the chunk-tail mask, plus coupling diagnostics.
+// Shared by every agent that trains a flow; they differ in the coupling and the weights.
+struct CFMTerm {
+  torch::Tensor loss;
+  Metrics diagnostics;
+};
+CFMTerm cfm_term(FlowPolicy& policy, const CouplingConfig& coupling, const ChunkBatch& batch,
+                 const torch::Tensor& advantage = {}, const torch::Tensor& weights = {});
+// cfm_term, then one optimizer step on it; metrics: actor_loss and the diagnostics.
 Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const CouplingConfig& coupling,
-                 const ChunkBatch& batch, const torch::Tensor& advantage);
+                 const ChunkBatch& batch, const torch::Tensor& advantage = {}, const torch::Tensor& weights = {});
+
+// Loads a flow_bc checkpoint into `policy` (the base flow v_θ̄ of otql, ewfm and dsrl);
+// throws std::invalid_argument naming agent.base_checkpoint and the file.
+void load_base_flow(FlowPolicy& policy, const std::string& path);
 
 class FlowBCAgent : public Agent {
  public:

@@ -49,6 +49,7 @@ class OTQLModelImpl : public torch::nn::Module {
   OTQLModelImpl(const AgentContext& ctx, const OTQLConfig& cfg);
   FlowPolicy policy{nullptr};
   CriticEnsemble critic{nullptr}, target_critic{nullptr};
+  torch::Tensor updates;  // gradient updates done (bc_steps)
 };
 TORCH_MODULE(OTQLModel);
 
@@ -61,15 +62,11 @@ class OTQLAgent : public Agent {
   torch::nn::Module& model() override { return *model_; }
   std::vector<torch::optim::Optimizer*> optimizers() override { return {&actor_opt_, &critic_opt_}; }
 
-  // Best of N flow samples for normalized states c [B, do], ranked by the online critic.
-  torch::Tensor best_of_n(const torch::Tensor& c, int64_t n);
-
  private:
   OTQLConfig cfg_;
   AgentContext ctx_;
   OTQLModel model_;
   torch::optim::Adam actor_opt_, critic_opt_;
-  int64_t steps_ = 0;
 };
 
 }  // namespace otql

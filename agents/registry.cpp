@@ -4,8 +4,12 @@
 
 #include "agents/agent.h"
 #include "agents/catalog.h"
+#include "agents/dsrl.h"
+#include "agents/ewfm.h"
 #include "agents/flow_bc.h"
+#include "agents/fql.h"
 #include "agents/otql.h"
+#include "agents/qc.h"
 
 namespace otql {
 
@@ -23,6 +27,10 @@ const std::vector<AgentEntry>& registered_agents() {
   static const std::vector<AgentEntry> agents{
       entry<FlowBCConfig, FlowBCAgent>("flow_bc", "conditional flow matching on action chunks (the base flow)"),
       entry<OTQLConfig, OTQLAgent>("otql", "optimal-transport Q-learning: wCOT-weighted CFM + critic ensemble"),
+      entry<FQLConfig, FQLAgent>("fql", "flow Q-learning: BC flow distilled into a one-step policy that maximizes Q"),
+      entry<QCConfig, QCAgent>("qc", "Q-chunking: BC flow, best-of-N chunks ranked by the critic"),
+      entry<EWFMConfig, EWFMAgent>("ewfm", "energy-weighted flow matching: e^(lambda A)-weighted CFM, independent coupling"),
+      entry<DSRLConfig, DSRLAgent>("dsrl", "noise-space steering of a frozen base flow (DSRL-NA, SAC in noise space)"),
   };
   return agents;
 }

@@ -1,0 +1,43 @@
+// Pieces shared by the Q-learning agents (otql, fql, qc, ewfm, dsrl), so that they differ
+// only in their algorithm: the chunked TD target and critic step, best-of-N sampling from a
+// flow ranked by a critic, the value/advantage estimate, and freezing a module's parameters.
+#pragma once
+
+#include "agents/flow_bc.h"
+#include "otql/critic.h"
+
+namespace otql {
+
+// y = R + γ^k·m·(mean_k Q̄_k − ρ·std_k Q̄_k)(s′, a′)  (OTQL eq. 6; k = valid chunk length,
+// m = 0 after a terminal). Computed without gradient. s_next normalized.
+torch::Tensor td_target(CriticEnsemble& target, const ChunkBatch& b, const torch::Tensor& s_next,
+                        const torch::Tensor& a_next, double rho);
+
+// One step on L_Q = Σ_k mean_j (Q_k(s_j, a_j) − y_j)²; returns {critic_loss, q_mean}.
+Metrics critic_step(CriticEnsemble& critic, torch::optim::Optimizer& opt, const torch::Tensor& s,
+                    const torch::Tensor& actions, const torch::Tensor& y);
+
+// N flow samples per state (Euler, nfe steps), the one with the highest mean_k Q kept.
+// n = 1 returns the flow's sample. No gradient. c normalized [B, do] → [B, H·da].
+torch::Tensor best_of_n(FlowPolicy& policy, CriticEnsemble& critic, const torch::Tensor& c, int64_t n, int64_t nfe);
+
+// A_j = mean_k Q_k(s_j, a_j) − V̂(s_j), V̂(s) = mean over kv samples â ~ π_θ(·|s) of
+// mean_k Q_k(s, â). No gradient. Also returns mean V̂ (a diagnostic).
+std::pair<torch::Tensor, double> advantage(CriticEnsemble& critic, FlowPolicy& policy, const torch::Tensor& s,
+                                           const torch::Tensor& actions, int64_t kv, int64_t nfe);
+
+// The plain CFM coupling (noise and data paired at random), for the BC flows of the baselines.
+CouplingConfig independent_coupling();
+
+// Parameters of `m` excluded from autograd while alive: gradients still flow through the
+// module to its inputs (e.g. the action in an actor loss), the module's own get none.
+class FrozenParameters {
+ public:
+  explicit FrozenParameters(torch::nn::Module& m);
+  ~FrozenParameters();
+
+ private:
+  std::vector<torch::Tensor> params_;
+};
+
+}  // namespace otql

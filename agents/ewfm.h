@@ -1,0 +1,69 @@
+// EWFM, energy-weighted flow matching (adapted as in the OTQL paper): the same critic and
+// advantage as OTQL, but the tilt enters as per-sample weights of an independent-coupling
+// CFM loss instead of through the coupling:
+//   1. critic:     as OTQL (a′ best of N flow samples, pessimistic target)
+//   2. advantage:  A_j = Q(s_j, a_j) − V̂(s_j), V̂ over K_v samples of π_θ
+//   3. weights:    w_j = min(e^{λ A_j}, w_max) / mean_b(w_b)
+//   4. actor:      L = mean_j w_j ‖v_θ(t, x_t | s_j) − (a_j − z_j)‖²,  (z_j, a_j) independent
+//   5. target:     Q̄ ← (1 − τ) Q̄ + τ Q
+// Inference: NFE 10 Euler steps (N = 1: no best-of-N unless num_samples > 1).
+#pragma once
+
+#include "agents/flow_bc.h"
+#include "otql/critic.h"
+
+namespace otql {
+
+struct EWFMConfig {
+  FlowConfig flow;
+  CriticConfig critic;
+  double lambda = 3.0;
+  double w_max = 100.0;
+  int64_t num_samples = 1;        // N for a′ and inference
+  int64_t num_value_samples = 4;  // K_v
+  double actor_lr = 3e-4;
+  double critic_lr = 3e-4;
+  std::string base_checkpoint;    // optional flow_bc checkpoint to start v_θ from
+
+  EWFMConfig() {
+    flow.nfe = 10;
+    flow.clip = true;
+  }
+  template <class V>
+  void visit(V& v) {
+    v.section("flow", flow);
+    v.section("critic", critic);
+    v("lambda", lambda, at_least(0));
+    v("w_max", w_max, positive());
+    v("num_samples", num_samples, at_least(1));
+    v("num_value_samples", num_value_samples, at_least(1));
+    v("actor_lr", actor_lr, positive());
+    v("critic_lr", critic_lr, positive());
+    v("base_checkpoint", base_checkpoint);
+  }
+};
+
+class EWFMModelImpl : public torch::nn::Module {
+ public:
+  EWFMModelImpl(const AgentContext& ctx, const EWFMConfig& cfg);
+  FlowPolicy flow{nullptr};
+  CriticEnsemble critic{nullptr}, target_critic{nullptr};
+};
+TORCH_MODULE(EWFMModel);
+
+class EWFMAgent : public Agent {
+ public:
+  EWFMAgent(const EWFMConfig& cfg, const AgentContext& ctx);
+  Metrics update(const ChunkBatch& batch) override;
+  torch::Tensor act(const torch::Tensor& obs) override;
+  int64_t nfe_per_chunk() const override { return cfg_.flow.nfe * cfg_.num_samples; }
+  torch::nn::Module& model() override { return *model_; }
+  std::vector<torch::optim::Optimizer*> optimizers() override { return {&actor_opt_, &critic_opt_}; }
+
+ private:
+  EWFMConfig cfg_;
+  EWFMModel model_;
+  torch::optim::Adam actor_opt_, critic_opt_;
+};
+
+}  // namespace otql

@@ -1,0 +1,93 @@
+#include "agents/fql.h"
+
+#include "agents/actor_critic.h"
+#include "otql/losses.h"
+
+namespace otql {
+
+FQLModelImpl::FQLModelImpl(const AgentContext& ctx, const FQLConfig& cfg) {
+  const int64_t D = ctx.horizon * ctx.act_dim;
+  flow = register_module("flow", FlowPolicy(ctx, cfg.flow));
+  MLPOptions mo;
+  mo.in = ctx.obs_dim + D, mo.out = D, mo.hidden = cfg.actor_hidden, mo.layer_norm = cfg.actor_layer_norm;
+  actor = register_module("actor", MLP(mo));
+  critic = register_module("critic", CriticEnsemble(ctx.obs_dim, D, cfg.critic));
+  target_critic = register_module("target_critic", CriticEnsemble(ctx.obs_dim, D, cfg.critic));
+  hard_update(*target_critic, *critic);
+}
+
+torch::Tensor FQLModelImpl::one_step(const torch::Tensor& s, const torch::Tensor& z) {
+  return actor->forward(torch::cat({s, z}, 1)).clamp(-1, 1);
+}
+
+FQLAgent::FQLAgent(const FQLConfig& cfg, const AgentContext& ctx)
+    : cfg_(cfg), model_(ctx, cfg),
+      actor_opt_([&] {
+        auto p = model_->flow->parameters();
+        for (auto& q : model_->actor->parameters()) p.push_back(q);
+        return p;
+      }(),
+                 torch::optim::AdamOptions(cfg.actor_lr)),
+      critic_opt_(model_->critic->parameters(), torch::optim::AdamOptions(cfg.critic_lr)) {
+  model_->to(ctx.device);
+}
+
+FQLAgent::ActorTerms FQLAgent::actor_terms(const ChunkBatch& b, const torch::Tensor& z) {
+  auto& flow = model_->flow;
+  auto s = flow->normalizer->forward(b.obs);
+  const double D = double(flow->chunk_dim);
+  ActorTerms t;
+  t.cfm = cfm_term(flow, independent_coupling(), b).loss / D;  // per-dimension mean, as the reference
+  torch::Tensor target;
+  {
+    torch::NoGradGuard g;  // sg(ODE_θ(s, z)): the distillation target, clipped
+    target = euler_sample(flow->field, z, s, cfg_.flow.nfe, true, 1.0);
+  }
+  auto mu = model_->one_step(s, z);
+  t.distill = (mu - target).pow(2).mean();
+  {
+    FrozenParameters frozen(*model_->critic);  // the action gets the gradient, φ does not
+    auto q = model_->critic->forward(s, mu).mean(0);
+    const double lam = cfg_.normalize_q_loss ? 1.0 / q.abs().mean().item<double>() : 1.0;
+    t.q = -lam * q.mean();
+  }
+  t.total = t.cfm + cfg_.alpha * t.distill + t.q;
+  return t;
+}
+
+Metrics FQLAgent::update(const ChunkBatch& b) {
+  auto& flow = model_->flow;
+  auto s = flow->normalizer->forward(b.obs);
+  auto s_next = flow->normalizer->forward(b.next_obs);
+  const int64_t B = s.size(0), D = flow->chunk_dim;
+
+  // 1. Critic: a′ = clip(μ_ω(s′, z′)).
+  torch::Tensor a_next;
+  {
+    torch::NoGradGuard g;
+    a_next = model_->one_step(s_next, torch::randn({B, D}, s.options()));
+  }
+  auto m = critic_step(model_->critic, critic_opt_, s, b.actions, td_target(model_->target_critic, b, s_next, a_next,
+                                                                            cfg_.critic.rho));
+  // 2. Actor: flow BC + distillation + Q.
+  auto t = actor_terms(b, torch::randn({B, D}, s.options()));
+  check_finite(t.total, "FQL actor loss");
+  actor_opt_.zero_grad();
+  t.total.backward();
+  actor_opt_.step();
+  // 3. Target network.
+  ema_update(*model_->target_critic, *model_->critic, cfg_.critic.tau);
+  m.push_back({"actor_loss", t.total.item<double>()});
+  m.push_back({"bc_flow_loss", t.cfm.item<double>()});
+  m.push_back({"distill_loss", t.distill.item<double>()});
+  m.push_back({"q_loss", t.q.item<double>()});
+  return m;
+}
+
+torch::Tensor FQLAgent::act(const torch::Tensor& obs) {
+  torch::NoGradGuard g;
+  auto s = model_->flow->normalizer->forward(obs);
+  return model_->one_step(s, torch::randn({s.size(0), model_->flow->chunk_dim}, s.options()));
+}
+
+}  // namespace otql

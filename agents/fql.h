@@ -1,0 +1,79 @@
+// FQL, flow Q-learning (Park, Li & Levine 2025). A BC flow v_θ trained by CFM and a one-step
+// policy μ_ω(s, z) that distills it while maximizing Q. Each update:
+//   1. critic:  y = R + γ^H·m·Q̄(s′, a′),  a′ = clip(μ_ω(s′, z′)),  z′ ~ N(0, I)
+//               L_Q = Σ_k mean_j (Q_k(s_j, a_j) − y_j)²
+//   2. actor:   L(θ, ω) = L_CFM(θ) + α·‖μ_ω(s, z) − sg(clip(ODE_θ(s, z)))‖² − λ_Q·mean_k Q_k(s, clip(μ_ω(s, z)))
+//               ODE_θ: Euler with flow.nfe steps from the same z, detached; the critic's
+//               parameters get no gradient (only the action does); λ_Q = sg(1/mean|Q|) with
+//               normalize_q_loss, else 1. L_CFM and the distillation term are per-dimension
+//               means, as in the reference.
+//   3. target:  Q̄ ← (1 − τ) Q̄ + τ Q
+// Inference: clip(μ_ω(s, z)), one network evaluation per chunk (NFE 1), no best-of-N.
+#pragma once
+
+#include "agents/flow_bc.h"
+#include "otql/critic.h"
+
+namespace otql {
+
+struct FQLConfig {
+  FlowConfig flow;                 // the BC flow; flow.nfe: Euler steps of the distillation target
+  std::vector<int64_t> actor_hidden{256, 256, 256};
+  bool actor_layer_norm = false;
+  CriticConfig critic;
+  double alpha = 10.0;             // distillation weight (the paper used 300 on manipulation)
+  bool normalize_q_loss = false;
+  double actor_lr = 3e-4;
+  double critic_lr = 3e-4;
+
+  FQLConfig() {
+    flow.nfe = 10;
+    flow.clip = true;
+  }
+  template <class V>
+  void visit(V& v) {
+    v.section("flow", flow);
+    v("actor_hidden", actor_hidden, at_least(1));
+    v("actor_layer_norm", actor_layer_norm);
+    v.section("critic", critic);
+    v("alpha", alpha, at_least(0));
+    v("normalize_q_loss", normalize_q_loss);
+    v("actor_lr", actor_lr, positive());
+    v("critic_lr", critic_lr, positive());
+  }
+};
+
+class FQLModelImpl : public torch::nn::Module {
+ public:
+  FQLModelImpl(const AgentContext& ctx, const FQLConfig& cfg);
+  // μ_ω(s, z), clipped to [−1, 1]; s normalized.
+  torch::Tensor one_step(const torch::Tensor& s, const torch::Tensor& z);
+  FlowPolicy flow{nullptr};
+  MLP actor{nullptr};
+  CriticEnsemble critic{nullptr}, target_critic{nullptr};
+};
+TORCH_MODULE(FQLModel);
+
+class FQLAgent : public Agent {
+ public:
+  FQLAgent(const FQLConfig& cfg, const AgentContext& ctx);
+  Metrics update(const ChunkBatch& batch) override;
+  torch::Tensor act(const torch::Tensor& obs) override;
+  int64_t nfe_per_chunk() const override { return 1; }
+  torch::nn::Module& model() override { return *model_; }
+  std::vector<torch::optim::Optimizer*> optimizers() override { return {&actor_opt_, &critic_opt_}; }
+
+  // The actor loss's terms for given noise z (tests check each against its formula).
+  struct ActorTerms {
+    torch::Tensor cfm, distill, q, total;
+  };
+  ActorTerms actor_terms(const ChunkBatch& b, const torch::Tensor& z);
+  FQLModel& net() { return model_; }
+
+ private:
+  FQLConfig cfg_;
+  FQLModel model_;
+  torch::optim::Adam actor_opt_, critic_opt_;
+};
+
+}  // namespace otql
