@@ -33,7 +33,7 @@ otql_set_warnings(otql_core)
 # Torch-free sources skip the PCH: loading the 570 MB torch PCH costs ~9 s per TU, more than
 # such a file takes to compile (~3 s).
 set_source_files_properties(
-  otql/config.cpp otql/json.cpp otql/files.cpp otql/run_dir.cpp otql/h5.cpp
+  otql/config.cpp otql/json.cpp otql/files.cpp otql/run_dir.cpp otql/h5.cpp otql/profile.cpp
   otql/cli/main.cpp otql/cli/common.cpp otql/cli/list.cpp otql/cli/collect.cpp envs/env.cpp envs/mujoco_model.cpp envs/registry.cpp
   envs/pointmaze/maze.cpp envs/pointmaze/pointmaze_env.cpp envs/pointmaze/collect.cpp otql/dataset.cpp envs/vec_env.cpp
   PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

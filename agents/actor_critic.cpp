@@ -1,11 +1,13 @@
 #include "agents/actor_critic.h"
 
 #include "otql/losses.h"
+#include "otql/profile.h"
 
 namespace otql {
 
 torch::Tensor td_target(CriticEnsemble& target, const ChunkBatch& b, const torch::Tensor& s_next,
                         const torch::Tensor& a_next, double rho) {
+  ScopedPhase phase("target");
   torch::NoGradGuard g;
   auto q_next = pessimistic_value(target->forward(s_next, a_next), rho);
   return b.reward + b.discount * b.bootstrap * q_next;
@@ -13,6 +15,7 @@ torch::Tensor td_target(CriticEnsemble& target, const ChunkBatch& b, const torch
 
 Metrics critic_step(CriticEnsemble& critic, torch::optim::Optimizer& opt, const torch::Tensor& s,
                     const torch::Tensor& actions, const torch::Tensor& y) {
+  ScopedPhase phase("critic_update");
   auto q = critic->forward(s, actions);
   auto loss = (q - y.unsqueeze(0)).pow(2).mean(1).sum();
   check_finite(loss, "critic loss");
@@ -23,6 +26,7 @@ Metrics critic_step(CriticEnsemble& critic, torch::optim::Optimizer& opt, const 
 }
 
 torch::Tensor best_of_n(FlowPolicy& policy, CriticEnsemble& critic, const torch::Tensor& c, int64_t n, int64_t nfe) {
+  ScopedPhase phase("target");  // flow sampling + ranking (also at inference)
   torch::NoGradGuard g;
   const int64_t B = c.size(0);
   auto cc = n == 1 ? c : c.repeat_interleave(n, 0);
@@ -35,6 +39,7 @@ torch::Tensor best_of_n(FlowPolicy& policy, CriticEnsemble& critic, const torch:
 
 std::pair<torch::Tensor, double> advantage(CriticEnsemble& critic, FlowPolicy& policy, const torch::Tensor& s,
                                            const torch::Tensor& actions, int64_t kv, int64_t nfe) {
+  ScopedPhase phase("advantage");
   torch::NoGradGuard g;
   const int64_t B = s.size(0);
   auto q_data = critic->forward(s, actions).mean(0);

@@ -35,6 +35,9 @@ class Agent {
   // Everything a checkpoint holds: networks and normalization buffers, and the optimizers.
   virtual torch::nn::Module& model() = 0;
   virtual std::vector<torch::optim::Optimizer*> optimizers() = 0;
+  // Multiply-accumulates of one update at `batch`, counted from the network shapes, by
+  // phase (`otql bench update`); empty where an agent does not count them.
+  virtual Metrics update_macs(int64_t /*batch*/) const { return {}; }
 };
 
 // An agent's hyperparameters, type-erased so that the runner's config can hold any of them.

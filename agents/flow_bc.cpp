@@ -1,6 +1,7 @@
 #include "agents/flow_bc.h"
 
 #include "otql/losses.h"
+#include "otql/profile.h"
 
 namespace otql {
 
@@ -20,7 +21,11 @@ CFMTerm cfm_term(FlowPolicy& policy, const CouplingConfig& coupling, const Chunk
   const int64_t B = batch.obs.size(0), D = policy->chunk_dim;
   auto c = policy->normalizer->forward(batch.obs);
   auto z = torch::randn({B, D}, batch.actions.options());
-  auto pairs = couple(coupling, {z, batch.actions, c, advantage});
+  CouplingResult pairs;
+  {
+    ScopedPhase phase("coupling");  // cost matrix + Sinkhorn + pair sampling
+    pairs = couple(coupling, {z, batch.actions, c, advantage});
+  }
   // Per-dimension mask of the chunk tail: step i of H covers dims [i·da, (i+1)·da).
   auto mask = batch.valid.repeat_interleave(D / batch.valid.size(1), 1);
   auto t = torch::rand({B}, batch.actions.options());
@@ -34,6 +39,7 @@ CFMTerm cfm_term(FlowPolicy& policy, const CouplingConfig& coupling, const Chunk
 
 Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const CouplingConfig& coupling,
                  const ChunkBatch& batch, const torch::Tensor& advantage, const torch::Tensor& weights) {
+  ScopedPhase phase("flow_update");
   auto term = cfm_term(policy, coupling, batch, advantage, weights);
   opt.zero_grad();
   term.loss.backward();

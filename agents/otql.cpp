@@ -2,6 +2,7 @@
 
 #include "agents/actor_critic.h"
 #include "otql/losses.h"
+#include "otql/profile.h"
 
 namespace otql {
 
@@ -43,12 +44,27 @@ Metrics OTQLAgent::update(const ChunkBatch& b) {
   auto actor = cfm_step(policy, actor_opt_, cc, b, adv);
 
   // 5. Target network.
-  ema_update(*model_->target_critic, *model_->critic, cfg_.critic.tau);
+  {
+    ScopedPhase phase("target_ema");
+    ema_update(*model_->target_critic, *model_->critic, cfg_.critic.tau);
+  }
   updates += 1;
   m.push_back({"v_mean", v_mean});
   m.push_back({"adv_std", adv.std().item<double>()});
   m.insert(m.end(), actor.begin(), actor.end());
   return m;
+}
+
+// Backward ≈ 2× forward (gradients of inputs and of weights), so a training pass is 3×.
+Metrics OTQLAgent::update_macs(int64_t B) const {
+  const double f = double(mlp_macs(model_->policy->field->mlp_options()));
+  const double c = double(model_->critic->macs_per_sample());
+  const double N = double(cfg_.num_samples), nfe = double(cfg_.flow.nfe), kv = double(cfg_.num_value_samples);
+  const double rank = N > 1 ? B * N * c : 0.0;
+  return {{"target", B * N * nfe * f + rank + B * c},
+          {"critic_update", 3.0 * B * c},
+          {"advantage", B * c + B * kv * nfe * f + B * kv * c},
+          {"flow_update", 3.0 * B * f}};
 }
 
 torch::Tensor OTQLAgent::act(const torch::Tensor& obs) {

@@ -61,6 +61,7 @@ class OTQLAgent : public Agent {
   int64_t nfe_per_chunk() const override { return cfg_.flow.nfe * cfg_.num_samples; }
   torch::nn::Module& model() override { return *model_; }
   std::vector<torch::optim::Optimizer*> optimizers() override { return {&actor_opt_, &critic_opt_}; }
+  Metrics update_macs(int64_t batch) const override;
 
  private:
   OTQLConfig cfg_;

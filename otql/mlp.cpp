@@ -42,4 +42,10 @@ MLPImpl::MLPImpl(const MLPOptions& opt) {
 
 torch::Tensor MLPImpl::forward(const torch::Tensor& x) { return net_->forward(x); }
 
+int64_t mlp_macs(const MLPOptions& opt) {
+  int64_t macs = 0, in = opt.in;
+  for (int64_t h : opt.hidden) macs += in * h, in = h;
+  return macs + in * opt.out;
+}
+
 }  // namespace otql

@@ -25,6 +25,9 @@ class MLPImpl : public torch::nn::Module {
 };
 TORCH_MODULE(MLP);
 
+// Multiply-accumulates of one forward pass for one row (Σ over layers of in·out).
+int64_t mlp_macs(const MLPOptions& opt);
+
 torch::nn::AnyModule make_activation(const std::string& name);  // throws on an unknown name
 torch::Tensor apply_activation(const std::string& name, const torch::Tensor& x);  // functional form
 

@@ -202,6 +202,7 @@ void register_bench(CLI::App& app, std::function<int()>& action) {
   auto* sk = bench->add_subcommand("sinkhorn", "batched Sinkhorn vs POT on the same problems");
   add_run_options(sk, args);
   sk->callback([&action] { action = [] { return run(args); }; });
+  register_bench_rl(bench, action);
 }
 
 }  // namespace otql::cli

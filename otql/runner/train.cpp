@@ -1,6 +1,7 @@
 #include "otql/runner/train.h"
 
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
 
 #include <chrono>
 #include <cmath>
@@ -270,6 +271,12 @@ class Trainer {
     summary.set("best", row_json(st_.best));
     summary.set("wall_time_s", run_dir_.elapsed_s());
     summary.set("gradient_steps_per_s", double(st_.step - segment_step0_) / std::max(el, 1e-9));
+    // Memory: each transition is stored once (chunks are gathered at sampling time).
+    summary.set("buffer_bytes_per_transition", buffer_->bytes_per_transition());
+    summary.set("buffer_transitions", buffer_->offline_size() + buffer_->online_size());
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    summary.set("peak_rss_mb", double(ru.ru_maxrss) / 1024.0);  // ru_maxrss is in KiB on Linux
     summary.set("machine", machine_info());
     run_dir_.write_summary(summary);
   }

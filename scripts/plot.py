@@ -1,0 +1,78 @@
+#!/usr/bin/python3
+"""Learning curves per task with seed bands (mean ± std of eval success over seeds), PNG.
+
+  scripts/plot.py runs/pointmaze [--out plots] [--x step|env_steps] [--metric success_rate]
+
+Reads every eval.csv under the roots (sweep layout <task>/<agent>[/<variant>]/seed<k>); one
+figure per task, one curve per agent (and variant). Uses Debian's python3-matplotlib.
+"""
+import argparse
+import csv
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def read_eval(path, x, metric):
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    if rows and (x not in rows[0] or metric not in rows[0]):
+        sys.exit(f"plot.py: {path}: no column '{x}' or '{metric}'")
+    return [(float(r[x]), float(r[metric])) for r in rows]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("roots", nargs="+")
+    ap.add_argument("--out", default="plots")
+    ap.add_argument("--x", default="step", choices=["step", "env_steps"])
+    ap.add_argument("--metric", default="success_rate")
+    args = ap.parse_args()
+
+    curves = {}  # task -> label -> [seed curves]
+    for root in args.roots:
+        for dirpath, dirnames, filenames in os.walk(root):
+            dirnames[:] = [d for d in dirnames if d != "checkpoints" and not d.startswith(".")]
+            if "eval.csv" not in filenames:
+                continue
+            rel = os.path.relpath(dirpath, root).split(os.sep)
+            if len(rel) < 3:
+                continue
+            task, label = rel[0], "/".join(rel[1:-1])
+            curve = read_eval(os.path.join(dirpath, "eval.csv"), args.x, args.metric)
+            if curve:
+                curves.setdefault(task, {}).setdefault(label, []).append(curve)
+    if not curves:
+        sys.exit("plot.py: no eval.csv found under " + ", ".join(args.roots))
+    os.makedirs(args.out, exist_ok=True)
+    for task, by_label in sorted(curves.items()):
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for label, seeds in sorted(by_label.items()):
+            n = min(len(c) for c in seeds)  # seeds evaluated at the same steps; cut to the shortest
+            xs = [seeds[0][i][0] for i in range(n)]
+            ys = [[c[i][1] for c in seeds] for i in range(n)]
+            m = [sum(v) / len(v) for v in ys]
+            sd = [(sum((y - mu) ** 2 for y in v) / max(len(v) - 1, 1)) ** 0.5 for v, mu in zip(ys, m)]
+            ax.plot(xs, m, label=f"{label} ({len(seeds)} seeds)")
+            ax.fill_between(xs, [a - b for a, b in zip(m, sd)], [a + b for a, b in zip(m, sd)], alpha=0.2)
+        ax.set_title(task)
+        ax.set_xlabel("gradient steps" if args.x == "step" else "environment steps")
+        ax.set_ylabel(args.metric.replace("_", " "))
+        ax.set_ylim(-0.05, 1.05) if args.metric == "success_rate" else None
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        path = os.path.join(args.out, f"{task}.png")
+        tmp = path + ".tmp.png"
+        fig.savefig(tmp, dpi=120)
+        os.replace(tmp, path)
+        plt.close(fig)
+        print(path)
+
+
+if __name__ == "__main__":
+    main()
