@@ -69,8 +69,19 @@ Metrics OTQLAgent::update_macs(int64_t B) const {
 
 torch::Tensor OTQLAgent::act(const torch::Tensor& obs) {
   // Inference: best of N samples of v_θ ranked by Q.
-  return best_of_n(model_->policy, model_->critic, model_->policy->normalizer->forward(obs), cfg_.num_samples,
-                   cfg_.flow.nfe);
+  torch::NoGradGuard g;
+  auto c = model_->policy->normalizer->forward(obs);
+  if (cfg_.fast_inference && obs.device().is_cpu() && c.size(0) * cfg_.num_samples <= cfg_.fast_max_rows) {
+    const int64_t version = model_->updates.item<int64_t>();
+    if (!fast_ || fast_version_ != version) {  // the networks changed since the snapshot
+      fast_ = std::make_unique<FastBestOfN>(*model_->policy->field, cfg_.flow.activation, *model_->critic,
+                                            cfg_.critic.activation, cfg_.critic.layer_norm, cfg_.flow.nfe,
+                                            cfg_.flow.clip, cfg_.flow.clip_value);
+      fast_version_ = version;
+    }
+    return fast_->sample(c, cfg_.num_samples);
+  }
+  return best_of_n(model_->policy, model_->critic, c, cfg_.num_samples, cfg_.flow.nfe);
 }
 
 }  // namespace otql

@@ -10,8 +10,11 @@
 // Inference: best of N samples of v_θ ranked by Q.
 #pragma once
 
+#include <memory>
+
 #include "agents/flow_bc.h"
 #include "otql/critic.h"
+#include "otql/fast_forward.h"
 
 namespace otql {
 
@@ -25,6 +28,10 @@ struct OTQLConfig {
   int64_t num_value_samples = 4;  // K_v: samples of π_θ for V̂
   int64_t bc_steps = 0;           // updates with uniform-weight OT-CFM before the tilt starts
   std::string base_checkpoint;    // a flow_bc checkpoint to initialize v_θ from
+  // Inference on the CPU through the fused forward (otql/fast_forward.h) when the batch has
+  // at most fast_max_rows candidates (B·N); larger batches use LibTorch's GEMMs.
+  bool fast_inference = true;
+  int64_t fast_max_rows = 8;  // measured: fused wins at 5 rows (1.6 vs 1.9 ms), loses at 32 (7.3 vs 3.8)
 
   OTQLConfig() {
     flow.clip = true;
@@ -41,6 +48,8 @@ struct OTQLConfig {
     v("num_value_samples", num_value_samples, at_least(1));
     v("bc_steps", bc_steps, at_least(0));
     v("base_checkpoint", base_checkpoint);
+    v("fast_inference", fast_inference);
+    v("fast_max_rows", fast_max_rows, at_least(1));
   }
 };
 
@@ -68,6 +77,8 @@ class OTQLAgent : public Agent {
   AgentContext ctx_;
   OTQLModel model_;
   torch::optim::Adam actor_opt_, critic_opt_;
+  std::unique_ptr<FastBestOfN> fast_;  // snapshot of the networks for inference
+  int64_t fast_version_ = -1;          // updates count the snapshot was taken at
 };
 
 }  // namespace otql
