@@ -23,3 +23,7 @@ set_source_files_properties(test_config.cpp test_envs.cpp test_dataset.cpp test_
 # Kill-and-resume equivalence with the real binary and SIGKILL.
 add_test(NAME resume_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_sigkill.sh $<TARGET_FILE:otql_cli>)
 set_tests_properties(resume_sigkill PROPERTIES TIMEOUT 300)
+# The RL benchmarks run and write their documented JSON fields.
+add_test(NAME bench_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_smoke.sh $<TARGET_FILE:otql_cli>
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(bench_smoke PROPERTIES TIMEOUT 300)
