@@ -29,6 +29,10 @@ target_compile_definitions(otql_core PUBLIC OTQL_SOURCE_DIR="${CMAKE_CURRENT_SOU
 # One precompiled header for torch, reused by every target (a torch TU: ~24 s -> ~7 s).
 target_precompile_headers(otql_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/otql/pch.h)
 otql_set_warnings(otql_core)
+# Unity batches for the torch TUs (each pays ~9 s just to load the torch PCH here); the
+# kernels with their own ISA attributes stay separate.
+set_target_properties(otql_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
+set_source_files_properties(otql/sinkhorn.cpp otql/fast_forward.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 # Torch-free sources skip the PCH: loading the 570 MB torch PCH costs ~9 s per TU, more than
 # such a file takes to compile (~3 s).
@@ -36,7 +40,7 @@ set_source_files_properties(
   otql/config.cpp otql/json.cpp otql/files.cpp otql/run_dir.cpp otql/h5.cpp otql/profile.cpp
   otql/cli/main.cpp otql/cli/common.cpp otql/cli/list.cpp otql/cli/collect.cpp envs/env.cpp envs/mujoco_model.cpp envs/registry.cpp
   envs/pointmaze/maze.cpp envs/pointmaze/pointmaze_env.cpp envs/pointmaze/collect.cpp otql/dataset.cpp envs/vec_env.cpp
-  PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
 
 # ---- tasks (envs/): toy problems now, MuJoCo tasks later --------------------------------------
 file(GLOB_RECURSE OTQL_ENV_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/envs/*.cpp)
@@ -68,6 +72,7 @@ add_executable(otql_cli ${OTQL_CLI_SOURCES})
 set_target_properties(otql_cli PROPERTIES OUTPUT_NAME otql RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 target_link_libraries(otql_cli PRIVATE otql_runner CLI11::CLI11)
 target_precompile_headers(otql_cli REUSE_FROM otql_core)
+set_target_properties(otql_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
 otql_set_warnings(otql_cli)
 
 # ---- tests (Catch2 v2 through ctest) ----------------------------------------------------------

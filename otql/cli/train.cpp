@@ -14,32 +14,32 @@
 namespace otql::cli {
 
 namespace {
-RunArgs g_args;
+RunArgs g_train_args;
 bool g_resume = false;
 
 int run_train() {
   if (g_resume) {
     // The run's own config.yaml decides everything; a different one would not resume it.
-    if (g_args.out.empty()) throw std::invalid_argument("--resume: needs --out DIR (the run to continue)");
-    if (!g_args.config.empty() || !g_args.overrides.empty())
+    if (g_train_args.out.empty()) throw std::invalid_argument("--resume: needs --out DIR (the run to continue)");
+    if (!g_train_args.config.empty() || !g_train_args.overrides.empty())
       throw std::invalid_argument("--resume: the run continues with its own config.yaml; drop --config and overrides");
-    const std::string file = g_args.out + "/config.yaml";
-    if (!std::filesystem::exists(file)) throw std::invalid_argument(g_args.out + ": nothing to resume (no config.yaml)");
+    const std::string file = g_train_args.out + "/config.yaml";
+    if (!std::filesystem::exists(file)) throw std::invalid_argument(g_train_args.out + ": nothing to resume (no config.yaml)");
     const auto cfg = load_config<TrainConfig>(file, {});
     const torch::Device device(apply_runtime(cfg.runtime, file));
     validate_train_config(cfg, file);
-    last_checkpoint(g_args.out);  // no checkpoint yet: say so before touching the logs
-    RunDir run_dir({g_args.out, "", false, true}, "");
+    last_checkpoint(g_train_args.out);  // no checkpoint yet: say so before touching the logs
+    RunDir run_dir({g_train_args.out, "", false, true}, "");
     spdlog::info("machine: {}", machine_line());
     run_training(cfg, device, run_dir, true);
     return 0;
   }
-  const auto cfg = load_config<TrainConfig>(g_args.config, g_args.overrides);
-  const torch::Device device(apply_runtime(cfg.runtime, g_args.config));
+  const auto cfg = load_config<TrainConfig>(g_train_args.config, g_train_args.overrides);
+  const torch::Device device(apply_runtime(cfg.runtime, g_train_args.config));
   // Bad inputs stop before a run directory exists: the task, the mode's needs, the dataset.
-  validate_train_config(cfg, g_args.config.empty() ? "<defaults>" : g_args.config);
+  validate_train_config(cfg, g_train_args.config.empty() ? "<defaults>" : g_train_args.config);
   if (!cfg.dataset.path.empty()) H5Reader probe(cfg.dataset.path);
-  RunDir run_dir({g_args.out, "train-" + cfg.agent.name, g_args.overwrite}, dump_config(cfg));
+  RunDir run_dir({g_train_args.out, "train-" + cfg.agent.name, g_train_args.overwrite}, dump_config(cfg));
   spdlog::info("machine: {}", machine_line());
   run_training(cfg, device, run_dir);
   return 0;
@@ -82,7 +82,7 @@ int run_eval() {
 
 void register_train(CLI::App& app, std::function<int()>& action) {
   auto* t = app.add_subcommand("train", "train an agent (offline, online, offline_to_online, rounds)");
-  add_run_options(t, g_args);
+  add_run_options(t, g_train_args);
   t->add_flag("--resume", g_resume, "continue the killed run in --out from checkpoints/last");
   t->callback([&action] { action = run_train; });
   auto* e = app.add_subcommand("eval", "re-evaluate a saved policy of a run directory");
