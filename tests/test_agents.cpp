@@ -5,30 +5,12 @@
 #include "agents/agent.h"
 #include "agents/flow_bc.h"
 #include "agents/otql.h"
+#include "bandit.h"
 
 using namespace otql;
 
-namespace {
-// One-step bandit: s = 0, a ~ U[−1, 1], r = −(a − 0.6)², episode ends (no bootstrap).
-ChunkBatch bandit_batch(int64_t B) {
-  ChunkBatch b;
-  b.obs = torch::zeros({B, 1});
-  b.next_obs = torch::zeros({B, 1});
-  b.actions = torch::rand({B, 1}) * 2 - 1;
-  b.reward = -(b.actions.squeeze(1) - 0.6).pow(2);
-  b.discount = torch::full({B}, 0.99);
-  b.bootstrap = torch::zeros({B});
-  b.valid = torch::ones({B, 1});
-  b.is_online = torch::zeros({B}, torch::kBool);
-  return b;
-}
-
-AgentContext bandit_ctx() {
-  AgentContext ctx;
-  ctx.obs_dim = 1, ctx.act_dim = 1, ctx.horizon = 1;
-  return ctx;
-}
-}  // namespace
+using testing::bandit_batch;
+using testing::bandit_ctx;
 
 TEST_CASE("agents are created by name, and unknown names list the known ones", "[agents]") {
   CHECK(agent_names() == std::vector<std::string>{"flow_bc", "otql", "fql", "qc", "ewfm", "dsrl"});

@@ -10,29 +10,14 @@
 #include "agents/fql.h"
 #include "agents/qc.h"
 #include "otql/losses.h"
+#include "bandit.h"
 
 using namespace otql;
 
 namespace {
 
-ChunkBatch bandit(int64_t B) {
-  ChunkBatch b;
-  b.obs = torch::zeros({B, 1});
-  b.next_obs = torch::zeros({B, 1});
-  b.actions = torch::rand({B, 1}) * 2 - 1;
-  b.reward = -(b.actions.squeeze(1) - 0.6).pow(2);
-  b.discount = torch::full({B}, 0.99);
-  b.bootstrap = torch::zeros({B});
-  b.valid = torch::ones({B, 1});
-  b.is_online = torch::zeros({B}, torch::kBool);
-  return b;
-}
-
-AgentContext ctx1() {
-  AgentContext c;
-  c.obs_dim = 1, c.act_dim = 1, c.horizon = 1;
-  return c;
-}
+ChunkBatch bandit(int64_t B) { return testing::bandit_batch(B); }
+AgentContext ctx1() { return testing::bandit_ctx(); }
 
 // Mean |a − 0.6| of the agent's actions after `steps` updates on bandit batches.
 double bandit_error(Agent& agent, int steps) {
