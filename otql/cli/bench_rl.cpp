@@ -66,6 +66,16 @@ double gemm_gflops(int64_t m, int64_t k, int64_t n, const torch::Device& dev) {
   return 2.0 * double(m * k * n) / best / 1e9;
 }
 
+// The end of every benchmark: the --json report and the run directory's summary.json.
+int finish(RunDir& run_dir, const std::string& json, const Json& rows) {
+  write_report_json(json, rows);
+  Json summary = Json::object();
+  summary.set("machine", machine_info());
+  summary.set("rows", rows);
+  run_dir.write_summary(summary);
+  return 0;
+}
+
 void sync(const torch::Device& dev, const torch::Tensor& t) {
   if (dev.is_cuda()) t.cpu();
 }
@@ -161,12 +171,7 @@ int run_update() {
           << ph.str() << "\n";
   }
   std::cout << table.str();
-  write_report_json(g_update.run.json, rows);
-  Json summary = Json::object();
-  summary.set("machine", machine_info());
-  summary.set("rows", rows);
-  run_dir.write_summary(summary);
-  return 0;
+  return finish(run_dir, g_update.run.json, rows);
 }
 
 // ---- bench act ---------------------------------------------------------------------------
@@ -247,12 +252,7 @@ int run_act() {
       }
     }
   std::cout << table.str();
-  write_report_json(g_act.json, rows);
-  Json summary = Json::object();
-  summary.set("machine", machine_info());
-  summary.set("rows", rows);
-  run_dir.write_summary(summary);
-  return 0;
+  return finish(run_dir, g_act.json, rows);
 }
 
 // ---- bench env ---------------------------------------------------------------------------
@@ -374,12 +374,7 @@ int run_env() {
     table << fmt::format("  E={:3d} T={} with inference / inference alone = {:.2f}\n", E, T, both / infer_only);
   }
   std::cout << table.str();
-  write_report_json(g_env.run.json, rows);
-  Json summary = Json::object();
-  summary.set("machine", machine_info());
-  summary.set("rows", rows);
-  run_dir.write_summary(summary);
-  return 0;
+  return finish(run_dir, g_env.run.json, rows);
 }
 
 }  // namespace
