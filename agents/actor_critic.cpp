@@ -2,6 +2,7 @@
 
 #include "otql/losses.h"
 #include "otql/profile.h"
+#include "otql/row_blocks.h"
 
 namespace otql {
 
@@ -9,43 +10,65 @@ torch::Tensor td_target(CriticEnsemble& target, const ChunkBatch& b, const torch
                         const torch::Tensor& a_next, double rho) {
   ScopedPhase phase("target");
   torch::NoGradGuard g;
-  auto q_next = pessimistic_value(target->forward(s_next, a_next), rho);
-  return b.reward + b.discount * b.bootstrap * q_next;
+  // Q̄ as [B, K] row blocks (map_row_blocks concatenates along rows), then back to [K, B].
+  auto q_next = map_row_blocks(s_next.size(0), s_next.device(), [&](int64_t lo, int64_t hi) {
+    return target->forward(s_next.slice(0, lo, hi), a_next.slice(0, lo, hi)).t();
+  });
+  return b.reward + b.discount * b.bootstrap * pessimistic_value(q_next.t(), rho);
 }
 
 Metrics critic_step(CriticEnsemble& critic, torch::optim::Optimizer& opt, const torch::Tensor& s,
                     const torch::Tensor& actions, const torch::Tensor& y) {
   ScopedPhase phase("critic_update");
-  auto q = critic->forward(s, actions);
-  auto loss = (q - y.unsqueeze(0)).pow(2).mean(1).sum();
-  check_finite(loss, "critic loss");
+  const int64_t B = s.size(0);
+  const auto params = critic->parameters();
+  // L_Q as a sum over row blocks (each block's share: Σ_k Σ_{j in block} (Q_k − y_j)² / B),
+  // differentiated block by block on the intra-op threads.
+  auto r = row_block_gradients(B, s.device(), params, [&](int64_t lo, int64_t hi) {
+    auto q = critic->forward(s.slice(0, lo, hi), actions.slice(0, lo, hi));
+    auto share = (q - y.slice(0, lo, hi).unsqueeze(0)).pow(2).sum() / double(B);
+    return BlockLoss{share, q.detach().sum() / double(q.size(0) * B)};
+  });
+  check_finite(r.loss, "critic loss");
   opt.zero_grad();
-  loss.backward();
+  set_gradients(params, r.grads);
   opt.step();
-  return {{"critic_loss", loss.item<double>()}, {"q_mean", q.mean().item<double>()}};
+  return {{"critic_loss", r.loss.item<double>()}, {"q_mean", r.stats.item<double>()}};
 }
 
 torch::Tensor best_of_n(FlowPolicy& policy, CriticEnsemble& critic, const torch::Tensor& c, int64_t n, int64_t nfe) {
   ScopedPhase phase("target");  // flow sampling + ranking (also at inference)
   torch::NoGradGuard g;
-  const int64_t B = c.size(0);
-  auto cc = n == 1 ? c : c.repeat_interleave(n, 0);
-  auto a = policy->sample(cc, nfe);
-  if (n == 1) return a;
-  auto q = critic->forward(cc, a).mean(0).view({B, n});
-  auto best = q.argmax(1) + torch::arange(B, q.options().dtype(torch::kLong)) * n;
-  return a.index_select(0, best);
+  // Noise for all B·n candidates is drawn first, in one call: the random stream is the
+  // same whichever way the states are then split over threads.
+  auto z = policy->noise(c.size(0) * n, c);
+  return map_row_blocks(c.size(0), c.device(), [&](int64_t lo, int64_t hi) {
+    auto cb = c.slice(0, lo, hi);
+    auto cc = n == 1 ? cb : cb.repeat_interleave(n, 0);
+    auto a = policy->integrate(z.slice(0, lo * n, hi * n), cc, nfe);
+    if (n == 1) return a;
+    auto q = critic->forward(cc, a).mean(0).view({hi - lo, n});
+    auto best = q.argmax(1) + torch::arange(hi - lo, q.options().dtype(torch::kLong)) * n;
+    return a.index_select(0, best);
+  });
 }
 
 std::pair<torch::Tensor, double> advantage(CriticEnsemble& critic, FlowPolicy& policy, const torch::Tensor& s,
                                            const torch::Tensor& actions, int64_t kv, int64_t nfe) {
   ScopedPhase phase("advantage");
   torch::NoGradGuard g;
-  const int64_t B = s.size(0);
-  auto q_data = critic->forward(s, actions).mean(0);
-  auto s_rep = s.repeat_interleave(kv, 0);
-  auto v_hat = critic->forward(s_rep, policy->sample(s_rep, nfe)).mean(0).view({B, kv}).mean(1);
-  return {q_data - v_hat, v_hat.mean().item<double>()};
+  auto z = policy->noise(s.size(0) * kv, s);
+  // Per state: [mean_k Q_k(s, a), V̂(s)].
+  auto qv = map_row_blocks(s.size(0), s.device(), [&](int64_t lo, int64_t hi) {
+    auto sb = s.slice(0, lo, hi);
+    auto q_data = critic->forward(sb, actions.slice(0, lo, hi)).mean(0);
+    auto s_rep = sb.repeat_interleave(kv, 0);
+    auto a_hat = policy->integrate(z.slice(0, lo * kv, hi * kv), s_rep, nfe);
+    auto v_hat = critic->forward(s_rep, a_hat).mean(0).view({hi - lo, kv}).mean(1);
+    return torch::stack({q_data, v_hat}, 1);
+  });
+  auto v_hat = qv.select(1, 1);
+  return {qv.select(1, 0) - v_hat, v_hat.mean().item<double>()};
 }
 
 CouplingConfig independent_coupling() {

@@ -2,6 +2,7 @@
 
 #include "otql/losses.h"
 #include "otql/profile.h"
+#include "otql/row_blocks.h"
 
 namespace otql {
 
@@ -11,13 +12,26 @@ FlowPolicyImpl::FlowPolicyImpl(const AgentContext& ctx, const FlowConfig& c)
   field = register_module("field", VectorField(chunk_dim, ctx.obs_dim, c));
 }
 
-torch::Tensor FlowPolicyImpl::sample(const torch::Tensor& c, int64_t nfe) {
-  auto z = torch::randn({c.size(0), chunk_dim}, c.options());
+torch::Tensor FlowPolicyImpl::sample(const torch::Tensor& c, int64_t nfe) { return integrate(noise(c.size(0), c), c, nfe); }
+
+torch::Tensor FlowPolicyImpl::noise(int64_t rows, const torch::Tensor& c) const {
+  return torch::randn({rows, chunk_dim}, c.options());
+}
+
+torch::Tensor FlowPolicyImpl::integrate(const torch::Tensor& z, const torch::Tensor& c, int64_t nfe) {
   return euler_sample(field, z, c, nfe, cfg.clip, cfg.clip_value);
 }
 
-CFMTerm cfm_term(FlowPolicy& policy, const CouplingConfig& coupling, const ChunkBatch& batch,
-                 const torch::Tensor& advantage, const torch::Tensor& weights) {
+namespace {
+// The inputs of the CFM loss for one batch: noise and chunks paired by the coupling, the
+// pairs' conditions, times, optional weights and chunk-tail masks, gathered by row.
+struct CFMPairs {
+  torch::Tensor z, a, c, t, w, mask;
+  Metrics diagnostics;
+};
+
+CFMPairs cfm_pairs(FlowPolicy& policy, const CouplingConfig& coupling, const ChunkBatch& batch,
+                   const torch::Tensor& advantage, const torch::Tensor& weights) {
   const int64_t B = batch.obs.size(0), D = policy->chunk_dim;
   auto c = policy->normalizer->forward(batch.obs);
   auto z = torch::randn({B, D}, batch.actions.options());
@@ -28,24 +42,50 @@ CFMTerm cfm_term(FlowPolicy& policy, const CouplingConfig& coupling, const Chunk
   }
   // Per-dimension mask of the chunk tail: step i of H covers dims [i·da, (i+1)·da).
   auto mask = batch.valid.repeat_interleave(D / batch.valid.size(1), 1);
-  auto t = torch::rand({B}, batch.actions.options());
-  auto w = weights.defined() ? weights.index_select(0, pairs.a_idx) : torch::Tensor();
-  auto loss = cfm_loss(policy->field, z.index_select(0, pairs.z_idx), batch.actions.index_select(0, pairs.a_idx),
-                       c.index_select(0, pairs.a_idx), t, w, mask.index_select(0, pairs.a_idx));
+  CFMPairs p;
+  p.t = torch::rand({B}, batch.actions.options());
+  p.w = weights.defined() ? weights.index_select(0, pairs.a_idx) : torch::Tensor();
+  p.z = z.index_select(0, pairs.z_idx);
+  p.a = batch.actions.index_select(0, pairs.a_idx);
+  p.c = c.index_select(0, pairs.a_idx);
+  p.mask = mask.index_select(0, pairs.a_idx);
+  p.diagnostics = {{"ess", pairs.ess}, {"distinct_frac", pairs.distinct_frac},
+                   {"sinkhorn_iters", double(pairs.sinkhorn_iters)}};
+  return p;
+}
+
+// The CFM loss (a mean) of pairs [lo, hi).
+torch::Tensor pairs_loss(FlowPolicy& policy, const CFMPairs& p, int64_t lo, int64_t hi) {
+  return cfm_loss(policy->field, rows(p.z, lo, hi), rows(p.a, lo, hi), rows(p.c, lo, hi), rows(p.t, lo, hi),
+                  rows(p.w, lo, hi), rows(p.mask, lo, hi));
+}
+}  // namespace
+
+CFMTerm cfm_term(FlowPolicy& policy, const CouplingConfig& coupling, const ChunkBatch& batch,
+                 const torch::Tensor& advantage, const torch::Tensor& weights) {
+  auto p = cfm_pairs(policy, coupling, batch, advantage, weights);
+  auto loss = pairs_loss(policy, p, 0, p.z.size(0));
   check_finite(loss, "CFM loss");
-  return {loss,
-          {{"ess", pairs.ess}, {"distinct_frac", pairs.distinct_frac}, {"sinkhorn_iters", double(pairs.sinkhorn_iters)}}};
+  return {loss, p.diagnostics};
 }
 
 Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const CouplingConfig& coupling,
                  const ChunkBatch& batch, const torch::Tensor& advantage, const torch::Tensor& weights) {
   ScopedPhase phase("flow_update");
-  auto term = cfm_term(policy, coupling, batch, advantage, weights);
+  auto p = cfm_pairs(policy, coupling, batch, advantage, weights);
+  const int64_t B = p.z.size(0);
+  const auto params = policy->parameters();
+  // The pairs are fixed by now, so the loss is a sum over row blocks of pairs (each block's
+  // mean × its share of rows), differentiated block by block on the intra-op threads.
+  auto r = row_block_gradients(B, p.z.device(), params, [&](int64_t lo, int64_t hi) {
+    return BlockLoss{pairs_loss(policy, p, lo, hi) * (double(hi - lo) / double(B)), {}};
+  });
+  check_finite(r.loss, "CFM loss");
   opt.zero_grad();
-  term.loss.backward();
+  set_gradients(params, r.grads);
   opt.step();
-  Metrics m{{"actor_loss", term.loss.item<double>()}};
-  m.insert(m.end(), term.diagnostics.begin(), term.diagnostics.end());
+  Metrics m{{"actor_loss", r.loss.item<double>()}};
+  m.insert(m.end(), p.diagnostics.begin(), p.diagnostics.end());
   return m;
 }
 

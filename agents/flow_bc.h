@@ -33,6 +33,9 @@ class FlowPolicyImpl : public torch::nn::Module {
   FlowPolicyImpl(const AgentContext& ctx, const FlowConfig& cfg);
   // Euler samples for normalized conditions c [B, do] from fresh noise: [B, H·da].
   torch::Tensor sample(const torch::Tensor& c, int64_t nfe);
+  // The two halves of sample(): noise z ~ N(0, I) [rows, H·da] on c's device, and Euler from z.
+  torch::Tensor noise(int64_t rows, const torch::Tensor& c) const;
+  torch::Tensor integrate(const torch::Tensor& z, const torch::Tensor& c, int64_t nfe);
   ObsNormalizer normalizer{nullptr};
   VectorField field{nullptr};
   FlowConfig cfg;

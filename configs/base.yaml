@@ -1,5 +1,5 @@
 # Settings shared by every experiment (included with `base: ../base.yaml`).
 seed: 0
 threads: 0        # LibTorch intra-op threads; 0 = all cores
-blas_threads: 1   # OpenBLAS's own pool; >1 oversubscribes 2 cores next to LibTorch's threads
+blas_threads: 0   # 0 = auto: `threads` for an OpenMP OpenBLAS (one shared pool), 1 for a pthread one
 device: cpu

@@ -8,7 +8,9 @@
 #include <dlfcn.h>
 #include <malloc.h>
 
+#include <algorithm>
 #include <fstream>
+#include <vector>
 
 #include "otql/files.h"
 #include <thread>
@@ -26,8 +28,16 @@ int configure_threads(int requested, int blas_threads) {
   at::set_num_threads(n);
   // Looked up at run time: the BLAS behind libblas.so.3 is chosen by Debian's alternatives.
   using SetThreads = void (*)(int);
-  if (auto* f = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
-    f(blas_threads > 0 ? blas_threads : n);
+  using GetParallel = int (*)();
+  auto* set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  auto* parallel = reinterpret_cast<GetParallel>(dlsym(RTLD_DEFAULT, "openblas_get_parallel"));
+  if (set) {
+    // Auto (0): an OpenMP OpenBLAS (openblas_get_parallel() == 2) runs on LibTorch's own
+    // OpenMP threads, so it gets all n; a pthread OpenBLAS has a second pool of spinning
+    // threads, which on 2 cores next to LibTorch's measured 2.4x slower, so it gets 1.
+    const bool shares_pool = parallel && parallel() == 2;
+    set(blas_threads > 0 ? blas_threads : (shares_pool ? n : 1));
+  }
   return n;
 }
 
@@ -39,21 +49,53 @@ std::string cpu_model() {
   return "unknown";
 }
 
-// The BLAS actually mapped into this process (Debian switches it through alternatives).
+// The BLAS actually mapped into this process (Debian switches it through alternatives, one
+// per soname: libblas.so.3 and libopenblas.so.0 can point at different OpenBLAS builds, and
+// then both are listed).
 std::string blas_in_use() {
   // Make sure the BLAS is loaded: LibTorch resolves it lazily on the first GEMM.
   (void)torch::mm(torch::ones({2, 2}), torch::ones({2, 2}));
   std::ifstream maps("/proc/self/maps");
-  std::string found = "unknown";
+  std::vector<std::string> openblas;
+  std::string other = "unknown";
   for (std::string line; std::getline(maps, line);) {
     const auto slash = line.find('/');
     if (slash == std::string::npos) continue;
     const std::string path = line.substr(slash);
-    if (path.find("openblas") != std::string::npos) return "OpenBLAS (" + path + ")";
-    if (path.find("mkl") != std::string::npos) return "MKL (" + path + ")";
-    if (path.find("libblas") != std::string::npos) found = "reference BLAS (" + path + ")";
+    if (path.find("openblas") != std::string::npos) {
+      // One entry per build folder (its libblas.so.3, liblapack.so.3 and libopenblas files).
+      const std::string dir = path.substr(0, path.rfind('/') + 1);
+      auto same = std::find_if(openblas.begin(), openblas.end(), [&](const std::string& p) { return p.rfind(dir, 0) == 0; });
+      if (same == openblas.end())
+        openblas.push_back(path);
+      else if (path.find("libopenblas") != std::string::npos)
+        *same = path;  // name the library itself rather than its BLAS/LAPACK front
+    } else if (path.find("mkl") != std::string::npos) {
+      other = "MKL (" + path + ")";
+    } else if (path.find("libblas") != std::string::npos && other == "unknown") {
+      other = "reference BLAS (" + path + ")";
+    }
   }
-  return found;
+  if (openblas.empty()) return other;
+  std::string s = openblas.size() > 1 ? "OpenBLAS, MIXED builds (" : "OpenBLAS (";
+  for (size_t i = 0; i < openblas.size(); ++i) s += (i ? ", " : "") + openblas[i];
+  return s + ")";
+}
+
+// "OpenMP, 2 threads" from OpenBLAS itself; empty for another BLAS.
+std::string blas_threading() {
+  using GetInt = int (*)();
+  auto* parallel = reinterpret_cast<GetInt>(dlsym(RTLD_DEFAULT, "openblas_get_parallel"));
+  auto* threads = reinterpret_cast<GetInt>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  if (!parallel || !threads) return "";
+  const int mode = parallel();
+  const char* kind = mode == 2 ? "OpenMP" : mode == 1 ? "pthreads" : "sequential";
+  return std::string(kind) + ", " + std::to_string(threads()) + " thread" + (threads() == 1 ? "" : "s");
+}
+
+std::string blas_description() {
+  const auto threading = blas_threading();
+  return blas_in_use() + (threading.empty() ? "" : " [" + threading + "]");
 }
 }  // namespace
 
@@ -62,7 +104,7 @@ Json machine_info() {
   j.set("cpu", cpu_model());
   j.set("cores", static_cast<int>(std::thread::hardware_concurrency()));
   j.set("threads", at::get_num_threads());
-  j.set("blas", blas_in_use());
+  j.set("blas", blas_description());
   j.set("libtorch", std::string(TORCH_VERSION));
   j.set("cuda_available", torch::cuda::is_available());
   return j;
@@ -70,7 +112,7 @@ Json machine_info() {
 
 std::string machine_line() {
   return cpu_model() + ", " + std::to_string(std::thread::hardware_concurrency()) + " cores, " +
-         std::to_string(at::get_num_threads()) + " threads, " + blas_in_use() + ", LibTorch " + TORCH_VERSION;
+         std::to_string(at::get_num_threads()) + " threads, " + blas_description() + ", LibTorch " + TORCH_VERSION;
 }
 
 void write_report_json(const std::string& path, const Json& rows, const Json& settings) {

@@ -8,9 +8,11 @@
 namespace otql {
 
 // Sets LibTorch's intra-op threads (0 = all cores; Debian's LibTorch starts at 1) and
-// OpenBLAS's own pool (default 1). Both pools spin while waiting: on 2 cores, 2 OpenMP + 2
-// OpenBLAS threads made a small-MLP training step 2.7x slower than 2 + 1 (measured here).
-int configure_threads(int requested, int blas_threads = 1);
+// OpenBLAS's (0 = auto). An OpenMP OpenBLAS runs on LibTorch's OpenMP threads, so auto gives
+// it the same count; a pthread OpenBLAS keeps a second pool, and both pools spin while
+// waiting: on 2 cores, 2 OpenMP + 2 OpenBLAS pthreads made a small-MLP training step 2.7x
+// slower than 2 + 1 (measured here), so auto gives it 1.
+int configure_threads(int requested, int blas_threads = 0);
 Json machine_info();
 std::string machine_line();  // one line for logs and tables
 

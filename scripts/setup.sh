@@ -6,7 +6,7 @@ set -euo pipefail
 PKGS=(
   build-essential cmake ninja-build pkg-config git
   libtorch-dev            # LibTorch 1.13 (CPU)
-  libopenblas0-pthread    # fast BLAS for LibTorch (reference BLAS is ~8x slower)
+  libopenblas0-openmp     # fast BLAS for LibTorch (reference BLAS is ~8x slower), on LibTorch's OpenMP threads
   libmujoco-dev libqhull-dev  # MuJoCo 2.2; its CMake config needs qhull's headers
   libyaml-cpp-dev libspdlog-dev libfmt-dev catch2 libhdf5-dev libcli11-dev
   libosmesa6-dev          # offscreen MuJoCo rendering
@@ -29,12 +29,15 @@ else
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-# LibTorch must use OpenBLAS, not the reference BLAS: select it through alternatives.
+# LibTorch must use OpenBLAS, not the reference BLAS: select it through alternatives. The
+# OpenMP build shares LibTorch's (libgomp) thread pool; the pthread build would add a second
+# pool of spinning threads (see otql/machine.h), so the OpenMP one is selected even where
+# libopenblas0-pthread is installed too.
 arch=$(dpkg --print-architecture 2>/dev/null || echo amd64)
 triplet=$(gcc -dumpmachine 2>/dev/null || echo x86_64-linux-gnu)
-for lib in libblas.so.3 liblapack.so.3; do
+for lib in libblas.so.3 liblapack.so.3 libopenblas.so.0; do
   alt="${lib}-${triplet}"
-  cand=$(update-alternatives --list "$alt" 2>/dev/null | grep openblas-pthread | head -1 || true)
+  cand=$(update-alternatives --list "$alt" 2>/dev/null | grep openblas-openmp | head -1 || true)
   if [ -n "$cand" ]; then
     cur=$(readlink -f "/etc/alternatives/$alt" 2>/dev/null || true)
     if [ "$cur" != "$(readlink -f "$cand")" ]; then

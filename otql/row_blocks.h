@@ -1,0 +1,49 @@
+// Data parallelism for no-gradient network passes on the CPU: rows [0, n) are split into one
+// contiguous block per intra-op thread and each thread evaluates its whole block, e.g. all
+// Euler steps and the critic ranking of its states. The per-layer GEMMs of one update
+// (1280 × 256 × 256) are too small for BLAS's own threads to scale (measured 1.5× from 2
+// threads); blocks of whole passes scale by ~2× because the threads never synchronize
+// inside. Training passes (autograd) stay on LibTorch's intra-op threads.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <functional>
+#include <vector>
+
+namespace otql {
+
+// f(begin, end) → a tensor whose first dimension indexes rows [begin, end); the results
+// are concatenated in row order. f runs without gradient. Serial (one call f(0, n)) on a
+// non-CPU device, with one thread, inside a parallel region, or when a block would hold
+// fewer than min_rows rows. Deterministic for a given thread count: the blocks are fixed.
+// Random draws belong outside f (the blocks run concurrently).
+torch::Tensor map_row_blocks(int64_t n, const torch::Device& device,
+                             const std::function<torch::Tensor(int64_t, int64_t)>& f, int64_t min_rows = 16);
+
+// A loss that is a sum over row blocks: the block's share of the loss (e.g. its rows' mean
+// times rows/n) and optional statistics (no gradient), both summed over the blocks.
+struct BlockLoss {
+  torch::Tensor loss, stats;
+};
+struct BlockGradients {
+  torch::Tensor loss, stats;         // sums over the blocks (detached)
+  std::vector<torch::Tensor> grads;  // d loss / d params; undefined where a parameter is unused
+};
+// The same blocks as map_row_blocks, each with its own autograd graph (torch::autograd::grad
+// on the block's loss), run concurrently; the per-block gradients are then summed in block
+// order, so the result does not depend on which thread finishes first. Parameters that do
+// not require grad are skipped (their gradient stays undefined). One block: the plain
+// backward pass of f(0, n). Apply with set_gradients after checking loss.
+BlockGradients row_block_gradients(int64_t n, const torch::Device& device, const std::vector<torch::Tensor>& params,
+                                   const std::function<BlockLoss(int64_t, int64_t)>& f, int64_t min_rows = 16);
+
+// p.grad = g for each defined g (copied into the existing gradient where zero_grad left one).
+void set_gradients(const std::vector<torch::Tensor>& params, const std::vector<torch::Tensor>& grads);
+
+// x.slice(0, lo, hi), or x itself when undefined (optional per-row inputs).
+inline torch::Tensor rows(const torch::Tensor& x, int64_t lo, int64_t hi) {
+  return x.defined() ? x.slice(0, lo, hi) : x;
+}
+
+}  // namespace otql
