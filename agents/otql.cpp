@@ -71,7 +71,8 @@ torch::Tensor OTQLAgent::act(const torch::Tensor& obs) {
   // Inference: best of N samples of v_θ ranked by Q.
   torch::NoGradGuard g;
   auto c = model_->policy->normalizer->forward(obs);
-  if (cfg_.fast_inference && obs.device().is_cpu() && c.size(0) * cfg_.num_samples <= cfg_.fast_max_rows) {
+  if (cfg_.fast_inference && obs.device().is_cpu() &&
+      (cfg_.fast_max_rows == 0 || c.size(0) * cfg_.num_samples <= cfg_.fast_max_rows)) {
     const int64_t version = model_->updates.item<int64_t>();
     if (!fast_ || fast_version_ != version) {  // the networks changed since the snapshot
       fast_ = std::make_unique<FastBestOfN>(*model_->policy->field, cfg_.flow.activation, *model_->critic,

@@ -29,9 +29,9 @@ struct OTQLConfig {
   int64_t bc_steps = 0;           // updates with uniform-weight OT-CFM before the tilt starts
   std::string base_checkpoint;    // a flow_bc checkpoint to initialize v_θ from
   // Inference on the CPU through the fused forward (otql/fast_forward.h) when the batch has
-  // at most fast_max_rows candidates (B·N); larger batches use LibTorch's GEMMs.
+  // at most fast_max_rows candidates (B·N; 0 = any number); larger batches use LibTorch's GEMMs.
   bool fast_inference = true;
-  int64_t fast_max_rows = 8;  // measured: fused wins at 5 rows (1.6 vs 1.9 ms), loses at 32 (7.3 vs 3.8)
+  int64_t fast_max_rows = 0;  // measured (AVX-512, 1 thread): fused 0.29 vs 2.3 ms at 5 rows, 83 vs 148 ms at 1600
 
   OTQLConfig() {
     flow.clip = true;
@@ -49,7 +49,7 @@ struct OTQLConfig {
     v("bc_steps", bc_steps, at_least(0));
     v("base_checkpoint", base_checkpoint);
     v("fast_inference", fast_inference);
-    v("fast_max_rows", fast_max_rows, at_least(1));
+    v("fast_max_rows", fast_max_rows, at_least(0));
   }
 };
 

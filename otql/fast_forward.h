@@ -1,8 +1,10 @@
 // A fused, autograd-free CPU forward for small inference batches (a policy acting in one env:
 // best of N = 5 candidates → 5 rows). LibTorch's path pays OpenBLAS's packing of every
 // weight matrix on each call and per-op dispatch, ~0.45 ms per Euler step of a 4×512 flow at
-// 5 rows (perf: 21 % in sgemm's copy routines); here each layer is one pass over its weight
-// rows (stored [in][out]), reused for 4 input rows at a time, with a vectorized erf for GELU.
+// 5 rows (perf: 21 % in sgemm's copy routines); here the weights are packed once per
+// snapshot into panels of 16 (AVX2) or 32 (AVX-512) outputs, and each layer is one pass over
+// its panels with all rows of a small batch (up to 6 or 8) in registers, with a vectorized
+// erf for GELU.
 // Used for inference and evaluation only; training stays on LibTorch autograd. Results match
 // the LibTorch forward to float rounding (tested).
 #pragma once
@@ -17,6 +19,12 @@ class MLPImpl;
 class VectorFieldImpl;
 class CriticEnsembleImpl;
 
+// Which compiled kernels run: picked by a CPU feature test; tests can ask for a lower one.
+enum class FastIsa { generic, avx2, avx512 };
+FastIsa best_fast_isa();
+bool fast_isa_supported(FastIsa isa);
+const char* fast_isa_name(FastIsa isa);
+
 // One dense layer, weights [in][out] row-major (transposed from torch's Linear), then an activation and an optional LayerNorm.
 struct FastLayer {
   int64_t in = 0, out = 0;
@@ -24,15 +32,18 @@ struct FastLayer {
   int activation = 0;       // 0 none, 1 gelu, 2 relu, 3 silu, 4 tanh
   bool layer_norm = false;  // over the layer's outputs
   std::vector<float> ln_w, ln_b;  // affine LayerNorm parameters (empty: none)
+  std::vector<float> packed, packed_b;  // panels [out/P][in][P] and bias, zero-padded (P by ISA)
 };
 
 class FastMLP {
  public:
   FastMLP() = default;
-  static FastMLP from_mlp(MLPImpl& mlp, const std::string& activation);
+  static FastMLP from_mlp(MLPImpl& mlp, const std::string& activation, FastIsa isa = best_fast_isa());
   // Head k of a critic ensemble as a plain MLP.
   static FastMLP from_critic_head(CriticEnsembleImpl& critic, int64_t k, const std::string& activation,
-                                  bool layer_norm);
+                                  bool layer_norm, FastIsa isa = best_fast_isa());
+  // Repacks the weights for `isa`; throws std::invalid_argument if the CPU lacks it.
+  void set_isa(FastIsa isa);
   // y [rows, out] = MLP(x [rows, in]); `scratch` is resized as needed (no allocation once warm).
   void forward(const float* x, int64_t rows, float* y, std::vector<float>& scratch) const;
   int64_t in() const { return layers_.front().in; }
@@ -40,6 +51,7 @@ class FastMLP {
 
  private:
   std::vector<FastLayer> layers_;
+  FastIsa isa_ = FastIsa::generic;
 };
 
 // Best-of-N Euler sampling of a flow ranked by the mean of a critic ensemble, on raw floats:
@@ -49,18 +61,25 @@ class FastBestOfN {
  public:
   FastBestOfN(VectorFieldImpl& field, const std::string& flow_activation, CriticEnsembleImpl& critic,
               const std::string& critic_activation, bool critic_layer_norm, int64_t nfe, bool clip,
-              double clip_value);
-  // c: normalized conditions [B, do] on the CPU → chunks [B, D].
+              double clip_value, FastIsa isa = best_fast_isa());
+  // c: normalized conditions [B, do] on the CPU → chunks [B, D]. Blocks of states run on
+  // the intra-op threads (one block per thread from 16 candidates per block on).
   torch::Tensor sample(const torch::Tensor& c, int64_t n);
 
  private:
+  struct Workspace {  // one per block: buffers reused across calls (no allocation once warm)
+    std::vector<float> x, in, v, q, qk, cin, scratch;
+  };
+  // Best of n for B states: conditions cp [B, do], noise zp [B·n, D] → op [B, D].
+  void run(const float* cp, const float* zp, int64_t B, int64_t n, float* op, Workspace& w) const;
+
   FastMLP field_;
   std::vector<FastMLP> heads_;
   std::vector<float> freqs_;
   int64_t x_dim_, cond_dim_, time_dim_, nfe_;
   bool fourier_, clip_;
   float clip_value_;
-  std::vector<float> in_, v_, q_, cin_, scratch_;
+  std::vector<Workspace> work_;
 };
 
 }  // namespace otql
