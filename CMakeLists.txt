@@ -33,6 +33,12 @@ otql_set_warnings(otql_core)
 # kernels with their own ISA attributes stay separate.
 set_target_properties(otql_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
 set_source_files_properties(otql/sinkhorn.cpp otql/fast_forward.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+# Their exp/erf loops only vectorize without -ftrapping-math: GCC 12 will not if-convert the
+# range clamps in front of a float→int conversion otherwise ("control flow in loop"). Nothing
+# here reads floating-point exception flags, and the values computed are the same.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(otql/sinkhorn.cpp otql/fast_forward.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+endif()
 
 # Torch-free sources skip the PCH: loading the 570 MB torch PCH costs ~9 s per TU, more than
 # such a file takes to compile (~3 s).

@@ -67,6 +67,18 @@ Metrics OTQLAgent::update_macs(int64_t B) const {
           {"flow_update", 3.0 * B * f}};
 }
 
+FastIsa OTQLAgent::fast_isa() const {
+  const auto& name = cfg_.fast_isa;
+  const FastIsa isa = name == "avx512" ? FastIsa::avx512
+                      : name == "avx2" ? FastIsa::avx2
+                      : name == "generic" ? FastIsa::generic
+                                          : best_fast_isa();
+  if (!fast_isa_supported(isa))
+    throw std::invalid_argument("agent.fast_isa: this CPU cannot run '" + name + "' (best here: " +
+                                fast_isa_name(best_fast_isa()) + ")");
+  return isa;
+}
+
 torch::Tensor OTQLAgent::act(const torch::Tensor& obs) {
   // Inference: best of N samples of v_θ ranked by Q.
   torch::NoGradGuard g;
@@ -77,7 +89,7 @@ torch::Tensor OTQLAgent::act(const torch::Tensor& obs) {
     if (!fast_ || fast_version_ != version) {  // the networks changed since the snapshot
       fast_ = std::make_unique<FastBestOfN>(*model_->policy->field, cfg_.flow.activation, *model_->critic,
                                             cfg_.critic.activation, cfg_.critic.layer_norm, cfg_.flow.nfe,
-                                            cfg_.flow.clip, cfg_.flow.clip_value);
+                                            cfg_.flow.clip, cfg_.flow.clip_value, fast_isa());
       fast_version_ = version;
     }
     return fast_->sample(c, cfg_.num_samples);

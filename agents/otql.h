@@ -32,6 +32,7 @@ struct OTQLConfig {
   // at most fast_max_rows candidates (B·N; 0 = any number); larger batches use LibTorch's GEMMs.
   bool fast_inference = true;
   int64_t fast_max_rows = 0;  // measured (AVX-512, 1 thread): fused 0.29 vs 2.3 ms at 5 rows, 83 vs 148 ms at 1600
+  std::string fast_isa = "auto";  // auto (the best this CPU has) | avx512 | avx2 | generic
 
   OTQLConfig() {
     flow.clip = true;
@@ -50,6 +51,7 @@ struct OTQLConfig {
     v("base_checkpoint", base_checkpoint);
     v("fast_inference", fast_inference);
     v("fast_max_rows", fast_max_rows, at_least(0));
+    v("fast_isa", fast_isa, one_of({"auto", "avx512", "avx2", "generic"}));
   }
 };
 
@@ -73,6 +75,7 @@ class OTQLAgent : public Agent {
   Metrics update_macs(int64_t batch) const override;
 
  private:
+  FastIsa fast_isa() const;  // agent.fast_isa, checked against the CPU
   OTQLConfig cfg_;
   AgentContext ctx_;
   OTQLModel model_;

@@ -34,11 +34,13 @@ int activation_code(const std::string& name) {
 }
 
 // erf by Abramowitz & Stegun 7.1.26 (|error| < 1.5e-7), branch-free so that it vectorizes.
+// The sign goes through fabs/copysign, not a select: GCC vectorized the select only for
+// AVX-512 (masks), and the scalar AVX2 GELU took a third of a 4×512 act (perf).
 OTQL_KERNEL float fast_erf(float x) {
-  const float s = x < 0 ? -1.f : 1.f, a = x * s;
+  const float a = std::fabs(x);
   const float t = 1.f / (1.f + 0.3275911f * a);
   const float p = t * (0.254829592f + t * (-0.284496736f + t * (1.421413741f + t * (-1.453152027f + t * 1.061405429f))));
-  return s * (1.f - p * fm::exp(-a * a));
+  return std::copysign(1.f - p * fm::exp(-a * a), x);
 }
 
 // The kernels are compiled three times, for baseline x86-64 (SSE2: the project's flags, where
@@ -167,15 +169,22 @@ __attribute__((target("avx2,fma"))) inline void tile_avx2(const float* x, int64_
       a1[r] = _mm256_fmadd_ps(xv, w1, a1[r]);
     }
   }
-  for (int r = 0; r < R; ++r) {
-    if (ncols == 16) {
+  // Every loop over r is unrolled: an accumulator indexed by a loop variable would make GCC
+  // keep the arrays in memory (measured 4x slower).
+  if (ncols == 16) {
+#pragma GCC unroll 6
+    for (int r = 0; r < R; ++r) {
       _mm256_storeu_ps(y + r * ldy, a0[r]);
       _mm256_storeu_ps(y + r * ldy + 8, a1[r]);
-    } else {  // the last, partial panel
-      alignas(32) float t[16];
-      _mm256_store_ps(t, a0[r]);
-      _mm256_store_ps(t + 8, a1[r]);
-      std::copy(t, t + ncols, y + r * ldy);
+    }
+  } else {  // the last, partial panel
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    const __m256i m0 = _mm256_cmpgt_epi32(_mm256_set1_epi32(int(ncols)), lane);
+    const __m256i m1 = _mm256_cmpgt_epi32(_mm256_set1_epi32(int(ncols) - 8), lane);
+#pragma GCC unroll 6
+    for (int r = 0; r < R; ++r) {
+      _mm256_maskstore_ps(y + r * ldy, m0, a0[r]);
+      _mm256_maskstore_ps(y + r * ldy + 8, m1, a1[r]);
     }
   }
 }

@@ -10,7 +10,7 @@
 namespace otql::fm {
 
 inline float exp(float x) {
-  const float keep = x >= -87.3f ? 1.0f : 0.0f;
+  const float x0 = x;
   x = std::min(std::max(x, -87.3f), 88.0f);
   // x = k ln2 + r, |r| <= ln2/2; ln2 split in two parts for an exact reduction (Cody-Waite).
   // Round to nearest with the 1.5·2^23 trick (no floorf call, which would block vectorization).
@@ -27,7 +27,10 @@ inline float exp(float x) {
   p = p * r * r + r + 1.0f;
   // 2^k through the exponent bits.
   const int32_t bits = (static_cast<int32_t>(kf) + 127) << 23;
-  return p * __builtin_bit_cast(float, bits) * keep;
+  const float e = p * __builtin_bit_cast(float, bits);
+  // Written as `c ? e : 0`: GCC 12 if-converts this form, but not `e * (c ? 1 : 0)` (that
+  // loop stayed scalar, "control flow in loop", on SSE2 and AVX2 alike).
+  return x0 >= -87.3f ? e : 0.0f;
 }
 
 }  // namespace otql::fm
