@@ -1,6 +1,7 @@
 // The task layer: registry smoke test, reset/step contracts, determinism, walls, the expert.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -112,4 +113,42 @@ TEST_CASE("a broken MJCF reports MuJoCo's error and the model name", "[envs]") {
   CHECK_THROWS_WITH(load_model_from_xml("<mujoco><worldbody><geom type='nonsense'/></worldbody></mujoco>", "broken"),
                     Catch::Contains("broken: MuJoCo:"));
   CHECK_THROWS_WITH(pointmaze::Maze("bad", {"111", "10"}), Catch::Contains("bad: maze row 1"));
+}
+
+TEST_CASE("skipping mj_step away from walls gives the same trajectory to the bit", "[envs]") {
+  // Drifting random walks in both mazes: many steps in free space (skipped) and many against
+  // walls (simulated); every state variable must match the always-simulate run.
+  for (const char* name : {"medium", "large"}) {
+    const auto& specs = pointmaze::reference_mazes();
+    const auto spec = *std::find_if(specs.begin(), specs.end(), [&](const auto& s) { return s.name == name; });
+    auto maze = std::make_shared<const pointmaze::Maze>(spec.name, spec.rows);
+    pointmaze::PointMazeOptions opt;
+    auto model = load_model_from_xml(maze->mjcf(opt.point_radius), std::string("skip-test-") + name);
+    pointmaze::PointMazeOptions off = opt;
+    off.skip_contact_free = false;
+    const auto& task = spec.tasks.front();
+    pointmaze::PointMazeEnv fast("fast", maze, model, task.first, task.second, opt);
+    pointmaze::PointMazeEnv full("full", maze, model, task.first, task.second, off);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(-1.f, 1.f);
+    int64_t mismatches = 0;
+    const int64_t steps = 20000;
+    float dir[2] = {0, 0};
+    for (int64_t k = 0; k < steps; ++k) {
+      if (k % 1000 == 0) fast.reset_to(0, 0), full.reset_to(0, 0);  // (0, 0) is cell (1, 1)'s centre
+      if (k % 25 == 0) dir[0] = u(rng), dir[1] = u(rng);  // drift: runs into walls and slides
+      const float a[2] = {std::clamp(dir[0] + 0.5f * u(rng), -1.f, 1.f), std::clamp(dir[1] + 0.5f * u(rng), -1.f, 1.f)};
+      REQUIRE(fast.physics_step(a) == full.physics_step(a));
+      const mjData *f = fast.data(), *g = full.data();
+      for (int i = 0; i < 2; ++i)
+        mismatches += f->qpos[i] != g->qpos[i] || f->qvel[i] != g->qvel[i] ||
+                      f->qacc_warmstart[i] != g->qacc_warmstart[i];
+      mismatches += f->time != g->time;
+    }
+    INFO(name << ": " << fast.skipped_steps() << " of " << steps << " steps skipped");
+    CHECK(mismatches == 0);
+    CHECK(full.skipped_steps() == 0);
+    CHECK(fast.skipped_steps() > steps / 10);      // the shortcut is exercised...
+    CHECK(fast.skipped_steps() < steps * 9 / 10);  // ...and so are the walls
+  }
 }

@@ -84,8 +84,38 @@ bool PointMazeEnv::physics_step(const float* action) {
     data_->qvel[k] = 0;
   }
   data_->warning[mjWARN_BADQACC].number = 0;
-  for (int s = 0; s < opt_.physics_steps; ++s) mj_step(model_.get(), data_.get());
+  if (opt_.skip_contact_free && clear_of_walls(data_->qpos[0], data_->qpos[1])) {
+    // No contact means no force at all (no gravity, actuators, springs or damping), and the
+    // velocity was just zeroed: each mj_step would compute qacc = 0, store it as the solver's
+    // warm start, leave qvel = 0 and qpos unchanged, and advance the time. The same, without
+    // the kinematics and collision passes over every wall box (most of a step's cost).
+    for (int k = 0; k < model_->nv; ++k) data_->qacc[k] = 0, data_->qacc_warmstart[k] = 0;
+    for (int s = 0; s < opt_.physics_steps; ++s) data_->time += model_->opt.timestep;
+    ++skipped_;
+  } else {
+    for (int s = 0; s < opt_.physics_steps; ++s) mj_step(model_.get(), data_.get());
+  }
   return data_->warning[mjWARN_BADQACC].number == 0 && std::isfinite(data_->qpos[0]) && std::isfinite(data_->qpos[1]);
+}
+
+// True when the point's sphere is strictly apart from every wall box: MuJoCo creates a
+// contact only below the geoms' margin (0 here), so none can exist. The walls are the
+// cell-sized boxes of the wall cells and the radius is below half a cell, so only the 3×3
+// cells around the point can be near; their footprints in the plane decide (the boxes span
+// the point's height). A small slack keeps the test on the safe side of MuJoCo's rounding.
+bool PointMazeEnv::clear_of_walls(double x, double y) const {
+  const Cell c = maze_->cell_at(x, y);
+  const double half = Maze::kCellSize / 2, reach = opt_.point_radius + 1e-6;
+  for (int di = -1; di <= 1; ++di)
+    for (int dj = -1; dj <= 1; ++dj) {
+      const Cell n{c.i + di, c.j + dj};
+      if (maze_->free(n.i, n.j)) continue;  // outside the grid counts as wall: conservative
+      double cx, cy;
+      Maze::center(n, cx, cy);
+      const double dx = std::max(0.0, std::abs(x - cx) - half), dy = std::max(0.0, std::abs(y - cy) - half);
+      if (dx * dx + dy * dy <= reach * reach) return false;
+    }
+  return true;
 }
 
 StepResult PointMazeEnv::step(const float* action, float* obs) {

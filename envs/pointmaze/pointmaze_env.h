@@ -24,6 +24,9 @@ struct PointMazeOptions {
   double action_scale = 0.2;
   int physics_steps = 5;
   double point_radius = 0.5;
+  // Skip mj_step when the point is strictly clear of every wall (see physics_step): the
+  // result is the same to the bit (tested), at a fraction of the cost.
+  bool skip_contact_free = true;
 };
 
 class PointMazeEnv : public Env {
@@ -48,16 +51,19 @@ class PointMazeEnv : public Env {
   // Dynamics only (no reward, no time limit): for dataset collection.
   void reset_to(double x, double y);
   bool physics_step(const float* action);  // false if the simulator became unstable
-  const mjData* data() const { return data_.get(); }
+  const mjData* data() const { return data_.get(); }  // qpos, qvel, time (poses may be stale)
+  int64_t skipped_steps() const { return skipped_; }  // control steps that needed no mj_step
 
  private:
   void write_obs(float* obs) const;
+  bool clear_of_walls(double x, double y) const;
   std::string name_;
   std::shared_ptr<const Maze> maze_;
   MjModelPtr model_;
   MjDataPtr data_;
   Cell start_, goal_;
   double goal_x_ = 0, goal_y_ = 0;    // this episode's goal
+  int64_t skipped_ = 0;
   double centre_x_ = 0, centre_y_ = 0;  // the goal cell's centre
   PointMazeOptions opt_;
   BoxSpace obs_space_, act_space_;
