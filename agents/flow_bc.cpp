@@ -9,7 +9,7 @@ namespace otql {
 FlowPolicyImpl::FlowPolicyImpl(const AgentContext& ctx, const FlowConfig& c)
     : cfg(c), chunk_dim(ctx.horizon * ctx.act_dim) {
   normalizer = register_module("normalizer", ObsNormalizer(ctx));
-  field = register_module("field", VectorField(chunk_dim, ctx.obs_dim, c));
+  field = register_module("field", VectorField(chunk_dim, ctx.obs_dim, c, ctx.horizon));
 }
 
 torch::Tensor FlowPolicyImpl::sample(const torch::Tensor& c, int64_t nfe) { return integrate(noise(c.size(0), c), c, nfe); }

@@ -57,7 +57,7 @@ Metrics OTQLAgent::update(const ChunkBatch& b) {
 
 // Backward ≈ 2× forward (gradients of inputs and of weights), so a training pass is 3×.
 Metrics OTQLAgent::update_macs(int64_t B) const {
-  const double f = double(mlp_macs(model_->policy->field->mlp_options()));
+  const double f = double(model_->policy->field->macs_per_sample());
   const double c = double(model_->critic->macs_per_sample());
   const double N = double(cfg_.num_samples), nfe = double(cfg_.flow.nfe), kv = double(cfg_.num_value_samples);
   const double rank = N > 1 ? B * N * c : 0.0;
@@ -83,7 +83,7 @@ torch::Tensor OTQLAgent::act(const torch::Tensor& obs) {
   // Inference: best of N samples of v_θ ranked by Q.
   torch::NoGradGuard g;
   auto c = model_->policy->normalizer->forward(obs);
-  if (cfg_.fast_inference && obs.device().is_cpu() &&
+  if (cfg_.fast_inference && obs.device().is_cpu() && model_->policy->field->is_mlp() &&
       (cfg_.fast_max_rows == 0 || c.size(0) * cfg_.num_samples <= cfg_.fast_max_rows)) {
     const int64_t version = model_->updates.item<int64_t>();
     if (!fast_ || fast_version_ != version) {  // the networks changed since the snapshot

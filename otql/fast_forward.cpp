@@ -363,6 +363,7 @@ FastBestOfN::FastBestOfN(VectorFieldImpl& field, const std::string& flow_activat
                          const std::string& critic_activation, bool critic_layer_norm, int64_t nfe, bool clip,
                          double clip_value, FastIsa isa)
     : x_dim_(field.x_dim()), cond_dim_(field.cond_dim()), nfe_(nfe), clip_(clip), clip_value_(float(clip_value)) {
+  if (!field.is_mlp()) throw std::invalid_argument("fast forward: only MLP vector fields (flow.architecture: mlp)");
   for (const auto& item : field.named_buffers(false))
     if (item.key() == "freqs") freqs_ = to_vec(item.value());
   fourier_ = field.mlp_options().in != x_dim_ + 1 + cond_dim_;

@@ -7,12 +7,15 @@
 #include <string>
 #include <vector>
 
+#include "otql/action_head.h"
 #include "otql/config.h"
 #include "otql/mlp.h"
 
 namespace otql {
 
 struct FlowConfig {
+  std::string architecture = "mlp";        // mlp | action_head (otql/action_head.h)
+  ActionHeadConfig head;                   // architecture: action_head
   std::vector<int64_t> hidden{256, 256, 256};
   std::string activation = "gelu";
   bool layer_norm = false;
@@ -26,15 +29,19 @@ struct FlowConfig {
   void visit(V& v);
 };
 
+// An MLP on [x, time features, c], or (architecture: action_head) a transformer with one
+// token per chunk step (x_dim = horizon · action size) reading c through a frozen backbone.
 class VectorFieldImpl : public torch::nn::Module {
  public:
-  VectorFieldImpl(int64_t x_dim, int64_t cond_dim, const FlowConfig& cfg);
+  VectorFieldImpl(int64_t x_dim, int64_t cond_dim, const FlowConfig& cfg, int64_t horizon = 1);
   // t: [B] or [B,1] in [0,1]; x: [B,x_dim]; c: [B,cond_dim] (undefined if cond_dim == 0).
   torch::Tensor forward(const torch::Tensor& t, const torch::Tensor& x, const torch::Tensor& c = {});
 
   int64_t x_dim() const { return x_dim_; }
   int64_t cond_dim() const { return cond_dim_; }
-  const MLPOptions& mlp_options() const { return mlp_opt_; }
+  const MLPOptions& mlp_options() const { return mlp_opt_; }  // architecture mlp
+  bool is_mlp() const { return !head_; }
+  int64_t macs_per_sample() const;  // one forward pass for one row
 
  private:
   torch::Tensor time_embedding(const torch::Tensor& t) const;
@@ -42,6 +49,7 @@ class VectorFieldImpl : public torch::nn::Module {
   bool fourier_;
   MLPOptions mlp_opt_;
   MLP mlp_{nullptr};
+  ActionHead head_{nullptr};
   torch::Tensor freqs_;  // buffer: Fourier frequencies (saved with the model)
 };
 TORCH_MODULE(VectorField);
@@ -52,6 +60,8 @@ torch::Tensor euler_sample(VectorField& field, const torch::Tensor& z, const tor
 
 template <class V>
 void FlowConfig::visit(V& v) {
+  v("architecture", architecture, one_of({"mlp", "action_head"}));
+  v.section("head", head);
   v("hidden", hidden);
   v("activation", activation, one_of({"gelu", "relu", "silu", "tanh"}));
   v("layer_norm", layer_norm);
