@@ -40,7 +40,7 @@ struct DSRLConfig {
   template <class V>
   void visit(V& v) {
     v.section("flow", flow);
-    v("base_checkpoint", base_checkpoint);
+    v("base_checkpoint", base_checkpoint, readable_file_or_empty());
     v("bc_steps", bc_steps, at_least(0));
     v("bc_lr", bc_lr, positive());
     v.section("critic", critic);

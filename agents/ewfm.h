@@ -39,7 +39,7 @@ struct EWFMConfig {
     v("num_value_samples", num_value_samples, at_least(1));
     v("actor_lr", actor_lr, positive());
     v("critic_lr", critic_lr, positive());
-    v("base_checkpoint", base_checkpoint);
+    v("base_checkpoint", base_checkpoint, readable_file_or_empty());
   }
 };
 

@@ -48,7 +48,7 @@ struct OTQLConfig {
     v("num_samples", num_samples, at_least(1));
     v("num_value_samples", num_value_samples, at_least(1));
     v("bc_steps", bc_steps, at_least(0));
-    v("base_checkpoint", base_checkpoint);
+    v("base_checkpoint", base_checkpoint, readable_file_or_empty());
     v("fast_inference", fast_inference);
     v("fast_max_rows", fast_max_rows, at_least(0));
     v("fast_isa", fast_isa, one_of({"auto", "avx512", "avx2", "generic"}));

@@ -90,7 +90,7 @@ void ActionHeadConfig::visit(V& v) {
   v("mlp_ratio", mlp_ratio, at_least(1));
   v("causal", causal);
   v("prefix_tokens", prefix_tokens, at_least(1));
-  v("backbone", backbone);
+  v("backbone", backbone, readable_file_or_empty());
 }
 
 }  // namespace otql

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -172,6 +173,15 @@ Check one_of(std::vector<std::string> choices) {
             std::string list;
             for (const auto& c : choices) list += (list.empty() ? "" : ", ") + c;
             return "'" + s + "' is not one of: " + list;
+          }};
+}
+
+Check readable_file_or_empty() {
+  // Checked when the config is read, so that `otql train` stops before it creates a run
+  // directory (the file is opened for real later, by whatever reads it).
+  return {{}, [](const std::string& s) -> std::optional<std::string> {
+            if (s.empty() || std::ifstream(s).good()) return std::nullopt;
+            return "cannot open '" + s + "' for reading";
           }};
 }
 

@@ -69,6 +69,7 @@ Check in_range(double lo, double hi);      // lo <= x <= hi
 Check positive();                          // x > 0
 Check at_least(double lo);                 // x >= lo
 Check one_of(std::vector<std::string> choices);
+Check readable_file_or_empty();            // a path that opens for reading (empty: unset)
 
 // ---- visitors ------------------------------------------------------------------------------
 // Fills a struct from a ConfigTree; remembers which keys it consumed.

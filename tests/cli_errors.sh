@@ -32,8 +32,13 @@ expect 2 "agent.name: 'sac' is not one of: flow_bc, otql" -- "$otql" train agent
 expect 2 "unknown task 'pointmaze-nowhere-task1'" -- "$otql" train task=pointmaze-nowhere-task1 dataset.path=x.h5 --out "$tmp/r6"
 printf 'not hdf5\n' >"$tmp/bad.h5"
 expect 2 "$tmp/bad.h5: not an HDF5 file" -- "$otql" train task=pointmaze-medium-task1 dataset.path="$tmp/bad.h5" --out "$tmp/r7"
+# Files an agent reads are checked with the config, before a run directory exists.
+expect 2 "agent.base_checkpoint: cannot open '$tmp/none.pt' for reading" -- "$otql" train agent.name=otql \
+  agent.base_checkpoint="$tmp/none.pt" task=pointmaze-medium-task1 dataset.path="$tmp/bad.h5" --out "$tmp/r8"
+expect 2 "agent.flow.head.backbone: cannot open '$tmp/none.pt' for reading" -- "$otql" train agent.name=flow_bc \
+  agent.flow.architecture=action_head agent.flow.head.backbone="$tmp/none.pt" --out "$tmp/r9"
 # Nothing was started for the rejected runs: no run directory was created.
-for r in r1 r2 r3 r4 r5 r6 r7; do
+for r in r1 r2 r3 r4 r5 r6 r7 r8 r9; do
   if [ -e "$tmp/$r" ]; then echo "FAIL: run directory $r created for a rejected config"; fail=1; fi
 done
 expect 0 "Usage" -- "$otql" toy moons --help
