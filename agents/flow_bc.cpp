@@ -22,14 +22,6 @@ torch::Tensor FlowPolicyImpl::integrate(const torch::Tensor& z, const torch::Ten
   return euler_sample(field, z, c, nfe, cfg.clip, cfg.clip_value);
 }
 
-namespace {
-// The inputs of the CFM loss for one batch: noise and chunks paired by the coupling, the
-// pairs' conditions, times, optional weights and chunk-tail masks, gathered by row.
-struct CFMPairs {
-  torch::Tensor z, a, c, t, w, mask;
-  Metrics diagnostics;
-};
-
 CFMPairs cfm_pairs(FlowPolicy& policy, const CouplingConfig& coupling, const ChunkBatch& batch,
                    const torch::Tensor& advantage, const torch::Tensor& weights) {
   const int64_t B = batch.obs.size(0), D = policy->chunk_dim;
@@ -54,12 +46,10 @@ CFMPairs cfm_pairs(FlowPolicy& policy, const CouplingConfig& coupling, const Chu
   return p;
 }
 
-// The CFM loss (a mean) of pairs [lo, hi).
 torch::Tensor pairs_loss(FlowPolicy& policy, const CFMPairs& p, int64_t lo, int64_t hi) {
   return cfm_loss(policy->field, rows(p.z, lo, hi), rows(p.a, lo, hi), rows(p.c, lo, hi), rows(p.t, lo, hi),
                   rows(p.w, lo, hi), rows(p.mask, lo, hi));
 }
-}  // namespace
 
 CFMTerm cfm_term(FlowPolicy& policy, const CouplingConfig& coupling, const ChunkBatch& batch,
                  const torch::Tensor& advantage, const torch::Tensor& weights) {

@@ -50,6 +50,16 @@ struct CFMTerm {
   torch::Tensor loss;
   Metrics diagnostics;
 };
+// The inputs of that loss for one batch: noise and chunks paired by the coupling, the pairs'
+// conditions, times, optional weights and chunk-tail masks, gathered by row; and the CFM
+// loss (a mean) of pairs [lo, hi), so that a caller can split the rows into blocks.
+struct CFMPairs {
+  torch::Tensor z, a, c, t, w, mask;
+  Metrics diagnostics;
+};
+CFMPairs cfm_pairs(FlowPolicy& policy, const CouplingConfig& coupling, const ChunkBatch& batch,
+                   const torch::Tensor& advantage = {}, const torch::Tensor& weights = {});
+torch::Tensor pairs_loss(FlowPolicy& policy, const CFMPairs& pairs, int64_t lo, int64_t hi);
 CFMTerm cfm_term(FlowPolicy& policy, const CouplingConfig& coupling, const ChunkBatch& batch,
                  const torch::Tensor& advantage = {}, const torch::Tensor& weights = {});
 // cfm_term, then one optimizer step on it; metrics: actor_loss and the diagnostics.

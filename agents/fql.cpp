@@ -2,6 +2,7 @@
 
 #include "agents/actor_critic.h"
 #include "otql/losses.h"
+#include "otql/row_blocks.h"
 
 namespace otql {
 
@@ -32,27 +33,44 @@ FQLAgent::FQLAgent(const FQLConfig& cfg, const AgentContext& ctx)
   model_->to(ctx.device);
 }
 
-FQLAgent::ActorTerms FQLAgent::actor_terms(const ChunkBatch& b, const torch::Tensor& z) {
+FQLAgent::ActorInputs FQLAgent::actor_inputs(const ChunkBatch& b, const torch::Tensor& z) {
   auto& flow = model_->flow;
-  auto s = flow->normalizer->forward(b.obs);
-  const double D = double(flow->chunk_dim);
+  ActorInputs in;
+  in.s = flow->normalizer->forward(b.obs);
+  in.z = z;
+  in.pairs = cfm_pairs(flow, independent_coupling(), b);
+  in.lam = 1.0;
+  if (cfg_.normalize_q_loss) {  // λ = 1 / mean |Q(s, μ)| over the whole batch, not per block
+    torch::NoGradGuard g;
+    in.lam = 1.0 / model_->critic->forward(in.s, model_->one_step(in.s, z)).mean(0).abs().mean().item<double>();
+  }
+  return in;
+}
+
+// Rows [lo, hi)'s shares of the three batch means (each term's mean over the block × its
+// fraction of the batch), so that the blocks sum to the batch's terms.
+FQLAgent::ActorTerms FQLAgent::block_terms(const ActorInputs& in, int64_t lo, int64_t hi) {
+  auto& flow = model_->flow;
+  const double share = double(hi - lo) / double(in.s.size(0)), D = double(flow->chunk_dim);
+  auto s = in.s.slice(0, lo, hi), z = in.z.slice(0, lo, hi);
   ActorTerms t;
-  t.cfm = cfm_term(flow, independent_coupling(), b).loss / D;  // per-dimension mean, as the reference
+  t.cfm = pairs_loss(flow, in.pairs, lo, hi) * (share / D);  // per-dimension mean, as the reference
   torch::Tensor target;
   {
     torch::NoGradGuard g;  // sg(ODE_θ(s, z)): the distillation target, clipped
     target = euler_sample(flow->field, z, s, cfg_.flow.nfe, true, 1.0);
   }
   auto mu = model_->one_step(s, z);
-  t.distill = (mu - target).pow(2).mean();
-  {
-    FrozenParameters frozen(*model_->critic);  // the action gets the gradient, φ does not
-    auto q = model_->critic->forward(s, mu).mean(0);
-    const double lam = cfg_.normalize_q_loss ? 1.0 / q.abs().mean().item<double>() : 1.0;
-    t.q = -lam * q.mean();
-  }
+  t.distill = (mu - target).pow(2).mean() * share;
+  t.q = -in.lam * model_->critic->forward(s, mu).mean(0).mean() * share;  // critic frozen by the caller
   t.total = t.cfm + cfg_.alpha * t.distill + t.q;
   return t;
+}
+
+FQLAgent::ActorTerms FQLAgent::actor_terms(const ChunkBatch& b, const torch::Tensor& z) {
+  auto in = actor_inputs(b, z);
+  FrozenParameters frozen(*model_->critic);  // the action gets the gradient, φ does not
+  return block_terms(in, 0, in.s.size(0));
 }
 
 Metrics FQLAgent::update(const ChunkBatch& b) {
@@ -69,18 +87,29 @@ Metrics FQLAgent::update(const ChunkBatch& b) {
   }
   auto m = critic_step(model_->critic, critic_opt_, s, b.actions, td_target(model_->target_critic, b, s_next, a_next,
                                                                             cfg_.critic.rho));
-  // 2. Actor: flow BC + distillation + Q.
-  auto t = actor_terms(b, torch::randn({B, D}, s.options()));
-  check_finite(t.total, "FQL actor loss");
+  // 2. Actor: flow BC + distillation + Q, differentiated in row blocks (otql/row_blocks.h).
+  auto in = actor_inputs(b, torch::randn({B, D}, s.options()));
+  BlockGradients r;
+  std::vector<torch::Tensor> params;
+  for (auto& g : actor_opt_.param_groups())
+    for (auto& p : g.params()) params.push_back(p);
+  {
+    FrozenParameters frozen(*model_->critic);  // once, outside the blocks
+    r = row_block_gradients(B, s.device(), params, [&](int64_t lo, int64_t hi) {
+      auto t = block_terms(in, lo, hi);
+      return BlockLoss{t.total, torch::stack({t.cfm.detach(), t.distill.detach(), t.q.detach()})};
+    });
+  }
+  check_finite(r.loss, "FQL actor loss");
   actor_opt_.zero_grad();
-  t.total.backward();
+  set_gradients(params, r.grads);
   actor_opt_.step();
   // 3. Target network.
   ema_update(*model_->target_critic, *model_->critic, cfg_.critic.tau);
-  m.push_back({"actor_loss", t.total.item<double>()});
-  m.push_back({"bc_flow_loss", t.cfm.item<double>()});
-  m.push_back({"distill_loss", t.distill.item<double>()});
-  m.push_back({"q_loss", t.q.item<double>()});
+  m.push_back({"actor_loss", r.loss.item<double>()});
+  m.push_back({"bc_flow_loss", r.stats[0].item<double>()});
+  m.push_back({"distill_loss", r.stats[1].item<double>()});
+  m.push_back({"q_loss", r.stats[2].item<double>()});
   return m;
 }
 

@@ -71,6 +71,14 @@ class FQLAgent : public Agent {
   FQLModel& net() { return model_; }
 
  private:
+  // What the actor loss needs, drawn for the whole batch before the rows are split.
+  struct ActorInputs {
+    torch::Tensor s, z;  // normalized states, noise of μ_ω and of the distillation target
+    CFMPairs pairs;      // the BC flow's CFM pairs
+    double lam = 1.0;    // Q-loss scale
+  };
+  ActorInputs actor_inputs(const ChunkBatch& b, const torch::Tensor& z);
+  ActorTerms block_terms(const ActorInputs& in, int64_t lo, int64_t hi);
   FQLConfig cfg_;
   FQLModel model_;
   torch::optim::Adam actor_opt_, critic_opt_;
