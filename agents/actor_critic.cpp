@@ -30,9 +30,7 @@ Metrics critic_step(CriticEnsemble& critic, torch::optim::Optimizer& opt, const 
     return BlockLoss{share, q.detach().sum() / double(q.size(0) * B)};
   });
   check_finite(r.loss, "critic loss");
-  opt.zero_grad();
-  set_gradients(params, r.grads);
-  opt.step();
+  apply_gradients(opt, params, r.grads);
   return {{"critic_loss", r.loss.item<double>()}, {"q_mean", r.stats.item<double>()}};
 }
 

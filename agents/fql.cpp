@@ -101,9 +101,7 @@ Metrics FQLAgent::update(const ChunkBatch& b) {
     });
   }
   check_finite(r.loss, "FQL actor loss");
-  actor_opt_.zero_grad();
-  set_gradients(params, r.grads);
-  actor_opt_.step();
+  apply_gradients(actor_opt_, params, r.grads);
   // 3. Target network.
   ema_update(*model_->target_critic, *model_->critic, cfg_.critic.tau);
   m.push_back({"actor_loss", r.loss.item<double>()});

@@ -100,4 +100,11 @@ void set_gradients(const std::vector<torch::Tensor>& params, const std::vector<t
     }
 }
 
+void apply_gradients(torch::optim::Optimizer& opt, const std::vector<torch::Tensor>& params,
+                     const std::vector<torch::Tensor>& grads) {
+  opt.zero_grad();
+  set_gradients(params, grads);
+  opt.step();
+}
+
 }  // namespace otql

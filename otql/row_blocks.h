@@ -1,9 +1,10 @@
-// Data parallelism for no-gradient network passes on the CPU: rows [0, n) are split into one
-// contiguous block per intra-op thread and each thread evaluates its whole block, e.g. all
-// Euler steps and the critic ranking of its states. The per-layer GEMMs of one update
-// (1280 × 256 × 256) are too small for BLAS's own threads to scale (measured 1.5× from 2
-// threads); blocks of whole passes scale by ~2× because the threads never synchronize
-// inside. Training passes (autograd) stay on LibTorch's intra-op threads.
+// Data parallelism over rows on the CPU: rows [0, n) are split into one contiguous block per
+// intra-op thread and each thread evaluates its whole block, e.g. all Euler steps and the
+// critic ranking of its states (map_row_blocks), or the forward and backward pass of its
+// rows' share of a loss (row_block_gradients). The per-layer GEMMs of one update
+// (1280 × 256 × 256) are too small for BLAS's own threads to scale (the GEMM itself measured
+// 1.6× from 2 threads); blocks of whole passes scale by ~1.9× because the threads never
+// synchronize inside a pass.
 #pragma once
 
 #include <torch/torch.h>
@@ -34,12 +35,15 @@ struct BlockGradients {
 // on the block's loss), run concurrently; the per-block gradients are then summed in block
 // order, so the result does not depend on which thread finishes first. Parameters that do
 // not require grad are skipped (their gradient stays undefined). One block: the plain
-// backward pass of f(0, n). Apply with set_gradients after checking loss.
+// backward pass of f(0, n). Apply with apply_gradients after checking loss.
 BlockGradients row_block_gradients(int64_t n, const torch::Device& device, const std::vector<torch::Tensor>& params,
                                    const std::function<BlockLoss(int64_t, int64_t)>& f, int64_t min_rows = 16);
 
 // p.grad = g for each defined g (copied into the existing gradient where zero_grad left one).
 void set_gradients(const std::vector<torch::Tensor>& params, const std::vector<torch::Tensor>& grads);
+// One optimizer step on them: opt.zero_grad(), set_gradients, opt.step().
+void apply_gradients(torch::optim::Optimizer& opt, const std::vector<torch::Tensor>& params,
+                     const std::vector<torch::Tensor>& grads);
 
 // x.slice(0, lo, hi), or x itself when undefined (optional per-row inputs).
 inline torch::Tensor rows(const torch::Tensor& x, int64_t lo, int64_t hi) {
