@@ -14,7 +14,10 @@ include(otql_deps)
 include(otql_warnings)
 
 # ---- core library: config, logging, OT, couplings, networks -------------------------------
-file(GLOB OTQL_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/otql/*.cpp)
+# The lower layers (docs/design.md): core/, ot/, nn/, data/. runner/ and cli/ have targets of their own.
+file(GLOB OTQL_CORE_SOURCES CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/otql/core/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/otql/ot/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/otql/nn/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/otql/data/*.cpp)
 add_library(otql_core STATIC ${OTQL_CORE_SOURCES})
 target_include_directories(otql_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(otql_core SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
@@ -32,20 +35,20 @@ otql_set_warnings(otql_core)
 # Unity batches for the torch TUs (each pays ~9 s just to load the torch PCH here); the
 # kernels with their own ISA attributes stay separate.
 set_target_properties(otql_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
-set_source_files_properties(otql/sinkhorn.cpp otql/fast_forward.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+set_source_files_properties(otql/ot/sinkhorn.cpp otql/nn/fast_forward.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 # Their exp/erf loops only vectorize without -ftrapping-math: GCC 12 will not if-convert the
 # range clamps in front of a float→int conversion otherwise ("control flow in loop"). Nothing
 # here reads floating-point exception flags, and the values computed are the same.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  set_source_files_properties(otql/sinkhorn.cpp otql/fast_forward.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+  set_source_files_properties(otql/ot/sinkhorn.cpp otql/nn/fast_forward.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 endif()
 
 # Torch-free sources skip the PCH: loading the 570 MB torch PCH costs ~9 s per TU, more than
 # such a file takes to compile (~3 s).
 set_source_files_properties(
-  otql/config.cpp otql/json.cpp otql/files.cpp otql/run_dir.cpp otql/h5.cpp otql/profile.cpp
+  otql/core/config.cpp otql/core/json.cpp otql/core/files.cpp otql/core/run_dir.cpp otql/data/h5.cpp otql/core/profile.cpp
   otql/cli/main.cpp otql/cli/common.cpp otql/cli/list.cpp otql/cli/collect.cpp envs/env.cpp envs/mujoco_model.cpp envs/registry.cpp
-  envs/pointmaze/maze.cpp envs/pointmaze/pointmaze_env.cpp envs/pointmaze/collect.cpp otql/dataset.cpp envs/vec_env.cpp
+  envs/pointmaze/maze.cpp envs/pointmaze/pointmaze_env.cpp envs/pointmaze/collect.cpp otql/data/dataset.cpp envs/vec_env.cpp
   PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
 
 # ---- tasks (envs/): toy problems now, MuJoCo tasks later --------------------------------------

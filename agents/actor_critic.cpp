@@ -1,8 +1,8 @@
 #include "agents/actor_critic.h"
 
-#include "otql/losses.h"
-#include "otql/profile.h"
-#include "otql/row_blocks.h"
+#include "otql/nn/losses.h"
+#include "otql/core/profile.h"
+#include "otql/nn/row_blocks.h"
 
 namespace otql {
 

@@ -10,8 +10,8 @@
 #include <utility>
 #include <vector>
 
-#include "otql/config.h"
-#include "otql/replay_buffer.h"
+#include "otql/core/config.h"
+#include "otql/data/replay_buffer.h"
 
 namespace otql {
 

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "agents/actor_critic.h"
-#include "otql/losses.h"
+#include "otql/nn/losses.h"
 
 namespace otql {
 

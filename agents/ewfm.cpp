@@ -1,7 +1,7 @@
 #include "agents/ewfm.h"
 
 #include "agents/actor_critic.h"
-#include "otql/losses.h"
+#include "otql/nn/losses.h"
 
 namespace otql {
 

@@ -5,8 +5,8 @@
 #pragma once
 
 #include "agents/agent.h"
-#include "otql/coupling.h"
-#include "otql/flow.h"
+#include "otql/ot/coupling.h"
+#include "otql/nn/flow.h"
 
 namespace otql {
 

@@ -1,8 +1,8 @@
 #include "agents/otql.h"
 
 #include "agents/actor_critic.h"
-#include "otql/losses.h"
-#include "otql/profile.h"
+#include "otql/nn/losses.h"
+#include "otql/core/profile.h"
 
 namespace otql {
 

@@ -13,8 +13,8 @@
 #include <memory>
 
 #include "agents/flow_bc.h"
-#include "otql/critic.h"
-#include "otql/fast_forward.h"
+#include "otql/nn/critic.h"
+#include "otql/nn/fast_forward.h"
 
 namespace otql {
 

@@ -9,7 +9,7 @@
 #pragma once
 
 #include "agents/flow_bc.h"
-#include "otql/critic.h"
+#include "otql/nn/critic.h"
 
 namespace otql {
 

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "envs/env.h"
-#include "otql/config.h"
+#include "otql/core/config.h"
 
 namespace otql {
 

@@ -1,5 +1,6 @@
-# One Catch2 binary; every TEST_CASE becomes its own ctest test (catch_discover_tests).
-file(GLOB OTQL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# One Catch2 binary; every TEST_CASE becomes its own ctest test (catch_discover_tests). The
+# sub-folders mirror the folders under test (core/, ot/, nn/, data/, envs/, agents/, runner/, cli/).
+file(GLOB_RECURSE OTQL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(otql_tests ${OTQL_TEST_SOURCES})
 target_link_libraries(otql_tests PRIVATE otql_runner Catch2::Catch2)
 target_precompile_headers(otql_tests REUSE_FROM otql_core)
@@ -9,21 +10,21 @@ include(Catch)
 catch_discover_tests(otql_tests PROPERTIES TIMEOUT 300)
 
 # CLI contract tests: exit codes and messages of the real binary.
-add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors.sh $<TARGET_FILE:otql_cli>
+add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_errors.sh $<TARGET_FILE:otql_cli>
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_errors PROPERTIES TIMEOUT 300)
 # Torch-free tests skip the torch PCH (see the top-level CMakeLists).
-set_source_files_properties(test_config.cpp test_envs.cpp test_dataset.cpp test_vec_env.cpp main.cpp
+set_source_files_properties(core/test_config.cpp envs/test_envs.cpp data/test_dataset.cpp envs/test_vec_env.cpp main.cpp
                             PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 # The torch tests are compiled in unity batches: each torch TU costs ~15–20 s here even with
 # the PCH, so 7 files in 2 batches save about a minute of a clean build.
 set_target_properties(otql_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
-set_source_files_properties(test_config.cpp test_envs.cpp test_dataset.cpp test_vec_env.cpp main.cpp
+set_source_files_properties(core/test_config.cpp envs/test_envs.cpp data/test_dataset.cpp envs/test_vec_env.cpp main.cpp
                             PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 # Kill-and-resume equivalence with the real binary and SIGKILL.
-add_test(NAME resume_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_sigkill.sh $<TARGET_FILE:otql_cli>)
+add_test(NAME resume_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_sigkill.sh $<TARGET_FILE:otql_cli>)
 set_tests_properties(resume_sigkill PROPERTIES TIMEOUT 300)
 # The RL benchmarks run and write their documented JSON fields.
-add_test(NAME bench_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_smoke.sh $<TARGET_FILE:otql_cli>
+add_test(NAME bench_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_smoke.sh $<TARGET_FILE:otql_cli>
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(bench_smoke PROPERTIES TIMEOUT 300)

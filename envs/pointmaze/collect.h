@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-#include "otql/dataset.h"
+#include "otql/data/dataset.h"
 
 namespace otql::pointmaze {
 

@@ -14,10 +14,10 @@
 #include "envs/registry.h"
 #include "envs/vec_env.h"
 #include "otql/cli/common.h"
-#include "otql/machine.h"
-#include "otql/profile.h"
-#include "otql/run_dir.h"
-#include "otql/runtime.h"
+#include "otql/core/machine.h"
+#include "otql/core/profile.h"
+#include "otql/core/run_dir.h"
+#include "otql/core/runtime.h"
 
 namespace otql::cli {
 

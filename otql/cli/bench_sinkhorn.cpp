@@ -10,13 +10,13 @@
 #include <sstream>
 
 #include "otql/cli/common.h"
-#include "otql/config.h"
-#include "otql/coupling.h"
-#include "otql/h5.h"
-#include "otql/machine.h"
-#include "otql/run_dir.h"
-#include "otql/runtime.h"
-#include "otql/sinkhorn.h"
+#include "otql/core/config.h"
+#include "otql/ot/coupling.h"
+#include "otql/data/h5.h"
+#include "otql/core/machine.h"
+#include "otql/core/run_dir.h"
+#include "otql/core/runtime.h"
+#include "otql/ot/sinkhorn.h"
 
 namespace otql::cli {
 

@@ -6,10 +6,10 @@
 #include "envs/pointmaze/collect.h"
 #include "envs/registry.h"
 #include "otql/cli/common.h"
-#include "otql/config.h"
-#include "otql/machine.h"
-#include "otql/run_dir.h"
-#include "otql/runtime.h"
+#include "otql/core/config.h"
+#include "otql/core/machine.h"
+#include "otql/core/run_dir.h"
+#include "otql/core/runtime.h"
 
 namespace otql::cli {
 

@@ -3,9 +3,9 @@
 
 #include <iostream>
 
-#include "otql/config.h"
-#include "otql/h5.h"
-#include "otql/errors.h"
+#include "otql/core/config.h"
+#include "otql/data/h5.h"
+#include "otql/core/errors.h"
 
 namespace otql::cli {
 

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "otql/json.h"
+#include "otql/core/json.h"
 
 namespace otql::cli {
 

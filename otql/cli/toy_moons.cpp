@@ -1,10 +1,10 @@
 // `otql toy moons`: the tilted two-moons study (OTQL paper Fig. 2).
 #include <spdlog/spdlog.h>
 
-#include "envs/moons/study.h"
+#include "otql/runner/moons_study.h"
 #include "otql/cli/common.h"
-#include "otql/machine.h"
-#include "otql/run_dir.h"
+#include "otql/core/machine.h"
+#include "otql/core/run_dir.h"
 
 namespace otql::cli {
 

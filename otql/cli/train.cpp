@@ -6,9 +6,9 @@
 
 #include "envs/registry.h"
 #include "otql/cli/common.h"
-#include "otql/h5.h"
-#include "otql/machine.h"
-#include "otql/run_dir.h"
+#include "otql/data/h5.h"
+#include "otql/core/machine.h"
+#include "otql/core/run_dir.h"
 #include "otql/runner/train.h"
 
 namespace otql::cli {

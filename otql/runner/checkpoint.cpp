@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "otql/archive.h"
+#include "otql/core/archive.h"
 
 namespace fs = std::filesystem;
 

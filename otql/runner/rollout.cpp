@@ -2,7 +2,7 @@
 
 #include <chrono>
 
-#include "otql/archive.h"
+#include "otql/core/archive.h"
 
 namespace otql {
 

@@ -11,7 +11,7 @@
 
 #include "agents/agent.h"
 #include "envs/vec_env.h"
-#include "otql/replay_buffer.h"
+#include "otql/data/replay_buffer.h"
 
 namespace otql {
 

@@ -8,10 +8,10 @@
 #include <filesystem>
 #include <fstream>
 
-#include "otql/dataset.h"
-#include "otql/files.h"
-#include "otql/machine.h"
-#include "otql/run_dir.h"
+#include "otql/data/dataset.h"
+#include "otql/core/files.h"
+#include "otql/core/machine.h"
+#include "otql/core/run_dir.h"
 
 namespace fs = std::filesystem;
 

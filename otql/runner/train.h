@@ -15,10 +15,10 @@
 
 #include "agents/agent.h"
 #include "envs/registry.h"
-#include "otql/config.h"
-#include "otql/json.h"
+#include "otql/core/config.h"
+#include "otql/core/json.h"
 #include "otql/runner/checkpoint.h"
-#include "otql/runtime.h"
+#include "otql/core/runtime.h"
 
 namespace otql {
 

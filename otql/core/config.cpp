@@ -1,0 +1,225 @@
+#include "otql/core/config.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace otql {
+
+std::string ConfigOrigin::str() const {
+  if (line <= 0) return file;
+  return file + ":" + std::to_string(line);
+}
+
+namespace {
+
+constexpr int kMaxIncludeDepth = 16;
+
+YAML::Node parse_file(const std::string& path) {
+  if (!fs::exists(path)) throw ConfigError(path + ": config file not found");
+  try {
+    return YAML::LoadFile(path);
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path + ": cannot read config: " + e.what());
+  }
+}
+
+void load_recursive(ConfigTree& tree, const std::string& path, int depth,
+                    std::vector<std::string>& chain,
+                    const std::function<void(const YAML::Node&, const std::string&)>& merge) {
+  const std::string canon = fs::weakly_canonical(path).string();
+  for (const auto& c : chain)
+    if (c == canon) throw ConfigError(path + ": 'base' include cycle");
+  if (depth > kMaxIncludeDepth) throw ConfigError(path + ": 'base' includes nested too deeply");
+  YAML::Node root = parse_file(path);
+  if (root.IsNull()) return;  // an empty file is a valid (empty) config
+  if (!root.IsMap())
+    throw ConfigError(path + ":" + std::to_string(root.Mark().line + 1) + ": top level must be a mapping");
+  chain.push_back(canon);
+  if (YAML::Node base = root["base"]) {
+    std::vector<std::string> bases;
+    if (base.IsScalar()) {
+      bases.push_back(base.as<std::string>());
+    } else if (base.IsSequence()) {
+      for (const auto& b : base) bases.push_back(b.as<std::string>());
+    } else {
+      throw ConfigError(path + ":" + std::to_string(base.Mark().line + 1) +
+                        ": base: expected a file name or a list of file names");
+    }
+    for (const auto& b : bases) {
+      fs::path p = fs::path(b).is_absolute() ? fs::path(b) : fs::path(path).parent_path() / b;
+      load_recursive(tree, p.string(), depth + 1, chain, merge);
+    }
+  }
+  chain.pop_back();
+  YAML::Node own(YAML::NodeType::Map);
+  for (const auto& kv : root)
+    if (kv.first.as<std::string>() != "base") own[kv.first] = kv.second;
+  merge(own, path);
+}
+
+}  // namespace
+
+ConfigTree ConfigTree::load_file(const std::string& path) {
+  ConfigTree tree;
+  tree.source_ = path;
+  std::vector<std::string> chain;
+  load_recursive(tree, path, 0, chain,
+                 [&](const YAML::Node& n, const std::string& file) { tree.merge_node(n, "", file); });
+  return tree;
+}
+
+void ConfigTree::merge_node(const YAML::Node& node, const std::string& prefix, const std::string& file) {
+  for (const auto& kv : node) {
+    const std::string key = kv.first.as<std::string>();
+    const std::string path = prefix.empty() ? key : prefix + "." + key;
+    const YAML::Node& value = kv.second;
+    if (value.IsMap()) {
+      // A later file replaces a leaf with a section: drop the leaf so the section wins.
+      entries_.erase(path);
+      merge_node(value, path, file);
+    } else {
+      // A later file replaces a section with a leaf: drop the section's keys.
+      for (auto it = entries_.lower_bound(path + "."); it != entries_.end() && it->first.rfind(path + ".", 0) == 0;)
+        it = entries_.erase(it);
+      entries_[path] = Entry{value, ConfigOrigin{file, value.Mark().line + 1}};
+    }
+  }
+}
+
+void ConfigTree::apply_override(const std::string& assignment, int arg_index) {
+  const auto eq = assignment.find('=');
+  const ConfigOrigin origin{"command line (argument '" + assignment + "')", 0};
+  if (eq == std::string::npos || eq == 0)
+    throw ConfigError(origin.str() + ": expected key=value, e.g. train.steps=1000");
+  const std::string key = assignment.substr(0, eq);
+  const std::string text = assignment.substr(eq + 1);
+  YAML::Node value;
+  try {
+    value = text.empty() ? YAML::Node(YAML::NodeType::Null) : YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(origin.str() + ": " + key + ": cannot parse value '" + text + "'");
+  }
+  YAML::Node wrapped(YAML::NodeType::Map);
+  // Re-nest "a.b.c" so that merge_node applies the same replace rules as for files.
+  std::vector<std::string> parts;
+  std::stringstream ss(key);
+  for (std::string p; std::getline(ss, p, '.');) {
+    if (p.empty()) throw ConfigError(origin.str() + ": empty key component in '" + key + "'");
+    parts.push_back(p);
+  }
+  YAML::Node cur = wrapped;
+  for (size_t i = 0; i + 1 < parts.size(); ++i) {
+    cur[parts[i]] = YAML::Node(YAML::NodeType::Map);
+    cur.reset(cur[parts[i]]);  // rebind (operator= would overwrite the node's content)
+  }
+  cur[parts.back()] = value;
+  merge_node(wrapped, "", origin.file);
+  (void)arg_index;
+  // Override entries have no line of their own: the origin text names the argument.
+  for (auto& [k, e] : entries_)
+    if (e.origin.file == origin.file) e.origin.line = 0;
+}
+
+void ConfigTree::apply_overrides(const std::vector<std::string>& assignments) {
+  int i = 0;
+  for (const auto& a : assignments) apply_override(a, ++i);
+}
+
+const ConfigTree::Entry* ConfigTree::find(const std::string& key) const {
+  auto it = entries_.find(key);
+  return it == entries_.end() ? nullptr : &it->second;
+}
+
+// ---- checks --------------------------------------------------------------------------------
+namespace {
+std::string num(double x) {
+  std::ostringstream o;
+  o << x;
+  return o.str();
+}
+}  // namespace
+
+Check in_range(double lo, double hi) {
+  return {[=](double x) -> std::optional<std::string> {
+            if (std::isfinite(x) && x >= lo && x <= hi) return std::nullopt;
+            return "value " + num(x) + " out of range [" + num(lo) + ", " + num(hi) + "]";
+          },
+          {}};
+}
+Check positive() {
+  return {[](double x) -> std::optional<std::string> {
+            if (std::isfinite(x) && x > 0) return std::nullopt;
+            return "value " + num(x) + " must be > 0";
+          },
+          {}};
+}
+Check at_least(double lo) {
+  return {[=](double x) -> std::optional<std::string> {
+            if (std::isfinite(x) && x >= lo) return std::nullopt;
+            return "value " + num(x) + " must be >= " + num(lo);
+          },
+          {}};
+}
+Check one_of(std::vector<std::string> choices) {
+  return {{}, [=](const std::string& s) -> std::optional<std::string> {
+            for (const auto& c : choices)
+              if (c == s) return std::nullopt;
+            std::string list;
+            for (const auto& c : choices) list += (list.empty() ? "" : ", ") + c;
+            return "'" + s + "' is not one of: " + list;
+          }};
+}
+
+Check readable_file_or_empty() {
+  // Checked when the config is read, so that `otql train` stops before it creates a run
+  // directory (the file is opened for real later, by whatever reads it).
+  return {{}, [](const std::string& s) -> std::optional<std::string> {
+            if (s.empty() || std::ifstream(s).good()) return std::nullopt;
+            return "cannot open '" + s + "' for reading";
+          }};
+}
+
+// ---- reader --------------------------------------------------------------------------------
+std::string ConfigReader::join(const char* key) const {
+  std::string p;
+  for (const auto& s : prefix_) p += s + ".";
+  return p + key;
+}
+
+void ConfigReader::fail(const ConfigOrigin& o, const std::string& path, const std::string& what) {
+  throw ConfigError(o.str() + ": " + path + ": " + what);
+}
+
+void ConfigReader::reject_unknown() const {
+  for (const auto& [key, e] : tree_.entries()) {
+    if (known_.count(key)) continue;
+    // Suggest the known keys of the same section.
+    const auto dot = key.rfind('.');
+    const std::string section = dot == std::string::npos ? "" : key.substr(0, dot + 1);
+    std::string hint;
+    for (const auto& k : known_) {
+      if (k.rfind(section, 0) != 0) continue;
+      std::string rest = k.substr(section.size());
+      if (auto d = rest.find('.'); d != std::string::npos) rest = rest.substr(0, d) + ".*";
+      if (hint.find(rest) == std::string::npos) hint += (hint.empty() ? "" : ", ") + rest;
+    }
+    fail(e.origin, key, "unknown key" + (hint.empty() ? std::string() : " (known here: " + hint + ")"));
+  }
+}
+
+namespace detail {
+std::string describe(const YAML::Node& n) {
+  if (n.IsScalar()) return "'" + n.Scalar() + "'";
+  if (n.IsSequence()) return "a list";
+  if (n.IsMap()) return "a mapping";
+  return "nothing (null)";
+}
+}  // namespace detail
+
+}  // namespace otql

@@ -1,0 +1,128 @@
+#include "otql/core/machine.h"
+
+#include <torch/torch.h>
+#include <torch/version.h>
+
+#include <spdlog/spdlog.h>
+
+#include <dlfcn.h>
+#include <malloc.h>
+
+#include <algorithm>
+#include <fstream>
+#include <vector>
+
+#include "otql/core/files.h"
+#include <thread>
+
+namespace otql {
+
+void tune_allocator() {
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  mallopt(M_TOP_PAD, 64 << 20);
+}
+
+int configure_threads(int requested, int blas_threads) {
+  const int n = requested > 0 ? requested : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  at::set_num_threads(n);
+  // Looked up at run time: the BLAS behind libblas.so.3 is chosen by Debian's alternatives.
+  using SetThreads = void (*)(int);
+  using GetParallel = int (*)();
+  auto* set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  auto* parallel = reinterpret_cast<GetParallel>(dlsym(RTLD_DEFAULT, "openblas_get_parallel"));
+  if (set) {
+    // Auto (0): an OpenMP OpenBLAS (openblas_get_parallel() == 2) runs on LibTorch's own
+    // OpenMP threads, so it gets all n; a pthread OpenBLAS has a second pool of spinning
+    // threads, which on 2 cores next to LibTorch's measured 2.4x slower, so it gets 1.
+    const bool shares_pool = parallel && parallel() == 2;
+    set(blas_threads > 0 ? blas_threads : (shares_pool ? n : 1));
+  }
+  return n;
+}
+
+namespace {
+std::string cpu_model() {
+  std::ifstream in("/proc/cpuinfo");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  return "unknown";
+}
+
+// The BLAS actually mapped into this process (Debian switches it through alternatives, one
+// per soname: libblas.so.3 and libopenblas.so.0 can point at different OpenBLAS builds, and
+// then both are listed).
+std::string blas_in_use() {
+  // Make sure the BLAS is loaded: LibTorch resolves it lazily on the first GEMM.
+  (void)torch::mm(torch::ones({2, 2}), torch::ones({2, 2}));
+  std::ifstream maps("/proc/self/maps");
+  std::vector<std::string> openblas;
+  std::string other = "unknown";
+  for (std::string line; std::getline(maps, line);) {
+    const auto slash = line.find('/');
+    if (slash == std::string::npos) continue;
+    const std::string path = line.substr(slash);
+    if (path.find("openblas") != std::string::npos) {
+      // One entry per build folder (its libblas.so.3, liblapack.so.3 and libopenblas files).
+      const std::string dir = path.substr(0, path.rfind('/') + 1);
+      auto same = std::find_if(openblas.begin(), openblas.end(), [&](const std::string& p) { return p.rfind(dir, 0) == 0; });
+      if (same == openblas.end())
+        openblas.push_back(path);
+      else if (path.find("libopenblas") != std::string::npos)
+        *same = path;  // name the library itself rather than its BLAS/LAPACK front
+    } else if (path.find("mkl") != std::string::npos) {
+      other = "MKL (" + path + ")";
+    } else if (path.find("libblas") != std::string::npos && other == "unknown") {
+      other = "reference BLAS (" + path + ")";
+    }
+  }
+  if (openblas.empty()) return other;
+  std::string s = openblas.size() > 1 ? "OpenBLAS, MIXED builds (" : "OpenBLAS (";
+  for (size_t i = 0; i < openblas.size(); ++i) s += (i ? ", " : "") + openblas[i];
+  return s + ")";
+}
+
+// "OpenMP, 2 threads" from OpenBLAS itself; empty for another BLAS.
+std::string blas_threading() {
+  using GetInt = int (*)();
+  auto* parallel = reinterpret_cast<GetInt>(dlsym(RTLD_DEFAULT, "openblas_get_parallel"));
+  auto* threads = reinterpret_cast<GetInt>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  if (!parallel || !threads) return "";
+  const int mode = parallel();
+  const char* kind = mode == 2 ? "OpenMP" : mode == 1 ? "pthreads" : "sequential";
+  return std::string(kind) + ", " + std::to_string(threads()) + " thread" + (threads() == 1 ? "" : "s");
+}
+
+std::string blas_description() {
+  const auto threading = blas_threading();
+  return blas_in_use() + (threading.empty() ? "" : " [" + threading + "]");
+}
+}  // namespace
+
+Json machine_info() {
+  Json j = Json::object();
+  j.set("cpu", cpu_model());
+  j.set("cores", static_cast<int>(std::thread::hardware_concurrency()));
+  j.set("threads", at::get_num_threads());
+  j.set("blas", blas_description());
+  j.set("libtorch", std::string(TORCH_VERSION));
+  j.set("cuda_available", torch::cuda::is_available());
+  return j;
+}
+
+std::string machine_line() {
+  return cpu_model() + ", " + std::to_string(std::thread::hardware_concurrency()) + " cores, " +
+         std::to_string(at::get_num_threads()) + " threads, " + blas_description() + ", LibTorch " + TORCH_VERSION;
+}
+
+void write_report_json(const std::string& path, const Json& rows, const Json& settings) {
+  if (path.empty()) return;
+  Json j = Json::object();
+  j.set("machine", machine_info());
+  if (settings.kind() == Json::Kind::Object) j.set("settings", settings);
+  j.set("rows", rows);
+  write_file_atomic(path, j.dump() + "\n");
+  spdlog::info("wrote {}", path);
+}
+
+}  // namespace otql

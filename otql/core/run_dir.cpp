@@ -1,0 +1,127 @@
+#include "otql/core/run_dir.h"
+
+#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <ctime>
+#include <sstream>
+#include <filesystem>
+#include <stdexcept>
+
+#include "otql/core/files.h"
+
+namespace fs = std::filesystem;
+
+namespace otql {
+
+namespace {
+std::string timestamp() {
+  std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", std::localtime(&t));
+  return buf;
+}
+}  // namespace
+
+RunDir::RunDir(const RunDirOptions& opt, const std::string& resolved_config_yaml)
+    : start_(std::chrono::steady_clock::now()) {
+  path_ = opt.out.empty() ? "runs/" + opt.name + "-" + timestamp() : opt.out;
+  if (opt.resume) {
+    if (!fs::exists(file("config.yaml")))
+      throw std::invalid_argument(path_ + ": nothing to resume (no config.yaml; was the run started?)");
+  } else if (fs::exists(path_) && !fs::is_empty(path_)) {
+    if (!opt.overwrite)
+      throw std::invalid_argument(path_ + ": run directory exists and is not empty (use --overwrite)");
+    for (const char* f : {"config.yaml", "log.txt", "metrics.csv", "eval.csv", "summary.json"}) fs::remove(path_ + "/" + f);
+    fs::remove_all(path_ + "/checkpoints");  // a stale checkpoints/last must not be resumed
+  }
+  fs::create_directories(path_);
+  if (!opt.resume) write_file_atomic(file("config.yaml"), resolved_config_yaml);
+
+  auto console = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
+  auto logfile = std::make_shared<spdlog::sinks::basic_file_sink_mt>(file("log.txt"), true);
+  auto logger = std::make_shared<spdlog::logger>("otql", spdlog::sinks_init_list{console, logfile});
+  logger->set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
+  logger->flush_on(spdlog::level::info);
+  spdlog::set_default_logger(logger);
+  spdlog::info("{} run directory: {}", opt.resume ? "resuming" : "new", path_);
+}
+
+void RunDir::truncate_csv_after(const std::string& name, int64_t step) const {
+  std::ifstream in(file(name));
+  if (!in) return;
+  std::string line, kept;
+  for (bool header = true; std::getline(in, line); header = false)
+    if (header || (!line.empty() && std::stoll(line.substr(0, line.find(','))) <= step)) kept += line + "\n";
+  in.close();
+  write_file_atomic(file(name), kept);
+}
+
+RunDir::~RunDir() {
+  spdlog::default_logger()->flush();
+  // Restore a console-only logger so log.txt is closed with the run.
+  spdlog::set_default_logger(std::make_shared<spdlog::logger>(
+      "otql", std::make_shared<spdlog::sinks::stderr_color_sink_mt>()));
+}
+
+double RunDir::elapsed_s() const {
+  return offset_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+void RunDir::log_metrics(int64_t step, const std::vector<std::pair<std::string, double>>& scalars) {
+  if (!metrics_.is_open() && fs::exists(file("metrics.csv")) && fs::file_size(file("metrics.csv")) > 0) {
+    // A resumed run continues the columns of the existing file.
+    std::ifstream in(file("metrics.csv"));
+    std::string header;
+    std::getline(in, header);
+    std::stringstream cols(header);
+    for (std::string c; std::getline(cols, c, ',');) columns_.push_back(c);
+    columns_.erase(columns_.begin(), columns_.begin() + std::min<size_t>(2, columns_.size()));  // step, wall_time_s
+    metrics_.open(file("metrics.csv"), std::ios::out | std::ios::app);
+  }
+  if (!metrics_.is_open()) {
+    metrics_.open(file("metrics.csv"), std::ios::out | std::ios::trunc);
+    metrics_ << "step,wall_time_s";
+    for (const auto& [k, v] : scalars) {
+      columns_.push_back(k);
+      metrics_ << "," << k;
+    }
+    metrics_ << "\n";
+  }
+  if (scalars.size() != columns_.size())
+    throw std::logic_error("metrics.csv: row has " + std::to_string(scalars.size()) + " columns, header has " +
+                           std::to_string(columns_.size()));
+  metrics_ << step << "," << elapsed_s();
+  for (size_t i = 0; i < scalars.size(); ++i) {
+    if (scalars[i].first != columns_[i]) throw std::logic_error("metrics.csv: column order changed: " + scalars[i].first);
+    metrics_ << "," << scalars[i].second;
+  }
+  metrics_ << "\n";
+  metrics_.flush();
+}
+
+void RunDir::write_summary(const Json& summary) const { write_file_atomic(file("summary.json"), summary.dump() + "\n"); }
+
+Progress::Progress(std::string label, int64_t total, double interval_s)
+    : label_(std::move(label)), total_(total), interval_s_(interval_s) {
+  start_ = last_ = std::chrono::steady_clock::now();
+}
+
+double Progress::elapsed_s() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+void Progress::update(int64_t done, const std::string& extra) {
+  const auto now = std::chrono::steady_clock::now();
+  const bool last = done >= total_;
+  if (!last && std::chrono::duration<double>(now - last_).count() < interval_s_) return;
+  last_ = now;
+  const double el = elapsed_s();
+  const double rate = el > 0 ? done / el : 0.0;
+  const double eta = rate > 0 ? (total_ - done) / rate : 0.0;
+  spdlog::info("{} {}/{} ({:.0f}%) {:.1f} it/s, ETA {:.0f}s {}", label_, done, total_,
+               100.0 * done / std::max<int64_t>(total_, 1), rate, eta, extra);
+}
+
+}  // namespace otql

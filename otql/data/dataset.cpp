@@ -1,0 +1,99 @@
+#include "otql/data/dataset.h"
+
+#include <cmath>
+
+#include "otql/data/h5.h"
+
+namespace otql {
+
+namespace {
+constexpr const char* kVersion = "otql-dataset-1";
+}
+
+void write_dataset(const std::string& path, const TransitionData& d) {
+  H5Writer w(path);
+  w.write("observations", d.observations, {d.n, d.obs_dim});
+  w.write("actions", d.actions, {d.n, d.act_dim});
+  w.write("rewards", d.rewards, {d.n});
+  w.write("terminals", d.terminals, {d.n});
+  w.write("timeouts", d.timeouts, {d.n});
+  w.write("next_observations", d.next_observations, {d.n, d.obs_dim});
+  w.write("qpos", d.qpos, {d.n, d.nq});
+  w.write("qvel", d.qvel, {d.n, d.nv});
+  w.attr("task", d.task);
+  w.attr("generator", d.generator);
+  w.attr("seed", d.seed);
+  w.attr("version", std::string(kVersion));
+  w.close();
+}
+
+TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim, int64_t expect_act_dim) {
+  H5Reader r(path);
+  TransitionData d;
+  const auto require = [&](const std::string& key, size_t rank) {
+    if (!r.has(key)) throw H5Error(path + ": missing dataset '" + key + "'");
+    const auto dims = r.dims(key);
+    if (dims.size() != rank)
+      throw H5Error(path + ": dataset '" + key + "' has rank " + std::to_string(dims.size()) + ", expected " +
+                    std::to_string(rank));
+    return dims;
+  };
+  const auto obs = require("observations", 2);
+  d.n = obs[0], d.obs_dim = obs[1];
+  if (d.n == 0) throw H5Error(path + ": dataset 'observations' is empty");
+  const auto check_len = [&](const std::string& key, const std::vector<int64_t>& dims, int64_t width) {
+    if (dims[0] != d.n)
+      throw H5Error(path + ": dataset '" + key + "' has " + std::to_string(dims[0]) + " rows, 'observations' has " +
+                    std::to_string(d.n));
+    if (width >= 0 && dims.size() > 1 && dims[1] != width)
+      throw H5Error(path + ": dataset '" + key + "' has width " + std::to_string(dims[1]) + ", expected " +
+                    std::to_string(width));
+  };
+  const auto act = require("actions", 2);
+  check_len("actions", act, -1);
+  d.act_dim = act[1];
+  check_len("next_observations", require("next_observations", 2), d.obs_dim);
+  for (const char* k : {"rewards", "terminals", "timeouts"}) check_len(k, require(k, 1), -1);
+  const auto qp = require("qpos", 2), qv = require("qvel", 2);
+  check_len("qpos", qp, -1);
+  check_len("qvel", qv, -1);
+  d.nq = qp[1], d.nv = qv[1];
+  if (expect_obs_dim > 0 && d.obs_dim != expect_obs_dim)
+    throw H5Error(path + ": dataset 'observations' has width " + std::to_string(d.obs_dim) + ", the task's is " +
+                  std::to_string(expect_obs_dim));
+  if (expect_act_dim > 0 && d.act_dim != expect_act_dim)
+    throw H5Error(path + ": dataset 'actions' has width " + std::to_string(d.act_dim) + ", the task's is " +
+                  std::to_string(expect_act_dim));
+  const auto finite = [&](const std::string& key, const std::vector<float>& v) {
+    for (size_t k = 0; k < v.size(); ++k)
+      if (!std::isfinite(v[k]))
+        throw H5Error(path + ": dataset '" + key + "' has a NaN/Inf value at flat index " + std::to_string(k));
+  };
+  d.observations = r.read_float("observations");
+  d.actions = r.read_float("actions");
+  d.rewards = r.read_float("rewards");
+  d.next_observations = r.read_float("next_observations");
+  d.qpos = r.read_float("qpos");
+  d.qvel = r.read_float("qvel");
+  finite("observations", d.observations);
+  finite("actions", d.actions);
+  finite("rewards", d.rewards);
+  finite("next_observations", d.next_observations);
+  finite("qpos", d.qpos);
+  finite("qvel", d.qvel);
+  d.terminals = r.read_bool("terminals");
+  d.timeouts = r.read_bool("timeouts");
+  d.task = r.attr_string("task");
+  d.generator = r.attr_string("generator");
+  return d;
+}
+
+void relabel_single_task(TransitionData& d, const std::function<bool(const float*)>& success) {
+  for (int64_t t = 0; t < d.n; ++t) {
+    const bool s = success(d.observations.data() + t * d.obs_dim);
+    d.rewards[size_t(t)] = s ? 0.f : -1.f;
+    d.terminals[size_t(t)] = s ? 1 : 0;
+  }
+}
+
+}  // namespace otql

@@ -1,0 +1,160 @@
+#include "otql/data/h5.h"
+
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+
+namespace otql {
+
+namespace {
+// HDF5 prints its own error stack by default; we report errors ourselves.
+void silence_hdf5() {
+  static bool done = false;
+  if (!done) H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr), done = true;
+}
+}  // namespace
+
+H5Writer::H5Writer(const std::string& path) : path_(path), tmp_(path + ".tmp." + std::to_string(::getpid())) {
+  silence_hdf5();
+  file_ = H5Fcreate(tmp_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (file_ < 0) throw H5Error(path + ": cannot create HDF5 file");
+}
+
+H5Writer::~H5Writer() {
+  if (file_ >= 0) {
+    H5Fclose(hid_t(file_));
+    std::remove(tmp_.c_str());  // not closed properly: leave nothing half-written behind
+  }
+}
+
+void H5Writer::write_raw(const std::string& key, const void* data, int64_t type, const std::vector<int64_t>& dims) {
+  std::vector<hsize_t> d(dims.begin(), dims.end());
+  hid_t space = H5Screate_simple(int(d.size()), d.data(), nullptr);
+  hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+  H5Pset_create_intermediate_group(lcpl, 1);
+  hid_t ds = H5Dcreate2(hid_t(file_), key.c_str(), hid_t(type), space, lcpl, H5P_DEFAULT, H5P_DEFAULT);
+  herr_t st = ds >= 0 ? H5Dwrite(ds, hid_t(type), H5S_ALL, H5S_ALL, H5P_DEFAULT, data) : -1;
+  if (ds >= 0) H5Dclose(ds);
+  H5Pclose(lcpl);
+  H5Sclose(space);
+  if (st < 0) throw H5Error(path_ + ": cannot write dataset '" + key + "'");
+}
+
+void H5Writer::write(const std::string& key, const std::vector<float>& data, const std::vector<int64_t>& dims) {
+  write_raw(key, data.data(), H5T_NATIVE_FLOAT, dims);
+}
+void H5Writer::write(const std::string& key, const std::vector<double>& data, const std::vector<int64_t>& dims) {
+  write_raw(key, data.data(), H5T_NATIVE_DOUBLE, dims);
+}
+void H5Writer::write(const std::string& key, const std::vector<uint8_t>& data, const std::vector<int64_t>& dims) {
+  write_raw(key, data.data(), H5T_NATIVE_UINT8, dims);
+}
+
+void H5Writer::attr(const std::string& name, const std::string& value) {
+  hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, std::max<size_t>(1, value.size()));
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(hid_t(file_), name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
+  herr_t st = a >= 0 ? H5Awrite(a, type, value.c_str()) : -1;
+  if (a >= 0) H5Aclose(a);
+  H5Sclose(space);
+  H5Tclose(type);
+  if (st < 0) throw H5Error(path_ + ": cannot write attribute '" + name + "'");
+}
+
+void H5Writer::attr(const std::string& name, int64_t value) {
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(hid_t(file_), name.c_str(), H5T_NATIVE_INT64, space, H5P_DEFAULT, H5P_DEFAULT);
+  herr_t st = a >= 0 ? H5Awrite(a, H5T_NATIVE_INT64, &value) : -1;
+  if (a >= 0) H5Aclose(a);
+  H5Sclose(space);
+  if (st < 0) throw H5Error(path_ + ": cannot write attribute '" + name + "'");
+}
+
+void H5Writer::close() {
+  if (file_ < 0) return;
+  H5Fflush(hid_t(file_), H5F_SCOPE_GLOBAL);
+  H5Fclose(hid_t(file_));
+  file_ = -1;
+  std::error_code ec;
+  std::filesystem::rename(tmp_, path_, ec);
+  if (ec) throw H5Error(path_ + ": cannot rename temp file: " + ec.message());
+}
+
+H5Reader::H5Reader(const std::string& path) : path_(path) {
+  silence_hdf5();
+  if (!std::filesystem::exists(path)) throw H5Error(path + ": file not found");
+  if (std::filesystem::file_size(path) == 0) throw H5Error(path + ": file is empty");
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw H5Error(path + ": not an HDF5 file");
+  file_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file_ < 0) throw H5Error(path + ": cannot open HDF5 file");
+}
+
+H5Reader::~H5Reader() {
+  if (file_ >= 0) H5Fclose(hid_t(file_));
+}
+
+bool H5Reader::has(const std::string& key) const {
+  return H5Lexists(hid_t(file_), key.c_str(), H5P_DEFAULT) > 0;
+}
+
+std::vector<int64_t> H5Reader::dims(const std::string& key) const {
+  if (!has(key)) throw H5Error(path_ + ": missing dataset '" + key + "'");
+  hid_t ds = H5Dopen2(hid_t(file_), key.c_str(), H5P_DEFAULT);
+  if (ds < 0) throw H5Error(path_ + ": cannot open dataset '" + key + "'");
+  hid_t space = H5Dget_space(ds);
+  const int rank = H5Sget_simple_extent_ndims(space);
+  std::vector<hsize_t> d(std::max(rank, 0));
+  if (rank > 0) H5Sget_simple_extent_dims(space, d.data(), nullptr);
+  H5Sclose(space);
+  H5Dclose(ds);
+  return std::vector<int64_t>(d.begin(), d.end());
+}
+
+namespace {
+template <class T>
+std::vector<T> read_as(hid_t file, const std::string& path, const std::string& key, hid_t mem_type, int64_t count) {
+  hid_t ds = H5Dopen2(file, key.c_str(), H5P_DEFAULT);
+  if (ds < 0) throw H5Error(path + ": cannot open dataset '" + key + "'");
+  std::vector<T> out(size_t(std::max<int64_t>(count, 0)));
+  herr_t st = H5Dread(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data());
+  H5Dclose(ds);
+  if (st < 0) throw H5Error(path + ": cannot read dataset '" + key + "' as numbers");
+  return out;
+}
+int64_t count_of(const std::vector<int64_t>& d) {
+  int64_t c = 1;
+  for (auto x : d) c *= x;
+  return c;
+}
+}  // namespace
+
+std::vector<float> H5Reader::read_float(const std::string& key) const {
+  return read_as<float>(hid_t(file_), path_, key, H5T_NATIVE_FLOAT, count_of(dims(key)));
+}
+
+std::vector<uint8_t> H5Reader::read_bool(const std::string& key) const {
+  return read_as<uint8_t>(hid_t(file_), path_, key, H5T_NATIVE_UINT8, count_of(dims(key)));
+}
+
+std::string H5Reader::attr_string(const std::string& name, const std::string& fallback) const {
+  if (H5Aexists(hid_t(file_), name.c_str()) <= 0) return fallback;
+  hid_t a = H5Aopen(hid_t(file_), name.c_str(), H5P_DEFAULT);
+  hid_t type = H5Aget_type(a);
+  std::string out = fallback;
+  if (H5Tget_class(type) == H5T_STRING) {
+    const size_t size = H5Tget_size(type);
+    std::string buf(size, '\0');
+    hid_t mt = H5Tcopy(H5T_C_S1);
+    H5Tset_size(mt, size);
+    if (H5Aread(a, mt, buf.data()) >= 0) out = buf.substr(0, buf.find('\0'));
+    H5Tclose(mt);
+  }
+  H5Tclose(type);
+  H5Aclose(a);
+  return out;
+}
+
+}  // namespace otql

@@ -1,0 +1,83 @@
+// One replay buffer for offline data and online transitions, sampled in action chunks as in
+// Q-chunking. Each transition is stored once in contiguous arrays; chunks are gathered at
+// sampling time.
+//
+// A chunk starting at t covers steps t..t+H−1 of one episode. If the episode ends at t+k
+// (k < H−1: terminal, time limit, or the end of what has been written), steps after k are
+// masked and nothing leaks across the boundary:
+//   actions   a_{t:t+H}, steps after k repeat a_{t+k} (and are masked)
+//   reward    R = Σ_{i≤k} γ^i r_{t+i}
+//   next_obs  s_{t+k+1} (the last valid successor state)
+//   discount  γ^{k+1} (γ^H for a full chunk)
+//   bootstrap 0 if the chunk hit a terminal (success), else 1 (time limits bootstrap)
+//   valid     [H] 1 for i ≤ k
+#pragma once
+
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "otql/data/dataset.h"
+
+namespace otql {
+
+struct ChunkBatch {
+  torch::Tensor obs;        // [B, do]
+  torch::Tensor actions;    // [B, H·da]
+  torch::Tensor reward;     // [B]
+  torch::Tensor next_obs;   // [B, do]
+  torch::Tensor discount;   // [B]
+  torch::Tensor bootstrap;  // [B]
+  torch::Tensor valid;      // [B, H]
+  torch::Tensor is_online;  // [B] bool
+};
+
+struct ReplayBufferOptions {
+  int64_t horizon = 1;            // H
+  double gamma = 0.99;
+  int64_t online_capacity = 1000000;
+  double offline_ratio = 0.5;     // share of each batch from the offline part (when both exist)
+};
+
+class ReplayBuffer {
+ public:
+  ReplayBuffer(int64_t obs_dim, int64_t act_dim, ReplayBufferOptions opt);
+
+  void add_offline(const TransitionData& d);  // appends to the fixed offline part
+  // Online transitions go to a ring of `online_capacity`; `end` marks the last step of an
+  // episode (terminal or time limit).
+  void add_online(const float* obs, const float* act, float reward, const float* next_obs, bool terminal, bool end);
+
+  int64_t offline_size() const { return n_off_; }
+  int64_t online_size() const { return n_on_; }
+  int64_t bytes_per_transition() const;
+
+  // Samples `batch` chunk starts uniformly (offline/online split by offline_ratio), using
+  // torch's generator (seeded by the runtime) so runs are reproducible.
+  ChunkBatch sample(int64_t batch, const torch::Device& device = torch::kCPU) const;
+  // The chunk starting at a given flat index (offline: [0, offline_size), online after it).
+  void gather(int64_t index, float* obs, float* actions, float& reward, float* next_obs, float& discount,
+              float& bootstrap, float* valid) const;
+
+  // The online part and its ring position, for checkpoints (a resumed run continues with
+  // the same buffer). load_online throws std::invalid_argument if the archive does not fit.
+  void save_online(torch::serialize::OutputArchive& out) const;
+  void load_online(torch::serialize::InputArchive& in);
+
+  // Mean and std (floored at 1e-6) of observations and actions over the offline data.
+  void offline_stats(std::vector<float>& obs_mean, std::vector<float>& obs_std, std::vector<float>& act_mean,
+                     std::vector<float>& act_std) const;
+
+ private:
+  struct Part {
+    std::vector<float> obs, act, rew, next_obs;
+    std::vector<uint8_t> terminal, end;
+  };
+  int64_t do_, da_;
+  ReplayBufferOptions opt_;
+  Part off_, on_;
+  int64_t n_off_ = 0, n_on_ = 0, head_ = 0;  // head_: next online slot
+};
+
+}  // namespace otql

@@ -1,0 +1,451 @@
+#include "otql/nn/fast_forward.h"
+
+#include <ATen/Parallel.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "otql/nn/critic.h"
+#include "otql/core/fast_math.h"
+#include "otql/nn/flow.h"
+#include "otql/nn/mlp.h"
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
+
+namespace otql {
+
+#define OTQL_KERNEL inline __attribute__((always_inline))
+
+namespace {
+
+std::vector<float> to_vec(const torch::Tensor& t) {
+  auto c = t.detach().to(torch::kCPU, torch::kFloat).contiguous();
+  return std::vector<float>(c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+}
+
+int activation_code(const std::string& name) {
+  if (name == "gelu") return 1;
+  if (name == "relu") return 2;
+  if (name == "silu") return 3;
+  if (name == "tanh") return 4;
+  throw std::invalid_argument("fast forward: unknown activation '" + name + "'");
+}
+
+// erf by Abramowitz & Stegun 7.1.26 (|error| < 1.5e-7), branch-free so that it vectorizes.
+// The sign goes through fabs/copysign, not a select: GCC vectorized the select only for
+// AVX-512 (masks), and the scalar AVX2 GELU took a third of a 4×512 act (perf).
+OTQL_KERNEL float fast_erf(float x) {
+  const float a = std::fabs(x);
+  const float t = 1.f / (1.f + 0.3275911f * a);
+  const float p = t * (0.254829592f + t * (-0.284496736f + t * (1.421413741f + t * (-1.453152027f + t * 1.061405429f))));
+  return std::copysign(1.f - p * fm::exp(-a * a), x);
+}
+
+// The kernels are compiled three times, for baseline x86-64 (SSE2: the project's flags, where
+// they ran at ~18 GFLOP/s), with AVX2 + FMA and with AVX-512F, and picked by a CPU feature
+// test at run time (FastIsa).
+OTQL_KERNEL void activate_body(float* v, int64_t n, int code) {
+  switch (code) {
+    case 1:
+#pragma omp simd
+      for (int64_t i = 0; i < n; ++i) v[i] = 0.5f * v[i] * (1.f + fast_erf(v[i] * 0.70710678f));
+      break;
+    case 2:
+#pragma omp simd
+      for (int64_t i = 0; i < n; ++i) v[i] = std::max(v[i], 0.f);
+      break;
+    case 3:
+#pragma omp simd
+      for (int64_t i = 0; i < n; ++i) v[i] = v[i] / (1.f + fm::exp(-v[i]));
+      break;
+    case 4:
+      for (int64_t i = 0; i < n; ++i) v[i] = std::tanh(v[i]);
+      break;
+    default:
+      break;
+  }
+}
+
+OTQL_KERNEL void layer_norm_body(float* v, int64_t n, const float* w, const float* b) {
+  float m = 0, s2 = 0;
+#pragma omp simd reduction(+ : m)
+  for (int64_t i = 0; i < n; ++i) m += v[i];
+  m /= float(n);
+#pragma omp simd reduction(+ : s2)
+  for (int64_t i = 0; i < n; ++i) s2 += (v[i] - m) * (v[i] - m);
+  const float inv = 1.f / std::sqrt(s2 / float(n) + 1e-5f);
+  if (w) {
+#pragma omp simd
+    for (int64_t i = 0; i < n; ++i) v[i] = (v[i] - m) * inv * w[i] + b[i];
+  } else {
+#pragma omp simd
+    for (int64_t i = 0; i < n; ++i) v[i] = (v[i] - m) * inv;
+  }
+}
+
+// Generic path: y[r][:] = b + Σ_i x[r][i]·Wt[i][:] (W stored transposed, [in][out]), a tile of
+// 4 rows × 16 outputs kept in registers while i runs over the inputs.
+OTQL_KERNEL void dense_body(const FastLayer& L, const float* x, int64_t rows, float* y) {
+  const int64_t in = L.in, out = L.out;
+  const float* b = L.b.data();
+  constexpr int64_t kJ = 16, kR = 4;
+  for (int64_t r = 0; r < rows; r += kR) {
+    const int64_t nr = std::min<int64_t>(kR, rows - r);
+    const float* xr[kR];
+    for (int64_t q = 0; q < kR; ++q) xr[q] = x + (r + std::min(q, nr - 1)) * in;  // pad by repeating a row
+    int64_t j0 = 0;
+    for (; j0 + kJ <= out; j0 += kJ) {
+      float acc[kR][kJ];
+      for (int64_t q = 0; q < kR; ++q)
+        for (int64_t j = 0; j < kJ; ++j) acc[q][j] = b[j0 + j];
+      for (int64_t i = 0; i < in; ++i) {
+        const float* w = L.w.data() + i * out + j0;
+        const float a0 = xr[0][i], a1 = xr[1][i], a2 = xr[2][i], a3 = xr[3][i];
+#pragma omp simd
+        for (int64_t j = 0; j < kJ; ++j) {
+          acc[0][j] += a0 * w[j];
+          acc[1][j] += a1 * w[j];
+          acc[2][j] += a2 * w[j];
+          acc[3][j] += a3 * w[j];
+        }
+      }
+      for (int64_t q = 0; q < nr; ++q) std::copy(acc[q], acc[q] + kJ, y + (r + q) * out + j0);
+    }
+    for (; j0 < out; ++j0)  // remainder outputs
+      for (int64_t q = 0; q < nr; ++q) {
+        float a = b[j0];
+        for (int64_t i = 0; i < in; ++i) a += xr[q][i] * L.w[size_t(i * out + j0)];
+        y[(r + q) * out + j0] = a;
+      }
+  }
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+// Packed paths: the weights of each panel of P outputs are stored [in][P] contiguously
+// (zero-padded), so a panel streams through memory once per row tile, and a tile covers all
+// rows of a small batch (up to 8 with AVX-512, 6 with AVX2): at 5 candidates every weight
+// is loaded once per layer, where the 4-row tile above loaded it twice and computed 8 rows.
+// R accumulator pairs + 2 weight registers + 1 broadcast fit the register file.
+template <int R>
+__attribute__((target("avx512f"))) inline void tile_avx512(const float* x, int64_t ldx, int64_t in, const float* wp,
+                                                           const float* bp, float* y, int64_t ldy, int64_t ncols) {
+  __m512 a0[R], a1[R];
+  const __m512 b0 = _mm512_loadu_ps(bp), b1 = _mm512_loadu_ps(bp + 16);
+#pragma GCC unroll 8
+  for (int r = 0; r < R; ++r) a0[r] = b0, a1[r] = b1;
+  for (int64_t i = 0; i < in; ++i) {
+    const __m512 w0 = _mm512_loadu_ps(wp + 32 * i), w1 = _mm512_loadu_ps(wp + 32 * i + 16);
+#pragma GCC unroll 8
+    for (int r = 0; r < R; ++r) {
+      const __m512 xv = _mm512_set1_ps(x[r * ldx + i]);
+      a0[r] = _mm512_fmadd_ps(xv, w0, a0[r]);
+      a1[r] = _mm512_fmadd_ps(xv, w1, a1[r]);
+    }
+  }
+  const __mmask16 m0 = ncols >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << ncols) - 1);
+  const __mmask16 m1 = ncols >= 32 ? __mmask16(0xFFFF) : ncols > 16 ? __mmask16((1u << (ncols - 16)) - 1) : __mmask16(0);
+#pragma GCC unroll 8
+  for (int r = 0; r < R; ++r) {
+    _mm512_mask_storeu_ps(y + r * ldy, m0, a0[r]);
+    _mm512_mask_storeu_ps(y + r * ldy + 16, m1, a1[r]);
+  }
+}
+
+template <int R>
+__attribute__((target("avx2,fma"))) inline void tile_avx2(const float* x, int64_t ldx, int64_t in, const float* wp,
+                                                          const float* bp, float* y, int64_t ldy, int64_t ncols) {
+  __m256 a0[R], a1[R];
+  const __m256 b0 = _mm256_loadu_ps(bp), b1 = _mm256_loadu_ps(bp + 8);
+#pragma GCC unroll 6
+  for (int r = 0; r < R; ++r) a0[r] = b0, a1[r] = b1;
+  for (int64_t i = 0; i < in; ++i) {
+    const __m256 w0 = _mm256_loadu_ps(wp + 16 * i), w1 = _mm256_loadu_ps(wp + 16 * i + 8);
+#pragma GCC unroll 6
+    for (int r = 0; r < R; ++r) {
+      const __m256 xv = _mm256_broadcast_ss(x + r * ldx + i);
+      a0[r] = _mm256_fmadd_ps(xv, w0, a0[r]);
+      a1[r] = _mm256_fmadd_ps(xv, w1, a1[r]);
+    }
+  }
+  // Every loop over r is unrolled: an accumulator indexed by a loop variable would make GCC
+  // keep the arrays in memory (measured 4x slower).
+  if (ncols == 16) {
+#pragma GCC unroll 6
+    for (int r = 0; r < R; ++r) {
+      _mm256_storeu_ps(y + r * ldy, a0[r]);
+      _mm256_storeu_ps(y + r * ldy + 8, a1[r]);
+    }
+  } else {  // the last, partial panel
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    const __m256i m0 = _mm256_cmpgt_epi32(_mm256_set1_epi32(int(ncols)), lane);
+    const __m256i m1 = _mm256_cmpgt_epi32(_mm256_set1_epi32(int(ncols) - 8), lane);
+#pragma GCC unroll 6
+    for (int r = 0; r < R; ++r) {
+      _mm256_maskstore_ps(y + r * ldy, m0, a0[r]);
+      _mm256_maskstore_ps(y + r * ldy + 8, m1, a1[r]);
+    }
+  }
+}
+
+template <int P, int MaxR, class Tile>
+inline void dense_packed(const FastLayer& L, const float* x, int64_t rows, float* y, const Tile& tile) {
+  const int64_t panels = (L.out + P - 1) / P;
+  for (int64_t r0 = 0; r0 < rows; r0 += MaxR) {
+    const int nr = int(std::min<int64_t>(MaxR, rows - r0));
+    for (int64_t p = 0; p < panels; ++p)
+      tile(nr, x + r0 * L.in, L.in, L.in, L.packed.data() + p * L.in * P, L.packed_b.data() + p * P, y + r0 * L.out + p * P,
+           L.out, std::min<int64_t>(P, L.out - p * P));
+  }
+}
+
+__attribute__((target("avx512f"))) void dense_avx512(const FastLayer& L, const float* x, int64_t rows, float* y) {
+  dense_packed<32, 8>(L, x, rows, y, [](int nr, auto... a) {
+    switch (nr) {
+      case 1: return tile_avx512<1>(a...);
+      case 2: return tile_avx512<2>(a...);
+      case 3: return tile_avx512<3>(a...);
+      case 4: return tile_avx512<4>(a...);
+      case 5: return tile_avx512<5>(a...);
+      case 6: return tile_avx512<6>(a...);
+      case 7: return tile_avx512<7>(a...);
+      default: return tile_avx512<8>(a...);
+    }
+  });
+}
+__attribute__((target("avx2,fma"))) void dense_avx2(const FastLayer& L, const float* x, int64_t rows, float* y) {
+  dense_packed<16, 6>(L, x, rows, y, [](int nr, auto... a) {
+    switch (nr) {
+      case 1: return tile_avx2<1>(a...);
+      case 2: return tile_avx2<2>(a...);
+      case 3: return tile_avx2<3>(a...);
+      case 4: return tile_avx2<4>(a...);
+      case 5: return tile_avx2<5>(a...);
+      default: return tile_avx2<6>(a...);
+    }
+  });
+}
+__attribute__((target("avx512f"))) void activate_avx512(float* v, int64_t n, int code) { activate_body(v, n, code); }
+__attribute__((target("avx2,fma"))) void activate_avx2(float* v, int64_t n, int code) { activate_body(v, n, code); }
+__attribute__((target("avx512f"))) void layer_norm_avx512(float* v, int64_t n, const float* w, const float* b) {
+  layer_norm_body(v, n, w, b);
+}
+__attribute__((target("avx2,fma"))) void layer_norm_avx2(float* v, int64_t n, const float* w, const float* b) {
+  layer_norm_body(v, n, w, b);
+}
+bool cpu_has(FastIsa isa) {
+  if (isa == FastIsa::avx512) return __builtin_cpu_supports("avx512f");
+  if (isa == FastIsa::avx2) return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return true;
+}
+#else
+void dense_avx512(const FastLayer& L, const float* x, int64_t rows, float* y) { dense_body(L, x, rows, y); }
+void dense_avx2(const FastLayer& L, const float* x, int64_t rows, float* y) { dense_body(L, x, rows, y); }
+void activate_avx512(float* v, int64_t n, int code) { activate_body(v, n, code); }
+void activate_avx2(float* v, int64_t n, int code) { activate_body(v, n, code); }
+void layer_norm_avx512(float* v, int64_t n, const float* w, const float* b) { layer_norm_body(v, n, w, b); }
+void layer_norm_avx2(float* v, int64_t n, const float* w, const float* b) { layer_norm_body(v, n, w, b); }
+bool cpu_has(FastIsa isa) { return isa == FastIsa::generic; }
+#endif
+
+int panel_width(FastIsa isa) { return isa == FastIsa::avx512 ? 32 : isa == FastIsa::avx2 ? 16 : 0; }
+
+// Packs L.w [in][out] into panels of P outputs, [panel][in][P], zero-padded, and the bias alike.
+void pack(FastLayer& L, int P) {
+  L.packed.clear(), L.packed_b.clear();
+  if (P == 0) return;
+  const int64_t panels = (L.out + P - 1) / P;
+  L.packed.assign(size_t(panels * L.in * P), 0.f);
+  L.packed_b.assign(size_t(panels * P), 0.f);
+  for (int64_t p = 0; p < panels; ++p)
+    for (int64_t j = 0; j < P && p * P + j < L.out; ++j) {
+      L.packed_b[size_t(p * P + j)] = L.b[size_t(p * P + j)];
+      for (int64_t i = 0; i < L.in; ++i)
+        L.packed[size_t((p * L.in + i) * P + j)] = L.w[size_t(i * L.out + p * P + j)];
+    }
+}
+
+void dense(FastIsa isa, const FastLayer& L, const float* x, int64_t rows, float* y) {
+  if (isa == FastIsa::avx512) dense_avx512(L, x, rows, y);
+  else if (isa == FastIsa::avx2) dense_avx2(L, x, rows, y);
+  else dense_body(L, x, rows, y);
+}
+void activate(FastIsa isa, float* v, int64_t n, int code) {
+  if (isa == FastIsa::avx512) activate_avx512(v, n, code);
+  else if (isa == FastIsa::avx2) activate_avx2(v, n, code);
+  else activate_body(v, n, code);
+}
+void layer_norm(FastIsa isa, float* v, int64_t n, const FastLayer& L) {
+  const float* w = L.ln_w.empty() ? nullptr : L.ln_w.data();
+  const float* b = L.ln_b.empty() ? nullptr : L.ln_b.data();
+  if (isa == FastIsa::avx512) layer_norm_avx512(v, n, w, b);
+  else if (isa == FastIsa::avx2) layer_norm_avx2(v, n, w, b);
+  else layer_norm_body(v, n, w, b);
+}
+
+}  // namespace
+
+FastIsa best_fast_isa() {
+  static const FastIsa best =
+      cpu_has(FastIsa::avx512) ? FastIsa::avx512 : cpu_has(FastIsa::avx2) ? FastIsa::avx2 : FastIsa::generic;
+  return best;
+}
+
+bool fast_isa_supported(FastIsa isa) { return cpu_has(isa); }
+
+const char* fast_isa_name(FastIsa isa) {
+  return isa == FastIsa::avx512 ? "avx512" : isa == FastIsa::avx2 ? "avx2" : "generic";
+}
+
+void FastMLP::set_isa(FastIsa isa) {
+  if (!fast_isa_supported(isa)) throw std::invalid_argument(std::string("fast forward: this CPU lacks ") + fast_isa_name(isa));
+  isa_ = isa;
+  for (auto& L : layers_) pack(L, panel_width(isa));
+}
+
+FastMLP FastMLP::from_mlp(MLPImpl& mlp, const std::string& activation, FastIsa isa) {
+  FastMLP f;
+  const int act = activation_code(activation);
+  for (const auto& child : mlp.children().front()->children()) {  // the Sequential's modules
+    if (auto* lin = child->as<torch::nn::Linear>()) {
+      FastLayer L;
+      L.out = lin->weight.size(0), L.in = lin->weight.size(1);
+      L.w = to_vec(lin->weight.t()), L.b = to_vec(lin->bias);  // [in][out]
+      f.layers_.push_back(std::move(L));
+    } else if (auto* ln = child->as<torch::nn::LayerNorm>()) {
+      f.layers_.back().layer_norm = true;
+      if (ln->options.elementwise_affine()) f.layers_.back().ln_w = to_vec(ln->weight), f.layers_.back().ln_b = to_vec(ln->bias);
+    } else {
+      f.layers_.back().activation = act;  // the activation module after a hidden Linear
+    }
+  }
+  f.set_isa(isa);
+  return f;
+}
+
+FastMLP FastMLP::from_critic_head(CriticEnsembleImpl& critic, int64_t k, const std::string& activation,
+                                  bool layer_norm, FastIsa isa) {
+  FastMLP f;
+  const int act = activation_code(activation);
+  const auto children = critic.children();
+  for (size_t l = 0; l < children.size(); ++l) {
+    auto* el = children[l]->as<EnsembleLinearImpl>();
+    FastLayer L;
+    L.in = el->weight.size(1), L.out = el->weight.size(2);
+    L.w = to_vec(el->weight[k]);  // [in][out]
+    L.b = to_vec(el->bias[k].reshape({-1}));
+    if (l + 1 < children.size()) L.activation = act, L.layer_norm = layer_norm;
+    f.layers_.push_back(std::move(L));
+  }
+  f.set_isa(isa);
+  return f;
+}
+
+void FastMLP::forward(const float* x, int64_t rows, float* y, std::vector<float>& scratch) const {
+  int64_t widest = 0;
+  for (const auto& L : layers_) widest = std::max(widest, L.out);
+  scratch.resize(size_t(2 * rows * widest));
+  float *a = scratch.data(), *b = a + rows * widest;
+  const float* cur = x;
+  for (size_t l = 0; l < layers_.size(); ++l) {
+    const auto& L = layers_[l];
+    float* dst = l + 1 == layers_.size() ? y : (cur == a ? b : a);
+    dense(isa_, L, cur, rows, dst);
+    if (L.activation) activate(isa_, dst, rows * L.out, L.activation);
+    if (L.layer_norm)
+      for (int64_t r = 0; r < rows; ++r) layer_norm(isa_, dst + r * L.out, L.out, L);
+    cur = dst;
+  }
+}
+
+FastBestOfN::FastBestOfN(VectorFieldImpl& field, const std::string& flow_activation, CriticEnsembleImpl& critic,
+                         const std::string& critic_activation, bool critic_layer_norm, int64_t nfe, bool clip,
+                         double clip_value, FastIsa isa)
+    : x_dim_(field.x_dim()), cond_dim_(field.cond_dim()), nfe_(nfe), clip_(clip), clip_value_(float(clip_value)) {
+  if (!field.is_mlp()) throw std::invalid_argument("fast forward: only MLP vector fields (flow.architecture: mlp)");
+  for (const auto& item : field.named_buffers(false))
+    if (item.key() == "freqs") freqs_ = to_vec(item.value());
+  fourier_ = field.mlp_options().in != x_dim_ + 1 + cond_dim_;
+  time_dim_ = fourier_ ? int64_t(2 * freqs_.size()) : 1;
+  for (const auto& child : field.named_children())
+    if (child.key() == "mlp") field_ = FastMLP::from_mlp(*child.value()->as<MLPImpl>(), flow_activation, isa);
+  for (int64_t k = 0; k < critic.num_critics(); ++k)
+    heads_.push_back(FastMLP::from_critic_head(critic, k, critic_activation, critic_layer_norm, isa));
+}
+
+torch::Tensor FastBestOfN::sample(const torch::Tensor& c, int64_t n) {
+  const int64_t B = c.size(0), R = B * n, D = x_dim_;
+  auto z = torch::randn({R, D});  // the same draw as the LibTorch path's policy->sample
+  auto cc = c.contiguous();
+  auto out = torch::empty({B, D});
+  const float *cp = cc.data_ptr<float>(), *zp = z.data_ptr<float>();
+  float* op = out.data_ptr<float>();
+  // Blocks of states on the intra-op threads, as otql/row_blocks.h does for LibTorch's path.
+  // A row's result does not depend on its block (every row is computed the same way in any
+  // register tile), so any thread count gives the same chunks.
+  const int64_t blocks = at::in_parallel_region() ? 1 : std::min<int64_t>(at::get_num_threads(), R / 16);
+  if (blocks < 2) {
+    if (work_.empty()) work_.resize(1);
+    run(cp, zp, B, n, op, work_[0]);
+    return out;
+  }
+  if (int64_t(work_.size()) < blocks) work_.resize(size_t(blocks));
+  const int64_t per = (B + blocks - 1) / blocks;
+  at::parallel_for(0, blocks, 1, [&](int64_t b0, int64_t b1) {
+    for (int64_t b = b0; b < b1; ++b) {
+      const int64_t lo = b * per, hi = std::min(B, lo + per);
+      if (lo < hi) run(cp + lo * cond_dim_, zp + lo * n * D, hi - lo, n, op + lo * D, work_[size_t(b)]);
+    }
+  });
+  return out;
+}
+
+void FastBestOfN::run(const float* cp, const float* zp, int64_t B, int64_t n, float* op, Workspace& w) const {
+  const int64_t R = B * n, D = x_dim_, dc = cond_dim_, din = D + time_dim_ + dc;
+  w.x.assign(zp, zp + R * D);
+  auto& x = w.x;
+  w.in.resize(size_t(R * din)), w.v.resize(size_t(R * D));
+  const float dt = 1.f / float(nfe_);
+  for (int64_t k = 0; k < nfe_; ++k) {
+    const float t = float(k) * dt;
+    for (int64_t r = 0; r < R; ++r) {  // the field's input [x, time features, condition]
+      float* row = w.in.data() + r * din;
+      std::copy(x.begin() + r * D, x.begin() + (r + 1) * D, row);
+      if (fourier_) {
+        const int64_t h = int64_t(freqs_.size());
+        for (int64_t f = 0; f < h; ++f) row[D + f] = std::sin(t * freqs_[size_t(f)]);
+        for (int64_t f = 0; f < h; ++f) row[D + h + f] = std::cos(t * freqs_[size_t(f)]);
+      } else {
+        row[D] = t;
+      }
+      std::copy(cp + (r / n) * dc, cp + (r / n + 1) * dc, row + D + time_dim_);
+    }
+    field_.forward(w.in.data(), R, w.v.data(), w.scratch);
+    for (int64_t i = 0; i < R * D; ++i) x[size_t(i)] += dt * w.v[size_t(i)];
+  }
+  if (clip_)
+    for (auto& v : x) v = std::clamp(v, -clip_value_, clip_value_);
+  if (n == 1) {
+    std::copy(x.begin(), x.end(), op);
+    return;
+  }
+  // Rank the candidates by mean_k Q_k(s, a) on [s, a].
+  w.cin.resize(size_t(R * (dc + D))), w.q.assign(size_t(R), 0.f), w.qk.resize(size_t(R));
+  for (int64_t r = 0; r < R; ++r) {
+    std::copy(cp + (r / n) * dc, cp + (r / n + 1) * dc, w.cin.data() + r * (dc + D));
+    std::copy(x.begin() + r * D, x.begin() + (r + 1) * D, w.cin.data() + r * (dc + D) + dc);
+  }
+  for (const auto& head : heads_) {
+    head.forward(w.cin.data(), R, w.qk.data(), w.scratch);
+    for (int64_t r = 0; r < R; ++r) w.q[size_t(r)] += w.qk[size_t(r)];
+  }
+  for (int64_t b = 0; b < B; ++b) {
+    int64_t best = 0;
+    for (int64_t j = 1; j < n; ++j)
+      if (w.q[size_t(b * n + j)] > w.q[size_t(b * n + best)]) best = j;
+    std::copy(x.begin() + (b * n + best) * D, x.begin() + (b * n + best + 1) * D, op + b * D);
+  }
+}
+
+}  // namespace otql

@@ -1,0 +1,125 @@
+// Typed YAML configs: defaults, base includes, overrides and the error messages.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+#include "otql/core/config.h"
+#include "otql/core/json.h"
+
+using namespace otql;
+namespace fs = std::filesystem;
+
+namespace {
+struct Inner {
+  int64_t steps = 10;
+  double lr = 1e-3;
+  std::vector<int64_t> hidden{4, 4};
+  template <class V>
+  void visit(V& v) {
+    v("steps", steps, at_least(1));
+    v("lr", lr, positive());
+    v("hidden", hidden, at_least(1));
+  }
+};
+struct Outer {
+  std::string kind = "a";
+  bool flag = false;
+  Inner train;
+  template <class V>
+  void visit(V& v) {
+    v("kind", kind, one_of({"a", "b"}));
+    v("flag", flag);
+    v.section("train", train);
+  }
+};
+
+std::string write(const std::string& name, const std::string& text) {
+  const auto dir = fs::temp_directory_path() / "otql_config_test";
+  fs::create_directories(dir);
+  const auto p = (dir / name).string();
+  std::ofstream(p) << text;
+  return p;
+}
+
+std::string error_of(const std::string& file, const std::vector<std::string>& overrides = {}) {
+  try {
+    load_config<Outer>(file, overrides);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST_CASE("defaults, file values and overrides", "[config]") {
+  const auto f = write("ok.yaml", "kind: b\ntrain:\n  steps: 50\n  hidden: [8, 16]\n");
+  auto c = load_config<Outer>(f, {"train.lr=0.01", "flag=true"});
+  CHECK(c.kind == "b");
+  CHECK(c.train.steps == 50);
+  CHECK(c.train.hidden == std::vector<int64_t>{8, 16});
+  CHECK(c.train.lr == Approx(0.01));
+  CHECK(c.flag);
+  auto d = load_config<Outer>("", {});
+  CHECK(d.train.steps == 10);
+}
+
+TEST_CASE("base files are merged under the including file", "[config]") {
+  write("base.yaml", "kind: b\ntrain:\n  steps: 7\n  lr: 0.5\n");
+  const auto f = write("child.yaml", "base: base.yaml\ntrain:\n  steps: 9\n");
+  auto c = load_config<Outer>(f, {});
+  CHECK(c.kind == "b");
+  CHECK(c.train.steps == 9);
+  CHECK(c.train.lr == Approx(0.5));
+  const auto loop = write("loop.yaml", "base: loop.yaml\n");
+  CHECK_THAT(error_of(loop), Catch::Contains("cycle"));
+}
+
+TEST_CASE("unknown keys name the file, line and key path", "[config]") {
+  const auto f = write("unknown.yaml", "kind: a\ntrain:\n  steps: 5\n  stpes: 6\n");
+  const auto e = error_of(f);
+  CHECK_THAT(e, Catch::Contains(f + ":4: train.stpes: unknown key"));
+  CHECK_THAT(e, Catch::Contains("steps"));  // the known keys are listed
+}
+
+TEST_CASE("wrong types and out-of-range values are rejected", "[config]") {
+  const auto f = write("type.yaml", "train:\n  steps: abc\n");
+  CHECK_THAT(error_of(f), Catch::Contains(f + ":2: train.steps: expected an integer, got 'abc'"));
+  const auto g = write("range.yaml", "train:\n  lr: -1\n");
+  CHECK_THAT(error_of(g), Catch::Contains(g + ":2: train.lr: value -1 must be > 0"));
+  const auto h = write("choice.yaml", "kind: zzz\n");
+  CHECK_THAT(error_of(h), Catch::Contains(h + ":1: kind: 'zzz' is not one of: a, b"));
+  const auto s = write("section.yaml", "train: 3\n");
+  CHECK_THAT(error_of(s), Catch::Contains("train: expected a mapping"));
+  const auto y = write("syntax.yaml", "train:\n  steps: [1, 2\n");
+  CHECK_THAT(error_of(y), Catch::Contains("YAML syntax error"));
+}
+
+TEST_CASE("overrides are validated like files", "[config]") {
+  CHECK_THAT(error_of("", {"train.steps=0"}), Catch::Contains("train.steps: value 0 must be >= 1"));
+  CHECK_THAT(error_of("", {"train.nope=1"}), Catch::Contains("command line"));
+  CHECK_THAT(error_of("", {"train.nope=1"}), Catch::Contains("train.nope: unknown key"));
+  CHECK_THAT(error_of("", {"novalue"}), Catch::Contains("expected key=value"));
+}
+
+TEST_CASE("the resolved config dumps and reloads to the same values", "[config]") {
+  Outer c;
+  c.kind = "b";
+  c.train.lr = 0.125;
+  const auto f = write("dump.yaml", dump_config(c));
+  auto back = load_config<Outer>(f, {});
+  CHECK(back.kind == "b");
+  CHECK(back.train.lr == Approx(0.125));
+  CHECK(back.train.hidden == c.train.hidden);
+}
+
+TEST_CASE("JSON writer escapes and writes non-finite numbers as null", "[json]") {
+  Json j = Json::object();
+  j.set("s", "a\"b\n");
+  j.set("x", std::nan(""));
+  j.set("n", int64_t(3));
+  Json arr = Json::array();
+  arr.push(1.5);
+  j.set("a", arr);
+  CHECK(j.dump(0) == "{\"s\":\"a\\\"b\\n\",\"x\":null,\"n\":3,\"a\":[1.5]}");
+}

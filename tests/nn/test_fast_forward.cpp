@@ -1,0 +1,84 @@
+// The fused inference forward against LibTorch's: same candidates, same choice, same chunks.
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include "agents/actor_critic.h"
+#include "otql/nn/fast_forward.h"
+
+using namespace otql;
+
+namespace {
+void check_same(const FlowConfig& fc, const CriticConfig& cc, int64_t B, int64_t n,
+                FastIsa isa = best_fast_isa()) {
+  AgentContext ctx;
+  ctx.obs_dim = 3, ctx.act_dim = 2, ctx.horizon = 4;
+  torch::manual_seed(11);
+  FlowPolicy policy(ctx, fc);
+  CriticEnsemble critic(3, 8, cc);
+  // Non-trivial biases and LayerNorm affines (they start at 0 and 1).
+  {
+    torch::NoGradGuard g;
+    for (auto& p : policy->parameters()) p.add_(torch::randn_like(p) * 0.1);
+    for (auto& p : critic->parameters()) p.add_(torch::randn_like(p) * 0.1);
+  }
+  auto c = torch::randn({B, 3});
+  torch::manual_seed(5);
+  auto ref = best_of_n(policy, critic, c, n, fc.nfe);
+  FastBestOfN fast(*policy->field, fc.activation, *critic, cc.activation, cc.layer_norm, fc.nfe, fc.clip, fc.clip_value,
+                   isa);
+  torch::manual_seed(5);
+  auto got = fast.sample(c, n);
+  INFO(fast_isa_name(isa) << ", B " << B << ", n " << n << ": max |fast - torch| = "
+                          << (got - ref).abs().max().item<float>());
+  CHECK(torch::allclose(got, ref, 1e-4, 1e-5));
+}
+}  // namespace
+
+TEST_CASE("the fused best-of-N sampler matches the LibTorch path", "[fast]") {
+  FlowConfig fc;
+  fc.hidden = {32, 32}, fc.nfe = 3, fc.clip = true;
+  CriticConfig cc;
+  cc.hidden = {32, 32}, cc.num_critics = 2;
+  check_same(fc, cc, 2, 5);  // 10 rows: the 4-row blocks and the remainder
+  check_same(fc, cc, 1, 1);  // no ranking
+  fc.layer_norm = true, fc.time_features = "raw", fc.activation = "silu";
+  cc.layer_norm = false, cc.activation = "relu";
+  check_same(fc, cc, 3, 4);
+}
+
+TEST_CASE("every compiled fused kernel matches LibTorch for every register-tile size", "[fast]") {
+  // Widths that are not multiples of the 16/32-output panels, and 1..27 candidates: every row
+  // tile (1..8 rows for AVX-512, 1..6 for AVX2, 4 for the generic path) and several tiles.
+  FlowConfig fc;
+  fc.hidden = {40, 33}, fc.nfe = 2, fc.clip = true;
+  CriticConfig cc;
+  cc.hidden = {37, 48}, cc.num_critics = 2;
+  for (auto isa : {FastIsa::generic, FastIsa::avx2, FastIsa::avx512}) {
+    if (!fast_isa_supported(isa)) continue;
+    for (int64_t n : {1, 2, 3, 5, 7, 8, 9})
+      for (int64_t B : {1, 3}) check_same(fc, cc, B, n, isa);
+  }
+}
+
+TEST_CASE("the fused sampler gives the same chunks on 1 and 2 threads", "[fast]") {
+  AgentContext ctx;
+  ctx.obs_dim = 3, ctx.act_dim = 2, ctx.horizon = 4;
+  torch::manual_seed(2);
+  FlowConfig fc;
+  fc.hidden = {64, 64};
+  CriticConfig cc;
+  cc.hidden = {64, 64};
+  FlowPolicy policy(ctx, fc);
+  CriticEnsemble critic(3, 8, cc);
+  FastBestOfN fast(*policy->field, fc.activation, *critic, cc.activation, cc.layer_norm, 3, false, 1.0);
+  auto c = torch::randn({40, 3});
+  const int before = at::get_num_threads();
+  at::set_num_threads(1);
+  torch::manual_seed(9);
+  auto one = fast.sample(c, 5);
+  at::set_num_threads(2);
+  torch::manual_seed(9);
+  auto two = fast.sample(c, 5);  // 200 candidates: two blocks of 20 states
+  at::set_num_threads(before);
+  CHECK(torch::equal(one, two));
+}

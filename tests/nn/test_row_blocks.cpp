@@ -1,0 +1,116 @@
+// Row-block parallelism (otql/row_blocks.h): the blocks give what one pass gives, the
+// per-block gradients sum to the full backward pass, and repeated runs agree bit for bit.
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include <stdexcept>
+
+#include "agents/otql.h"
+#include "tests/agents/bandit.h"
+#include "otql/nn/row_blocks.h"
+
+using namespace otql;
+
+namespace {
+// Runs the test body with `n` intra-op threads, restoring the previous count.
+struct ThreadCount {
+  explicit ThreadCount(int n) : before(at::get_num_threads()) { at::set_num_threads(n); }
+  ~ThreadCount() { at::set_num_threads(before); }
+  int before;
+};
+
+torch::nn::Sequential small_net() {
+  return torch::nn::Sequential(torch::nn::Linear(6, 32), torch::nn::GELU(), torch::nn::Linear(32, 3));
+}
+}  // namespace
+
+TEST_CASE("row blocks on 2 threads match one pass, values and gradients", "[row_blocks]") {
+  ThreadCount threads(2);
+  torch::manual_seed(0);
+  auto net = small_net();
+  const int64_t n = 100;
+  auto x = torch::randn({n, 6}), y = torch::randn({n, 3});
+  auto f = [&](int64_t lo, int64_t hi) { return net->forward(x.slice(0, lo, hi)); };
+
+  auto blocked = map_row_blocks(n, torch::kCPU, f);
+  torch::Tensor whole;
+  {
+    torch::NoGradGuard g;
+    whole = net->forward(x);
+  }
+  CHECK_FALSE(blocked.requires_grad());
+  CHECK((blocked - whole).abs().max().item<float>() < 1e-6f);
+  // Fewer rows than two blocks need: one pass, bit-identical.
+  CHECK(torch::equal(map_row_blocks(n, torch::kCPU, f, /*min_rows=*/n), whole));
+
+  // Loss mean((net(x) − y)²) as block shares; reference: one backward pass.
+  auto share = [&](int64_t lo, int64_t hi) {
+    auto d = net->forward(x.slice(0, lo, hi)) - y.slice(0, lo, hi);
+    return BlockLoss{d.pow(2).sum() / double(n * 3), d.detach().sum()};
+  };
+  const auto params = net->parameters();
+  auto r = row_block_gradients(n, torch::kCPU, params, share);
+  auto again = row_block_gradients(n, torch::kCPU, params, share);
+  auto loss = (net->forward(x) - y).pow(2).mean();
+  loss.backward();
+  CHECK(r.loss.item<double>() == Approx(loss.item<double>()).epsilon(1e-5));
+  CHECK(r.stats.item<double>() == Approx((whole - y).sum().item<double>()).epsilon(1e-4));
+  REQUIRE(r.grads.size() == params.size());
+  for (size_t i = 0; i < params.size(); ++i) {
+    REQUIRE(r.grads[i].defined());
+    CHECK((r.grads[i] - params[i].grad()).abs().max().item<float>() < 1e-5f);
+    CHECK(torch::equal(r.grads[i], again.grads[i]));  // summed in block order, not finish order
+  }
+  // set_gradients copies into the existing gradient (no aliasing of autograd's result).
+  for (auto& p : params) p.mutable_grad().zero_();
+  set_gradients(params, r.grads);
+  for (size_t i = 0; i < params.size(); ++i) CHECK(torch::equal(params[i].grad(), r.grads[i]));
+  r.grads[0].add_(1.0);
+  CHECK_FALSE(torch::equal(params[0].grad(), r.grads[0]));
+}
+
+TEST_CASE("row blocks skip frozen parameters and rethrow a block's error", "[row_blocks]") {
+  ThreadCount threads(2);
+  torch::manual_seed(1);
+  auto net = small_net();
+  auto x = torch::randn({64, 6});
+  const auto params = net->parameters();
+  params[0].requires_grad_(false);
+  auto r = row_block_gradients(64, torch::kCPU, params, [&](int64_t lo, int64_t hi) {
+    return BlockLoss{net->forward(x.slice(0, lo, hi)).sum(), {}};
+  });
+  CHECK_FALSE(r.grads[0].defined());
+  CHECK(r.grads[1].defined());
+  CHECK_FALSE(r.stats.defined());
+  params[0].requires_grad_(true);
+  CHECK_THROWS_WITH(map_row_blocks(64, torch::kCPU,
+                                   [&](int64_t lo, int64_t) -> torch::Tensor {
+                                     if (lo > 0) throw std::runtime_error("block failed");
+                                     return x.slice(0, 0, 1);
+                                   }),
+                    Catch::Contains("block failed"));
+}
+
+TEST_CASE("an OTQL update on 2 threads matches the update on 1 thread", "[row_blocks][agents]") {
+  // The same seed, batch and networks: the blocks change only the summation order.
+  auto run = [](int threads_n) {
+    ThreadCount threads(threads_n);
+    torch::manual_seed(5);
+    OTQLConfig cfg;
+    cfg.flow.hidden = {64, 64};
+    cfg.critic.hidden = {64, 64};
+    cfg.num_samples = 4;
+    cfg.num_value_samples = 3;
+    OTQLAgent agent(cfg, testing::bandit_ctx());
+    Metrics m;
+    for (int k = 0; k < 3; ++k) m = agent.update(testing::bandit_batch(128));
+    return m;
+  };
+  const auto one = run(1), two = run(2);
+  REQUIRE(one.size() == two.size());
+  for (size_t i = 0; i < one.size(); ++i) {
+    INFO(one[i].first << ": " << one[i].second << " vs " << two[i].second);
+    CHECK(one[i].first == two[i].first);
+    CHECK(two[i].second == Approx(one[i].second).epsilon(1e-3).margin(1e-5));
+  }
+}

@@ -1,0 +1,276 @@
+// Sinkhorn, exact OT and the couplings.
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "otql/ot/coupling.h"
+#include "otql/ot/exact_ot.h"
+#include "otql/core/fast_math.h"
+#include "otql/ot/sinkhorn.h"
+
+using namespace otql;
+
+namespace {
+torch::Tensor random_costs(int64_t B, int64_t n, int64_t m, int64_t d) {
+  auto x = torch::randn({B, n, d}), y = torch::randn({B, m, d}) + 0.3;
+  std::vector<torch::Tensor> cs;
+  for (int64_t b = 0; b < B; ++b) cs.push_back(squared_distances(x[b], y[b]));
+  return torch::stack(cs);
+}
+
+double l1_marginal_error(const torch::Tensor& plan, const torch::Tensor& log_a, const torch::Tensor& log_b) {
+  auto a = log_a - torch::logsumexp(log_a, 1, true);
+  auto b = log_b - torch::logsumexp(log_b, 1, true);
+  auto ea = (plan.sum(2) - a.exp()).abs().sum(1).max().item<double>();
+  auto eb = (plan.sum(1) - b.exp()).abs().sum(1).max().item<double>();
+  return std::max(ea, eb);
+}
+}  // namespace
+
+TEST_CASE("fast exp matches std::exp to float precision", "[sinkhorn]") {
+  double worst = 0;
+  for (float x = -87.0f; x <= 88.0f; x += 0.0137f)
+    worst = std::max(worst, std::fabs(double(fm::exp(x)) - std::exp(double(x))) / std::exp(double(x)));
+  CHECK(worst < 5e-7);
+  CHECK(fm::exp(-100.f) == 0.0f);
+  CHECK(fm::exp(0.f) == Approx(1.0f));
+}
+
+TEST_CASE("Sinkhorn meets the marginal tolerance on random batched problems", "[sinkhorn]") {
+  torch::manual_seed(1);
+  for (double eps : {0.1, 0.01, 0.001}) {
+    for (bool generic : {false, true}) {
+      auto C = random_costs(4, 48, 40, 3);
+      auto la = torch::log_softmax(torch::randn({4, 48}), 1);
+      auto lb = torch::log_softmax(torch::randn({4, 40}), 1);
+      SinkhornOptions o;
+      o.eps = eps;
+      o.tol = 1e-4;
+      o.max_iter = 20000;
+      o.force_generic = generic;
+      auto r = sinkhorn(C, la, lb, o);
+      INFO("eps " << eps << " generic " << generic);
+      CHECK(r.converged.all().item<bool>());
+      CHECK(torch::isfinite(r.plan).all().item<bool>());
+      CHECK(torch::isfinite(r.f).all().item<bool>());
+      CHECK(torch::isfinite(r.g).all().item<bool>());
+      CHECK(l1_marginal_error(r.plan, la, lb) <= 1e-4 * 1.05);
+      CHECK(r.marginal_err.max().item<double>() <= 1e-4 * 1.05);
+      // Potentials reproduce the plan: Γ = exp((f + g − C)/ε).
+      auto eps_t = r.eps.to(torch::kFloat).view({-1, 1, 1});
+      auto rebuilt = ((r.f.unsqueeze(2) + r.g.unsqueeze(1) - C) / eps_t).exp();
+      CHECK((rebuilt - r.plan).abs().max().item<double>() < 1e-5);
+    }
+  }
+}
+
+TEST_CASE("Sinkhorn handles zero weights without NaN", "[sinkhorn]") {
+  torch::manual_seed(2);
+  auto C = random_costs(3, 30, 30, 2);
+  auto la = torch::log_softmax(torch::randn({3, 30}), 1);
+  auto lb = torch::log_softmax(torch::randn({3, 30}), 1);
+  la.index_put_({torch::indexing::Slice(), torch::indexing::Slice(0, 7)}, -INFINITY);
+  lb.index_put_({1, torch::indexing::Slice(10, 30)}, -INFINITY);
+  for (bool generic : {false, true}) {
+    SinkhornOptions o;
+    o.eps = 0.001;
+    o.tol = 1e-4;
+    o.max_iter = 50000;
+    o.force_generic = generic;
+    auto r = sinkhorn(C, la, lb, o);
+    INFO("generic " << generic);
+    CHECK(r.converged.all().item<bool>());
+    CHECK(torch::isfinite(r.plan).all().item<bool>());
+    CHECK(torch::isfinite(r.f).all().item<bool>());
+    CHECK(torch::isfinite(r.g).all().item<bool>());
+    CHECK(r.plan.index({torch::indexing::Slice(), torch::indexing::Slice(0, 7)}).abs().max().item<float>() == 0.f);
+    CHECK(r.plan.index({1, torch::indexing::Slice(), torch::indexing::Slice(10, 30)}).abs().max().item<float>() == 0.f);
+    CHECK(l1_marginal_error(r.plan, la, lb) <= 1.05e-4);
+  }
+}
+
+TEST_CASE("fast CPU Sinkhorn and the generic tensor solver agree", "[sinkhorn]") {
+  torch::manual_seed(3);
+  auto C = random_costs(2, 64, 64, 4);
+  auto la = uniform_log_weights(2, 64, C), lb = uniform_log_weights(2, 64, C);
+  SinkhornOptions o;
+  o.eps = 0.02;
+  o.tol = 1e-6;
+  o.max_iter = 20000;
+  auto fast = sinkhorn(C, la, lb, o);
+  o.force_generic = true;
+  auto ref = sinkhorn(C, la, lb, o);
+  CHECK((fast.plan - ref.plan).abs().sum().item<double>() < 1e-3);
+}
+
+TEST_CASE("non-convergence is reported and the returned plan is finite", "[sinkhorn]") {
+  torch::manual_seed(4);
+  auto C = random_costs(2, 50, 50, 2);
+  auto la = uniform_log_weights(2, 50, C), lb = uniform_log_weights(2, 50, C);
+  SinkhornOptions o;
+  o.eps = 0.001;
+  o.tol = 1e-9;
+  o.max_iter = 3;
+  const auto before = sinkhorn_nonconverged_count();
+  auto r = sinkhorn(C, la, lb, o);
+  CHECK_FALSE(r.converged.any().item<bool>());
+  CHECK(sinkhorn_nonconverged_count() == before + 2);
+  CHECK(torch::isfinite(r.plan).all().item<bool>());
+  CHECK(r.marginal_err.max().item<float>() > 0);
+}
+
+TEST_CASE("Sinkhorn rejects NaN costs with a clear error", "[sinkhorn]") {
+  auto C = torch::rand({1, 8, 8});
+  C[0][3][4] = NAN;
+  auto la = uniform_log_weights(1, 8, C);
+  REQUIRE_THROWS_WITH(sinkhorn(C, la, la), Catch::Contains("NaN"));
+}
+
+TEST_CASE("Hungarian finds the optimal permutation (brute force on n = 7)", "[exact]") {
+  torch::manual_seed(5);
+  for (int trial = 0; trial < 5; ++trial) {
+    const int n = 7;
+    auto C = torch::rand({n, n}, torch::kDouble);
+    std::vector<double> c(C.data_ptr<double>(), C.data_ptr<double>() + n * n);
+    std::vector<int> perm(n);
+    std::iota(perm.begin(), perm.end(), 0);
+    double best = 1e9;
+    do best = std::min(best, assignment_cost(c, n, perm));
+    while (std::next_permutation(perm.begin(), perm.end()));
+    CHECK(assignment_cost(c, n, hungarian(c, n)) == Approx(best).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("Sinkhorn cost tends to the exact OT cost as eps -> 0", "[sinkhorn][exact]") {
+  torch::manual_seed(6);
+  const int n = 24;
+  auto C = random_costs(1, n, n, 2);
+  auto cd = C[0].to(torch::kDouble).contiguous();
+  std::vector<double> c(cd.data_ptr<double>(), cd.data_ptr<double>() + n * n);
+  const double exact = assignment_cost(c, n, hungarian(c, n));
+  auto la = uniform_log_weights(1, n, C);
+  double prev_gap = 1e9;
+  for (double eps : {0.1, 0.01, 0.001}) {
+    SinkhornOptions o;
+    o.eps = eps;
+    o.tol = 1e-6;
+    o.max_iter = 200000;
+    auto r = sinkhorn(C, la, la, o);
+    const double cost = (r.plan * C).sum().item<double>();
+    const double gap = std::fabs(cost - exact) / exact;
+    INFO("eps " << eps << " cost " << cost << " exact " << exact);
+    CHECK(gap < prev_gap);
+    prev_gap = gap;
+  }
+  CHECK(prev_gap < 0.01);
+}
+
+TEST_CASE("tilted weights stay finite at lambda*A = +-1e4", "[coupling]") {
+  auto adv = torch::tensor({1e4, -1e4, 0.0, 5e3});
+  auto lp = tilted_log_weights(adv, 1.0, 100.0);
+  CHECK(torch::isfinite(lp.exp()).all().item<bool>());
+  CHECK(lp.exp().sum().item<double>() == Approx(1.0));
+  // min(e^{λA}, w_max): the two clamped entries share the mass equally up to e^0 / w_max.
+  CHECK(lp.exp()[0].item<double>() == Approx(lp.exp()[3].item<double>()));
+  auto w = torch::tensor({-1e4, -1e4, -1e4});
+  CHECK(torch::isfinite(tilted_log_weights(w, 1.0, 100.0)).all().item<bool>());
+  torch::manual_seed(7);
+  auto z = torch::randn({16, 2}), a = torch::randn({16, 2}), c = torch::randn({16, 1});
+  CouplingConfig cc;
+  cc.kind = "wcot";
+  auto r = couple(cc, {z, a, c, torch::full({16}, 1e4) * torch::randn({16}).sign()});
+  CHECK(r.z_idx.size(0) == 16);
+  CHECK(std::isfinite(r.ess));
+}
+
+TEST_CASE("wCOT with growing alpha pairs equal conditions", "[coupling]") {
+  torch::manual_seed(8);
+  const int64_t n = 128;
+  // Four discrete conditions: at large α a noise sample is paired only with targets whose
+  // condition equals the one it drew.
+  auto cond_id = torch::randint(4, {n}, torch::kLong);
+  auto c = torch::nn::functional::one_hot(cond_id, 4).to(torch::kFloat);
+  auto a = torch::randn({n, 2});
+  auto z = torch::randn({n, 2});
+  double prev = -1;
+  for (double alpha : {0.0, 1.0, 10.0}) {
+    CouplingConfig cc;
+    cc.kind = "wcot";
+    cc.alpha = alpha;
+    cc.lambda = 0.5;
+    cc.eps = 0.01;
+    double matched = 0;
+    const int reps = 5;
+    for (int k = 0; k < reps; ++k) {
+      auto r = couple(cc, {z, a, c, torch::randn({n})});
+      if (alpha == 0.0) {
+        // No conditions in the cost: still draw c̄ as the method does, to measure chance level.
+        auto cidx = torch::multinomial(r.log_p.exp(), n, true);
+        auto cbar = c.index_select(0, cidx).index_select(0, r.z_idx);
+        matched += (cbar == c.index_select(0, r.a_idx)).all(1).to(torch::kFloat).mean().item<double>() / reps;
+      } else {
+        auto cbar = r.cbar.index_select(0, r.z_idx);
+        matched += (cbar == c.index_select(0, r.a_idx)).all(1).to(torch::kFloat).mean().item<double>() / reps;
+      }
+    }
+    INFO("alpha " << alpha << " matched " << matched);
+    CHECK(matched > prev);
+    prev = matched;
+  }
+  CHECK(prev > 0.97);
+}
+
+TEST_CASE("targets drawn from the wCOT plan follow p", "[coupling]") {
+  torch::manual_seed(9);
+  const int64_t n = 32;
+  auto a = torch::randn({n, 2}), z = torch::randn({n, 2});
+  auto adv = torch::linspace(-2, 2, n);
+  CouplingConfig cc;
+  cc.kind = "wcot";
+  cc.lambda = 1.0;
+  cc.alpha = 0;
+  cc.tol = 1e-6;
+  auto counts = torch::zeros({n}, torch::kDouble);
+  const int reps = 400;
+  torch::Tensor p;
+  for (int k = 0; k < reps; ++k) {
+    auto r = couple(cc, {z, a, torch::Tensor(), adv});
+    p = r.log_p.exp().to(torch::kDouble);
+    counts.index_add_(0, r.a_idx, torch::ones({n}, torch::kDouble));
+  }
+  auto freq = counts / counts.sum();
+  const double tv = 0.5 * (freq - p).abs().sum().item<double>();
+  INFO("total variation " << tv);
+  CHECK(tv < 0.04);  // 12800 draws: sampling noise alone gives ~0.02
+  // Per-row sampling follows p too.
+  cc.pair_sampling = "row";
+  counts.zero_();
+  for (int k = 0; k < reps; ++k) counts.index_add_(0, couple(cc, {z, a, torch::Tensor(), adv}).a_idx,
+                                                   torch::ones({n}, torch::kDouble));
+  CHECK(0.5 * (counts / counts.sum() - p).abs().sum().item<double>() < 0.04);
+}
+
+TEST_CASE("exact coupling is a permutation and OT-CFM pairs shorten paths", "[coupling]") {
+  torch::manual_seed(10);
+  const int64_t n = 64;
+  auto z = torch::randn({n, 2}), a = torch::randn({n, 2}) + 2;
+  CouplingConfig cc;
+  cc.kind = "exact";
+  auto ex = couple(cc, {z, a, torch::Tensor(), torch::Tensor()});
+  CHECK(std::get<0>(at::_unique(ex.a_idx)).numel() == n);
+  auto cost = [&](const CouplingResult& r) {
+    return (z.index_select(0, r.z_idx) - a.index_select(0, r.a_idx)).pow(2).sum(1).mean().item<double>();
+  };
+  cc.kind = "independent";
+  const double indep = cost(couple(cc, {z, a, torch::Tensor(), torch::Tensor()}));
+  cc.kind = "ot";
+  cc.eps = 0.01;
+  const double ot = cost(couple(cc, {z, a, torch::Tensor(), torch::Tensor()}));
+  const double exact = cost(ex);
+  CHECK(exact < indep);
+  CHECK(ot < indep);
+  CHECK(ot < exact * 1.3);
+}

@@ -1,0 +1,166 @@
+// Runner modes (online, offline_to_online, rounds) and resuming from a checkpoint.
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "envs/pointmaze/collect.h"
+#include "otql/data/dataset.h"
+#include "otql/core/run_dir.h"
+#include "otql/runner/train.h"
+
+using namespace otql;
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path kDir = fs::temp_directory_path() / "otql_modes";
+
+std::string dataset() {
+  const auto path = (kDir / "data.h5").string();
+  if (!fs::exists(path)) {
+    fs::create_directories(kDir);
+    write_dataset(path, pointmaze::collect_navigate("pointmaze-medium-task3", {4, 200, 0.5, 1}));
+  }
+  return path;
+}
+
+std::vector<std::string> tiny(const std::string& mode) {
+  return {"task=pointmaze-medium-task3", "agent.name=otql", "agent.flow.hidden=[16]",
+          "agent.critic.hidden=[16]", "runner.batch=16", "runner.horizon=4", "runner.eval_episodes=2",
+          "runner.log_every=5", "runner.mode=" + mode};
+}
+
+TrainState train(const std::string& name, const std::vector<std::string>& overrides, bool resume = false) {
+  torch::manual_seed(0);
+  const auto out = (kDir / name).string();
+  const auto cfg = resume ? load_config<TrainConfig>(out + "/config.yaml", {}) : load_config<TrainConfig>("", overrides);
+  if (!resume) fs::remove_all(out);
+  {
+    RunDir rd({out, name, false, resume}, dump_config(cfg));
+    run_training(cfg, torch::kCPU, rd, resume);
+  }
+  TrainConfig back;
+  auto agent = load_run_agent(out, "", back, torch::kCPU);
+  TrainState st;
+  load_checkpoint(last_checkpoint(out), *agent, &st, nullptr, nullptr, torch::kCPU);
+  return st;
+}
+
+// A CSV's rows without the columns that measure time.
+std::vector<std::string> rows_without_timing(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> rows, header;
+  std::string line;
+  std::getline(in, line);
+  std::stringstream hs(line);
+  for (std::string c; std::getline(hs, c, ',');) header.push_back(c);
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    std::string kept, v;
+    for (size_t k = 0; std::getline(ls, v, ','); ++k)
+      if (header[k] != "wall_time_s" && header[k] != "steps_per_s" && header[k] != "ms_per_chunk") kept += v + ",";
+    rows.push_back(kept);
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_CASE("online mode warms up with the base policy, then collects and trains", "[runner]") {
+  auto o = tiny("online");
+  o.insert(o.end(), {"runner.online.env_steps=1600", "runner.online.warmup_steps=1000", "runner.online.utd=1",
+                     "runner.eval_every=100000", "runner.checkpoint_every=100000"});
+  const auto st = train("online", o);
+  CHECK(st.env_steps >= 1600);
+  CHECK(st.episodes >= 1);  // 1000-step episodes reach the buffer whole
+  // One update per chunk after the warm-up: at most (1600 − 1000) / 4 + 1 chunks.
+  CHECK(st.step > 0);
+  CHECK(st.step <= 151);
+  CHECK(st.last.has_value());
+}
+
+TEST_CASE("offline_to_online trains on the dataset first and keeps the step counter", "[runner]") {
+  auto o = tiny("offline_to_online");
+  o.insert(o.end(), {"dataset.path=" + dataset(), "runner.steps=10", "runner.online.env_steps=40",
+                     "runner.online.warmup_steps=0", "runner.online.num_envs=2", "runner.online.utd=2",
+                     "runner.eval_every=100000", "runner.checkpoint_every=100000"});
+  const auto st = train("o2o", o);
+  CHECK(st.env_steps >= 40);
+  // 10 offline steps, then 2 updates per chunk for 2 envs: 5 iterations of 8 env steps.
+  CHECK(st.step == 10 + 5 * 2 * 2);
+}
+
+TEST_CASE("rounds mode alternates episode collection and training", "[runner]") {
+  auto o = tiny("rounds");
+  o.insert(o.end(), {"runner.steps=0", "runner.rounds.episodes_per_round=2", "runner.rounds.steps_per_round=5",
+                     "runner.rounds.total_episodes=3", "runner.online.num_envs=2", "runner.eval_every=100000",
+                     "runner.checkpoint_every=100000"});
+  const auto st = train("rounds", o);
+  CHECK(st.episodes == 3);
+  CHECK(st.step == 2 * 5);  // two rounds (2 + 1 episodes), 5 steps after each
+  CHECK(st.env_steps > 0);
+}
+
+TEST_CASE("a run resumed from a middle checkpoint ends like the uninterrupted run", "[runner]") {
+  auto o = tiny("offline_to_online");
+  o.insert(o.end(), {"dataset.path=" + dataset(), "runner.steps=20", "runner.online.env_steps=1200",
+                     "runner.online.warmup_steps=0", "runner.online.num_envs=2", "runner.eval_every=10",
+                     "runner.checkpoint_every=30"});
+  const auto full = train("full", o);
+  // The killed run: a copy of the directory as it was at the checkpoint of step 30.
+  const auto cut = kDir / "cut";
+  fs::remove_all(cut);
+  fs::copy(kDir / "full", cut, fs::copy_options::recursive);
+  for (const auto& f : fs::directory_iterator(cut / "checkpoints"))
+    if (f.path().filename() != "step_30.pt") fs::remove(f.path());
+  std::ofstream(cut / "checkpoints" / "last") << "step_30.pt\n";
+  fs::remove(cut / "summary.json");
+  const auto resumed = train("cut", {}, true);
+  CHECK(resumed.step == full.step);
+  CHECK(resumed.env_steps == full.env_steps);
+  CHECK(resumed.episodes == full.episodes);
+  const auto a = rows_without_timing((kDir / "full" / "eval.csv").string());
+  const auto b = rows_without_timing((cut / "eval.csv").string());
+  CHECK(a.size() > 3);
+  CHECK(a == b);
+  CHECK(rows_without_timing((kDir / "full" / "metrics.csv").string()) ==
+        rows_without_timing((cut / "metrics.csv").string()));
+}
+
+TEST_CASE("the online buffer survives a save and load", "[buffer]") {
+  ReplayBufferOptions bo;
+  bo.horizon = 2, bo.online_capacity = 5;
+  ReplayBuffer a(2, 1, bo), b(2, 1, bo);
+  for (int t = 0; t < 7; ++t) {  // wraps the ring
+    const float o[2] = {float(t), 1}, n[2] = {float(t + 1), 1}, act[1] = {0.1f * float(t)};
+    a.add_online(o, act, float(-t), n, false, t == 3);
+  }
+  torch::serialize::OutputArchive out;
+  a.save_online(out);
+  std::stringstream ss;
+  out.save_to(ss);
+  torch::serialize::InputArchive in;
+  in.load_from(ss);
+  b.load_online(in);
+  REQUIRE(b.online_size() == 5);
+  for (int64_t i = 0; i < 5; ++i) {
+    float oa[2], ob[2], aa[2], ab[2], na[2], nb[2], ra, rb, da, db, ba, bb, va[2], vb[2];
+    a.gather(i, oa, aa, ra, na, da, ba, va);
+    b.gather(i, ob, ab, rb, nb, db, bb, vb);
+    CHECK(oa[0] == ob[0]);
+    CHECK(aa[1] == ab[1]);
+    CHECK(ra == rb);
+    CHECK(va[1] == vb[1]);
+  }
+  ReplayBufferOptions other = bo;
+  other.online_capacity = 6;
+  ReplayBuffer c(2, 1, other);
+  torch::serialize::InputArchive in2;
+  std::stringstream ss2;
+  out.save_to(ss2);
+  in2.load_from(ss2);
+  CHECK_THROWS_WITH(c.load_online(in2), Catch::Contains("capacity"));
+}

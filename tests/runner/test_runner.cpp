@@ -1,0 +1,72 @@
+// The runner: config validation for agents and tasks, and a smoke test over the agent registry
+// (every agent trains and evaluates for a few steps on a point-maze task).
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "envs/pointmaze/collect.h"
+#include "otql/data/dataset.h"
+#include "otql/core/run_dir.h"
+#include "otql/runner/train.h"
+
+using namespace otql;
+namespace fs = std::filesystem;
+
+TEST_CASE("a config naming an unknown agent or task fails with the known names", "[runner]") {
+  CHECK_THROWS_WITH(load_config<TrainConfig>("", {"agent.name=sac"}),
+                    Catch::Contains("agent.name: 'sac' is not one of: flow_bc, otql, fql, qc, ewfm, dsrl"));
+  // Agent keys are validated against the chosen agent's own schema.
+  CHECK_THROWS_WITH(load_config<TrainConfig>("", {"agent.name=flow_bc", "agent.num_samples=3"}),
+                    Catch::Contains("agent.num_samples: unknown key"));
+  CHECK_NOTHROW(load_config<TrainConfig>("", {"agent.name=otql", "agent.num_samples=3"}));
+  auto cfg = load_config<TrainConfig>("", {"task=pointmaze-nowhere-task1", "dataset.path=x.h5"});
+  RunDir rd({(fs::temp_directory_path() / "otql_runner_bad_task").string(), "t", true}, dump_config(cfg));
+  CHECK_THROWS_WITH(run_training(cfg, torch::kCPU, rd), Catch::Contains("known: pointmaze-medium-task1"));
+}
+
+TEST_CASE("every registered agent trains and evaluates on a point-maze task", "[runner]") {
+  torch::manual_seed(0);
+  const auto dir = fs::temp_directory_path() / "otql_runner_smoke";
+  fs::create_directories(dir);
+  const auto data_path = (dir / "data.h5").string();
+  write_dataset(data_path, pointmaze::collect_navigate("pointmaze-medium-task3", {4, 100, 0.5, 1}));
+  for (const auto& name : agent_names()) {
+    INFO(name);
+    auto cfg = load_config<TrainConfig>(
+        "", {"task=pointmaze-medium-task3", "dataset.path=" + data_path, "agent.name=" + name, "runner.steps=6",
+             "runner.batch=16", "runner.horizon=2", "runner.eval_every=6", "runner.eval_episodes=2",
+             "runner.log_every=3", "runner.checkpoint_every=6", "agent.flow.hidden=[16]"});
+    const auto out = (dir / name).string();
+    fs::remove_all(out);
+    {
+      RunDir rd({out, name, false}, dump_config(cfg));
+      run_training(cfg, torch::kCPU, rd);
+    }
+    CHECK(fs::exists(out + "/summary.json"));
+    CHECK(fs::exists(out + "/eval.csv"));
+    CHECK(fs::exists(out + "/checkpoints/step_6.pt"));
+    std::ifstream last(out + "/checkpoints/last");
+    std::string line;
+    std::getline(last, line);
+    CHECK(line == "step_6.pt");
+    std::ifstream eval(out + "/eval.csv");
+    int rows = 0;
+    while (std::getline(eval, line)) ++rows;
+    CHECK(rows == 2);  // header + one evaluation
+    // `otql eval` path: the run directory alone re-creates the agent and its checkpoint.
+    TrainConfig back;
+    auto agent = load_run_agent(out, "", back, torch::kCPU);
+    CHECK(back.agent.name == name);
+    auto eo = eval_options(back, 5);
+    eo.episodes = 1;
+    const auto r = evaluate(*agent, back.task, eo, torch::kCPU);
+    CHECK(r.mean_length > 0);
+  }
+  // A checkpoint of one agent does not load into another: a clear error naming the file.
+  TrainConfig cfg;
+  const auto bc_ckpt = (dir / "flow_bc" / "checkpoints" / "step_6.pt").string();
+  CHECK_THROWS_WITH(load_run_agent((dir / "otql").string(), bc_ckpt, cfg, torch::kCPU),
+                    Catch::Contains(bc_ckpt + ": cannot load checkpoint"));
+}
