@@ -28,3 +28,6 @@ set_tests_properties(resume_sigkill PROPERTIES TIMEOUT 300)
 add_test(NAME bench_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_smoke.sh $<TARGET_FILE:otql_cli>
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(bench_smoke PROPERTIES TIMEOUT 300)
+# The include rule of docs/design.md: no folder includes one above it or beside it.
+add_test(NAME layers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/layers.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(layers PROPERTIES TIMEOUT 60)
