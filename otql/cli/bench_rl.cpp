@@ -13,23 +13,14 @@
 #include "agents/agent.h"
 #include "envs/registry.h"
 #include "envs/vec_env.h"
-#include "otql/cli/common.h"
-#include "otql/core/machine.h"
+#include "otql/cli/bench_report.h"
 #include "otql/core/profile.h"
-#include "otql/core/run_dir.h"
-#include "otql/core/runtime.h"
 
 namespace otql::cli {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-double quantile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, size_t(q * double(v.size())))];
-}
+using Clock = BenchClock;
 
 // A synthetic chunk batch of the given shape (the update's cost does not depend on values).
 ChunkBatch synthetic_batch(int64_t B, int64_t od, int64_t ad, int64_t H, const torch::Device& dev) {
@@ -64,16 +55,6 @@ double gemm_gflops(int64_t m, int64_t k, int64_t n, const torch::Device& dev) {
     best = std::min(best, seconds_since(t0) / reps);
   }
   return 2.0 * double(m * k * n) / best / 1e9;
-}
-
-// The end of every benchmark: the --json report and the run directory's summary.json.
-int finish(RunDir& run_dir, const std::string& json, const Json& rows) {
-  write_report_json(json, rows);
-  Json summary = Json::object();
-  summary.set("machine", machine_info());
-  summary.set("rows", rows);
-  run_dir.write_summary(summary);
-  return 0;
 }
 
 void sync(const torch::Device& dev, const torch::Tensor& t) {
@@ -111,12 +92,10 @@ struct UpdateArgs {
 int run_update() {
   auto overrides = g_update.run.overrides;
   if (!g_update.agent.empty()) overrides.insert(overrides.begin(), "agent.name=" + g_update.agent);
-  auto cfg = load_config<UpdateBenchConfig>(g_update.run.config, overrides);
-  const torch::Device dev(apply_runtime(cfg.runtime, g_update.run.config));
-  RunDir run_dir({g_update.run.out, "bench-update", g_update.run.overwrite}, dump_config(cfg));
-  spdlog::info("machine: {}", machine_line());
-  Json rows = Json::array();
-  std::ostringstream table;
+  Bench<UpdateBenchConfig> bench(g_update.run, "bench-update", overrides);
+  const auto& cfg = bench.cfg;
+  const auto& dev = bench.device;
+  auto& table = bench.report.table();
   table << "agent " << cfg.agent.name << ", batch " << cfg.batch << ", chunk " << cfg.horizon << "x" << cfg.act_dim
         << "\n threads  steps/s  ms/step  GFLOP/step  GFLOP/s  GEMM GFLOP/s  ratio   phases (ms/step, share)\n";
   double sps1 = 0;
@@ -165,13 +144,12 @@ int run_update() {
     }
     if (T == cfg.thread_counts.front()) sps1 = 1.0 / step_s;
     row.set("speedup_vs_first", (1.0 / step_s) / sps1);
-    rows.push(row);
+    bench.report.add(row);
     table << fmt::format(" {:7d}  {:7.1f}  {:7.2f}  {:10.3f}  {:7.1f}  {:12.1f}  {:5.2f} ", T, 1.0 / step_s, 1e3 * step_s,
                          gflop, macs > 0 ? gflop / step_s : 0.0, gemm, macs > 0 ? gflop / step_s / gemm : 0.0)
           << ph.str() << "\n";
   }
-  std::cout << table.str();
-  return finish(run_dir, g_update.run.json, rows);
+  return bench.report.finish();
 }
 
 // ---- bench act ---------------------------------------------------------------------------
@@ -202,29 +180,11 @@ struct ActBenchConfig {
 
 RunArgs g_act;
 
-// Latencies (ms) of agent.act on a [batch, do] observation tensor.
-std::vector<double> act_latencies(Agent& agent, int64_t batch, int64_t od, const ActBenchConfig& cfg,
-                                  const torch::Device& dev) {
-  auto obs = torch::randn({batch, od}, dev);
-  for (int k = 0; k < 3; ++k) sync(dev, agent.act(obs));
-  std::vector<double> ms;
-  const auto start = Clock::now();
-  while (int64_t(ms.size()) < cfg.max_repeats &&
-         (int64_t(ms.size()) < cfg.min_repeats || seconds_since(start) < cfg.seconds_per_setting)) {
-    const auto t0 = Clock::now();
-    sync(dev, agent.act(obs));
-    ms.push_back(1e3 * seconds_since(t0));
-  }
-  return ms;
-}
-
 int run_act() {
-  auto cfg = load_config<ActBenchConfig>(g_act.config, g_act.overrides);
-  const torch::Device dev(apply_runtime(cfg.runtime, g_act.config));
-  RunDir run_dir({g_act.out, "bench-act", g_act.overwrite}, dump_config(cfg));
-  spdlog::info("machine: {}", machine_line());
-  Json rows = Json::array();
-  std::ostringstream table;
+  Bench<ActBenchConfig> bench(g_act, "bench-act", g_act.overrides);
+  const auto& cfg = bench.cfg;
+  const auto& dev = bench.device;
+  auto& table = bench.report.table();
   table << "agent " << cfg.agent.name << " (best of N over Euler samples)\n  nfe    n  batch  median ms  p99 ms  chunks/s\n";
   for (int64_t nfe : cfg.nfes)
     for (int64_t n : cfg.samples) {
@@ -236,7 +196,9 @@ int run_act() {
       torch::manual_seed(uint64_t(cfg.runtime.seed));
       auto agent = find_agent(cfg.agent.name).make(*setting.agent.params, context(cfg.obs_dim, cfg.act_dim, cfg.horizon, dev));
       for (int64_t batch : cfg.batches) {
-        const auto ms = act_latencies(*agent, batch, cfg.obs_dim, cfg, dev);
+        auto obs = torch::randn({batch, cfg.obs_dim}, dev);
+        const auto ms = time_ms([&] { sync(dev, agent->act(obs)); }, 3, cfg.min_repeats, cfg.max_repeats,
+                                cfg.seconds_per_setting);
         const double med = quantile(ms, 0.5), p99 = quantile(ms, 0.99);
         Json row = Json::object();
         row.set("nfe", nfe);
@@ -246,13 +208,12 @@ int run_act() {
         row.set("latency_ms_p99", p99);
         row.set("chunks_per_s", double(batch) / (med / 1e3));
         row.set("repeats", int64_t(ms.size()));
-        rows.push(row);
+        bench.report.add(row);
         table << fmt::format("  {:3d}  {:3d}  {:5d}  {:9.3f}  {:6.3f}  {:8.0f}\n", nfe, n, batch, med, p99,
                              double(batch) / (med / 1e3));
       }
     }
-  std::cout << table.str();
-  return finish(run_dir, g_act.json, rows);
+  return bench.report.finish();
 }
 
 // ---- bench env ---------------------------------------------------------------------------
@@ -286,13 +247,11 @@ struct EnvArgs {
 int run_env() {
   auto overrides = g_env.run.overrides;
   if (!g_env.task.empty()) overrides.insert(overrides.begin(), "task=" + g_env.task);
-  auto cfg = load_config<EnvBenchConfig>(g_env.run.config, overrides);
-  const torch::Device dev(apply_runtime(cfg.runtime, g_env.run.config));
-  make_task(cfg.task);
-  RunDir run_dir({g_env.run.out, "bench-env", g_env.run.overwrite}, dump_config(cfg));
-  spdlog::info("machine: {}", machine_line());
-  Json rows = Json::array();
-  std::ostringstream table;
+  Bench<EnvBenchConfig> bench(g_env.run, "bench-env", overrides,
+                              [](const EnvBenchConfig& c) { make_task(c.task); });  // unknown task: no run dir
+  const auto& cfg = bench.cfg;
+  const auto& dev = bench.device;
+  auto& table = bench.report.table();
   std::mt19937 rng(uint32_t(cfg.runtime.seed));
   std::uniform_real_distribution<float> u(-1.f, 1.f);
 
@@ -314,7 +273,7 @@ int run_env() {
     row.set("envs", int64_t(1));
     row.set("threads", int64_t(1));
     row.set("env_steps_per_s", sps);
-    rows.push(row);
+    bench.report.add(row);
     table << fmt::format("  single env, random actions                 {:10.0f} steps/s\n", sps);
   }
   // E envs in lockstep: random actions, inference alone, and both.
@@ -368,13 +327,12 @@ int run_env() {
       row.set("threads", T);
       row.set("env_steps_per_s", v);
       if (name == "vectorized + inference") row.set("fraction_of_inference_alone", both / infer_only);
-      rows.push(row);
+      bench.report.add(row);
       table << fmt::format("  E={:3d} T={} {:32s} {:10.0f} steps/s\n", E, T, name, v);
     }
     table << fmt::format("  E={:3d} T={} with inference / inference alone = {:.2f}\n", E, T, both / infer_only);
   }
-  std::cout << table.str();
-  return finish(run_dir, g_env.run.json, rows);
+  return bench.report.finish();
 }
 
 }  // namespace

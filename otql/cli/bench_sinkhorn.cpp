@@ -9,13 +9,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "otql/cli/common.h"
-#include "otql/core/config.h"
-#include "otql/ot/coupling.h"
+#include "otql/cli/bench_report.h"
 #include "otql/data/h5.h"
-#include "otql/core/machine.h"
-#include "otql/core/run_dir.h"
-#include "otql/core/runtime.h"
+#include "otql/ot/coupling.h"
 #include "otql/ot/sinkhorn.h"
 
 namespace otql::cli {
@@ -53,11 +49,6 @@ struct SinkhornBenchConfig {
   }
 };
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
 struct Row {
   int64_t n, d, batch;
   double eps;
@@ -88,10 +79,10 @@ void merge_pot(const std::string& csv, std::vector<Row>& rows) {
 }
 
 int run(const RunArgs& args) {
-  const auto cfg = load_config<SinkhornBenchConfig>(args.config, args.overrides);
-  const torch::Device device(apply_runtime(cfg.runtime, args.config));
-  RunDir run_dir({args.out, "bench-sinkhorn", args.overwrite}, dump_config(cfg));
-  spdlog::info("machine: {}", machine_line());
+  Bench<SinkhornBenchConfig> bench(args, "bench-sinkhorn", args.overrides);
+  const auto& cfg = bench.cfg;
+  const auto& device = bench.device;
+  auto& run_dir = bench.report.dir();
 
   SinkhornOptions opt;
   opt.eps_mode = parse_eps_mode(cfg.eps_mode);
@@ -121,15 +112,14 @@ int run(const RunArgs& args) {
           auto lb = uniform_log_weights(B, n, cost);
           auto cd = cost.to(device), lad = la.to(device), lbd = lb.to(device);
           opt.eps = eps;
-          SinkhornResult res = sinkhorn(cd, lad, lbd, opt);  // warm-up
-          std::vector<double> times;
-          for (int64_t r = 0; r < cfg.repeats; ++r) {
-            const auto t0 = std::chrono::steady_clock::now();
-            res = sinkhorn(cd, lad, lbd, opt);
-            if (device.is_cuda()) torch::cuda::synchronize();
-            times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-          }
-          Row row{n, d, B, eps, median(times), res.iters.max().item<int64_t>(), res.marginal_err.max().item<double>(),
+          SinkhornResult res;
+          const auto times = time_ms(
+              [&] {
+                res = sinkhorn(cd, lad, lbd, opt);
+                if (device.is_cuda()) torch::cuda::synchronize();
+              },
+              1, cfg.repeats, cfg.repeats, 0.0);
+          Row row{n, d, B, eps, quantile(times, 0.5), res.iters.max().item<int64_t>(), res.marginal_err.max().item<double>(),
                   res.converged.all().item<bool>()};
           const std::string key = "p" + std::to_string(rows.size());
           auto cc = cost.contiguous();
@@ -155,8 +145,7 @@ int run(const RunArgs& args) {
     merge_pot(csv, rows);
   }
 
-  Json out = Json::array();
-  std::ostringstream table;
+  auto& table = bench.report.table();
   table << "|    n |  d |   eps |  B | otql ms | iters | marginal err | POT ms | POT iters | POT err | speedup |\n"
         << "|-----:|---:|------:|---:|--------:|------:|-------------:|-------:|----------:|--------:|--------:|\n";
   for (const auto& r : rows) {
@@ -174,23 +163,17 @@ int run(const RunArgs& args) {
     j.set("pot_iters", r.pot_iters >= 0 ? Json(r.pot_iters) : Json());
     j.set("pot_marginal_err", r.pot_err >= 0 ? Json(r.pot_err) : Json());
     j.set("speedup_vs_pot", speedup > 0 ? Json(speedup) : Json());
-    out.push(j);
+    bench.report.add(j);
     table << fmt::format("| {:4} | {:2} | {:5} | {:2} | {:7.3f} | {:5} | {:12.2e} | {:6.2f} | {:9} | {:7.1e} | {:6.1f}x |\n",
                          r.n, r.d, r.eps, r.batch, r.time_ms, r.iters, r.err, r.pot_ms, r.pot_iters, r.pot_err,
                          speedup);
   }
-  std::cout << table.str();
   Json settings = Json::object();
   settings.set("tol", cfg.tol);
   settings.set("eps_mode", cfg.eps_mode);
   settings.set("repeats", cfg.repeats);
   settings.set("device", cfg.runtime.device);
-  write_report_json(args.json, out, settings);
-  Json summary = Json::object();
-  summary.set("machine", machine_info());
-  summary.set("rows", out);
-  run_dir.write_summary(summary);
-  return 0;
+  return bench.report.finish(settings);
 }
 
 }  // namespace
