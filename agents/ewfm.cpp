@@ -1,25 +1,11 @@
 #include "agents/ewfm.h"
 
-#include "agents/actor_critic.h"
 #include "otql/nn/losses.h"
 
 namespace otql {
 
-EWFMModelImpl::EWFMModelImpl(const AgentContext& ctx, const EWFMConfig& cfg) {
-  const int64_t D = ctx.horizon * ctx.act_dim;
-  flow = register_module("flow", FlowPolicy(ctx, cfg.flow));
-  critic = register_module("critic", CriticEnsemble(ctx.obs_dim, D, cfg.critic));
-  target_critic = register_module("target_critic", CriticEnsemble(ctx.obs_dim, D, cfg.critic));
-  hard_update(*target_critic, *critic);
-}
-
 EWFMAgent::EWFMAgent(const EWFMConfig& cfg, const AgentContext& ctx)
-    : cfg_(cfg), model_(ctx, cfg),
-      actor_opt_(model_->flow->parameters(), torch::optim::AdamOptions(cfg.actor_lr)),
-      critic_opt_(model_->critic->parameters(), torch::optim::AdamOptions(cfg.critic_lr)) {
-  if (!cfg.base_checkpoint.empty()) load_base_flow(model_->flow, cfg.base_checkpoint);
-  model_->to(ctx.device);
-}
+    : FlowCriticAgent(cfg, ctx, FlowCriticModel(ctx, cfg.flow, cfg.critic), {}, cfg.base_checkpoint) {}
 
 Metrics EWFMAgent::update(const ChunkBatch& b) {
   auto& flow = model_->flow;
@@ -41,11 +27,6 @@ Metrics EWFMAgent::update(const ChunkBatch& b) {
   m.push_back(actor.front());
   m.push_back({"weight_max", w.max().item<double>()});
   return m;
-}
-
-torch::Tensor EWFMAgent::act(const torch::Tensor& obs) {
-  auto& flow = model_->flow;
-  return best_of_n(flow, model_->critic, flow->normalizer->forward(obs), cfg_.num_samples, cfg_.flow.nfe);
 }
 
 }  // namespace otql

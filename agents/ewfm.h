@@ -9,61 +9,31 @@
 // Inference: NFE 10 Euler steps (N = 1: no best-of-N unless num_samples > 1).
 #pragma once
 
-#include "agents/flow_bc.h"
-#include "otql/nn/critic.h"
+#include "agents/flow_critic.h"
 
 namespace otql {
 
-struct EWFMConfig {
-  FlowConfig flow;
-  CriticConfig critic;
+struct EWFMConfig : FlowCriticConfig {
   double lambda = 3.0;
   double w_max = 100.0;
-  int64_t num_samples = 1;        // N for a′ and inference
   int64_t num_value_samples = 4;  // K_v
-  double actor_lr = 3e-4;
-  double critic_lr = 3e-4;
   std::string base_checkpoint;    // optional flow_bc checkpoint to start v_θ from
 
-  EWFMConfig() {
-    flow.nfe = 10;
-    flow.clip = true;
-  }
+  EWFMConfig() : FlowCriticConfig(/*nfe=*/10, /*num_samples=*/1) {}
   template <class V>
   void visit(V& v) {
-    v.section("flow", flow);
-    v.section("critic", critic);
+    visit_flow_critic(v);
     v("lambda", lambda, at_least(0));
     v("w_max", w_max, positive());
-    v("num_samples", num_samples, at_least(1));
     v("num_value_samples", num_value_samples, at_least(1));
-    v("actor_lr", actor_lr, positive());
-    v("critic_lr", critic_lr, positive());
     v("base_checkpoint", base_checkpoint, readable_file_or_empty());
   }
 };
 
-class EWFMModelImpl : public torch::nn::Module {
- public:
-  EWFMModelImpl(const AgentContext& ctx, const EWFMConfig& cfg);
-  FlowPolicy flow{nullptr};
-  CriticEnsemble critic{nullptr}, target_critic{nullptr};
-};
-TORCH_MODULE(EWFMModel);
-
-class EWFMAgent : public Agent {
+class EWFMAgent : public FlowCriticAgent<EWFMConfig, FlowCriticModel> {
  public:
   EWFMAgent(const EWFMConfig& cfg, const AgentContext& ctx);
   Metrics update(const ChunkBatch& batch) override;
-  torch::Tensor act(const torch::Tensor& obs) override;
-  int64_t nfe_per_chunk() const override { return cfg_.flow.nfe * cfg_.num_samples; }
-  torch::nn::Module& model() override { return *model_; }
-  std::vector<torch::optim::Optimizer*> optimizers() override { return {&actor_opt_, &critic_opt_}; }
-
- private:
-  EWFMConfig cfg_;
-  EWFMModel model_;
-  torch::optim::Adam actor_opt_, critic_opt_;
 };
 
 }  // namespace otql

@@ -6,15 +6,12 @@
 
 namespace otql {
 
-FQLModelImpl::FQLModelImpl(const AgentContext& ctx, const FQLConfig& cfg) {
+FQLModelImpl::FQLModelImpl(const AgentContext& ctx, const FQLConfig& cfg)
+    : FlowCriticModelImpl(ctx, cfg.flow, cfg.critic) {
   const int64_t D = ctx.horizon * ctx.act_dim;
-  flow = register_module("flow", FlowPolicy(ctx, cfg.flow));
   MLPOptions mo;
   mo.in = ctx.obs_dim + D, mo.out = D, mo.hidden = cfg.actor_hidden, mo.layer_norm = cfg.actor_layer_norm;
   actor = register_module("actor", MLP(mo));
-  critic = register_module("critic", CriticEnsemble(ctx.obs_dim, D, cfg.critic));
-  target_critic = register_module("target_critic", CriticEnsemble(ctx.obs_dim, D, cfg.critic));
-  hard_update(*target_critic, *critic);
 }
 
 torch::Tensor FQLModelImpl::one_step(const torch::Tensor& s, const torch::Tensor& z) {

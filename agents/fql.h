@@ -11,8 +11,7 @@
 // Inference: clip(μ_ω(s, z)), one network evaluation per chunk (NFE 1), no best-of-N.
 #pragma once
 
-#include "agents/flow_bc.h"
-#include "otql/nn/critic.h"
+#include "agents/flow_critic.h"
 
 namespace otql {
 
@@ -43,14 +42,13 @@ struct FQLConfig {
   }
 };
 
-class FQLModelImpl : public torch::nn::Module {
+// The BC flow, the critic and its target (FlowCriticModel), plus the one-step policy μ_ω.
+class FQLModelImpl : public FlowCriticModelImpl {
  public:
   FQLModelImpl(const AgentContext& ctx, const FQLConfig& cfg);
   // μ_ω(s, z), clipped to [−1, 1]; s normalized.
   torch::Tensor one_step(const torch::Tensor& s, const torch::Tensor& z);
-  FlowPolicy flow{nullptr};
   MLP actor{nullptr};
-  CriticEnsemble critic{nullptr}, target_critic{nullptr};
 };
 TORCH_MODULE(FQLModel);
 

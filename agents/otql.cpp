@@ -1,30 +1,21 @@
 #include "agents/otql.h"
 
-#include "agents/actor_critic.h"
 #include "otql/nn/losses.h"
 #include "otql/core/profile.h"
 
 namespace otql {
 
-OTQLModelImpl::OTQLModelImpl(const AgentContext& ctx, const OTQLConfig& cfg) {
-  policy = register_module("policy", FlowPolicy(ctx, cfg.flow));
-  critic = register_module("critic", CriticEnsemble(ctx.obs_dim, ctx.horizon * ctx.act_dim, cfg.critic));
-  target_critic = register_module("target_critic", CriticEnsemble(ctx.obs_dim, ctx.horizon * ctx.act_dim, cfg.critic));
-  hard_update(*target_critic, *critic);
+OTQLModelImpl::OTQLModelImpl(const AgentContext& ctx, const OTQLConfig& cfg)
+    : FlowCriticModelImpl(ctx, cfg.flow, cfg.critic, "policy") {
   updates = register_buffer("updates", torch::zeros({}, torch::kLong));  // saved: resumes keep bc_steps
 }
 
+// v_θ starts from the base flow v_θ̄ when agent.base_checkpoint names one.
 OTQLAgent::OTQLAgent(const OTQLConfig& cfg, const AgentContext& ctx)
-    : cfg_(cfg), ctx_(ctx), model_(ctx, cfg),
-      actor_opt_(model_->policy->parameters(), torch::optim::AdamOptions(cfg.actor_lr)),
-      critic_opt_(model_->critic->parameters(), torch::optim::AdamOptions(cfg.critic_lr)) {
-  // v_θ starts from the base flow v_θ̄ (a flow_bc checkpoint holds exactly a FlowPolicy).
-  if (!cfg.base_checkpoint.empty()) load_base_flow(model_->policy, cfg.base_checkpoint);
-  model_->to(ctx.device);
-}
+    : FlowCriticAgent(cfg, ctx, OTQLModel(ctx, cfg), {}, cfg.base_checkpoint) {}
 
 Metrics OTQLAgent::update(const ChunkBatch& b) {
-  auto& policy = model_->policy;
+  auto& policy = model_->flow;
   auto s = policy->normalizer->forward(b.obs);
   auto s_next = policy->normalizer->forward(b.next_obs);
 
@@ -57,7 +48,7 @@ Metrics OTQLAgent::update(const ChunkBatch& b) {
 
 // Backward ≈ 2× forward (gradients of inputs and of weights), so a training pass is 3×.
 Metrics OTQLAgent::update_macs(int64_t B) const {
-  const double f = double(model_->policy->field->macs_per_sample());
+  const double f = double(model_->flow->field->macs_per_sample());
   const double c = double(model_->critic->macs_per_sample());
   const double N = double(cfg_.num_samples), nfe = double(cfg_.flow.nfe), kv = double(cfg_.num_value_samples);
   const double rank = N > 1 ? B * N * c : 0.0;
@@ -82,19 +73,19 @@ FastIsa OTQLAgent::fast_isa() const {
 torch::Tensor OTQLAgent::act(const torch::Tensor& obs) {
   // Inference: best of N samples of v_θ ranked by Q.
   torch::NoGradGuard g;
-  auto c = model_->policy->normalizer->forward(obs);
-  if (cfg_.fast_inference && obs.device().is_cpu() && model_->policy->field->is_mlp() &&
+  auto c = model_->flow->normalizer->forward(obs);
+  if (cfg_.fast_inference && obs.device().is_cpu() && model_->flow->field->is_mlp() &&
       (cfg_.fast_max_rows == 0 || c.size(0) * cfg_.num_samples <= cfg_.fast_max_rows)) {
     const int64_t version = model_->updates.item<int64_t>();
     if (!fast_ || fast_version_ != version) {  // the networks changed since the snapshot
-      fast_ = std::make_unique<FastBestOfN>(*model_->policy->field, cfg_.flow.activation, *model_->critic,
+      fast_ = std::make_unique<FastBestOfN>(*model_->flow->field, cfg_.flow.activation, *model_->critic,
                                             cfg_.critic.activation, cfg_.critic.layer_norm, cfg_.flow.nfe,
                                             cfg_.flow.clip, cfg_.flow.clip_value, fast_isa());
       fast_version_ = version;
     }
     return fast_->sample(c, cfg_.num_samples);
   }
-  return best_of_n(model_->policy, model_->critic, c, cfg_.num_samples, cfg_.flow.nfe);
+  return best_of_n(model_->flow, model_->critic, c, cfg_.num_samples, cfg_.flow.nfe);
 }
 
 }  // namespace otql

@@ -12,19 +12,13 @@
 
 #include <memory>
 
-#include "agents/flow_bc.h"
-#include "otql/nn/critic.h"
+#include "agents/flow_critic.h"
 #include "otql/nn/fast_forward.h"
 
 namespace otql {
 
-struct OTQLConfig {
-  FlowConfig flow;           // flow.nfe: Euler steps at inference and for a′
-  CriticConfig critic;
+struct OTQLConfig : FlowCriticConfig {
   CouplingConfig coupling;   // lambda, w_max, alpha, eps of the wCOT coupling
-  double actor_lr = 3e-4;
-  double critic_lr = 3e-4;
-  int64_t num_samples = 5;        // N: best-of-N at inference and for a′ (1 disables)
   int64_t num_value_samples = 4;  // K_v: samples of π_θ for V̂
   int64_t bc_steps = 0;           // updates with uniform-weight OT-CFM before the tilt starts
   std::string base_checkpoint;    // a flow_bc checkpoint to initialize v_θ from
@@ -34,18 +28,11 @@ struct OTQLConfig {
   int64_t fast_max_rows = 0;  // measured (AVX-512, 1 thread): fused 0.29 vs 2.3 ms at 5 rows, 83 vs 148 ms at 1600
   std::string fast_isa = "auto";  // auto (the best this CPU has) | avx512 | avx2 | generic
 
-  OTQLConfig() {
-    flow.clip = true;
-    coupling.kind = "wcot";
-  }
+  OTQLConfig() : FlowCriticConfig(/*nfe=*/2, /*num_samples=*/5) { coupling.kind = "wcot"; }
   template <class V>
   void visit(V& v) {
-    v.section("flow", flow);
-    v.section("critic", critic);
+    visit_flow_critic(v);
     v.section("coupling", coupling);
-    v("actor_lr", actor_lr, positive());
-    v("critic_lr", critic_lr, positive());
-    v("num_samples", num_samples, at_least(1));
     v("num_value_samples", num_value_samples, at_least(1));
     v("bc_steps", bc_steps, at_least(0));
     v("base_checkpoint", base_checkpoint, readable_file_or_empty());
@@ -55,31 +42,23 @@ struct OTQLConfig {
   }
 };
 
-class OTQLModelImpl : public torch::nn::Module {
+// The flow is registered as "policy" (v_θ), the name OTQL checkpoints have always used.
+class OTQLModelImpl : public FlowCriticModelImpl {
  public:
   OTQLModelImpl(const AgentContext& ctx, const OTQLConfig& cfg);
-  FlowPolicy policy{nullptr};
-  CriticEnsemble critic{nullptr}, target_critic{nullptr};
   torch::Tensor updates;  // gradient updates done (bc_steps)
 };
 TORCH_MODULE(OTQLModel);
 
-class OTQLAgent : public Agent {
+class OTQLAgent : public FlowCriticAgent<OTQLConfig, OTQLModel> {
  public:
   OTQLAgent(const OTQLConfig& cfg, const AgentContext& ctx);
   Metrics update(const ChunkBatch& batch) override;
   torch::Tensor act(const torch::Tensor& obs) override;
-  int64_t nfe_per_chunk() const override { return cfg_.flow.nfe * cfg_.num_samples; }
-  torch::nn::Module& model() override { return *model_; }
-  std::vector<torch::optim::Optimizer*> optimizers() override { return {&actor_opt_, &critic_opt_}; }
   Metrics update_macs(int64_t batch) const override;
 
  private:
   FastIsa fast_isa() const;  // agent.fast_isa, checked against the CPU
-  OTQLConfig cfg_;
-  AgentContext ctx_;
-  OTQLModel model_;
-  torch::optim::Adam actor_opt_, critic_opt_;
   std::unique_ptr<FastBestOfN> fast_;  // snapshot of the networks for inference
   int64_t fast_version_ = -1;          // updates count the snapshot was taken at
 };

@@ -8,54 +8,22 @@
 // Inference: the same best-of-N (N = 32, NFE 10 by default), the chunk run open loop.
 #pragma once
 
-#include "agents/flow_bc.h"
-#include "otql/nn/critic.h"
+#include "agents/flow_critic.h"
 
 namespace otql {
 
-struct QCConfig {
-  FlowConfig flow;
-  CriticConfig critic;
-  int64_t num_samples = 32;  // N
-  double actor_lr = 3e-4;
-  double critic_lr = 3e-4;
-
-  QCConfig() {
-    flow.nfe = 10;
-    flow.clip = true;
-  }
+struct QCConfig : FlowCriticConfig {
+  QCConfig() : FlowCriticConfig(/*nfe=*/10, /*num_samples=*/32) {}
   template <class V>
   void visit(V& v) {
-    v.section("flow", flow);
-    v.section("critic", critic);
-    v("num_samples", num_samples, at_least(1));
-    v("actor_lr", actor_lr, positive());
-    v("critic_lr", critic_lr, positive());
+    visit_flow_critic(v);
   }
 };
 
-class QCModelImpl : public torch::nn::Module {
- public:
-  QCModelImpl(const AgentContext& ctx, const QCConfig& cfg);
-  FlowPolicy flow{nullptr};
-  CriticEnsemble critic{nullptr}, target_critic{nullptr};
-};
-TORCH_MODULE(QCModel);
-
-class QCAgent : public Agent {
+class QCAgent : public FlowCriticAgent<QCConfig, FlowCriticModel> {
  public:
   QCAgent(const QCConfig& cfg, const AgentContext& ctx);
   Metrics update(const ChunkBatch& batch) override;
-  torch::Tensor act(const torch::Tensor& obs) override;
-  int64_t nfe_per_chunk() const override { return cfg_.flow.nfe * cfg_.num_samples; }
-  torch::nn::Module& model() override { return *model_; }
-  std::vector<torch::optim::Optimizer*> optimizers() override { return {&actor_opt_, &critic_opt_}; }
-  QCModel& net() { return model_; }
-
- private:
-  QCConfig cfg_;
-  QCModel model_;
-  torch::optim::Adam actor_opt_, critic_opt_;
 };
 
 }  // namespace otql

@@ -1,0 +1,88 @@
+// What the Q-learning agents with a chunked flow actor share (otql, qc, ewfm, fql): the
+// networks (flow v_θ, critic ensemble Q, its EMA target Q̄), the two Adam optimizers, the
+// config keys they all have, and best-of-N inference. Each agent keeps only its own update.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "agents/actor_critic.h"
+
+namespace otql {
+
+// The keys every flow + critic agent has; an agent's config derives from it and calls
+// visit_flow_critic() where its own keys begin.
+struct FlowCriticConfig {
+  FlowConfig flow;         // flow.nfe: Euler steps at inference and for a′
+  CriticConfig critic;
+  int64_t num_samples = 1;  // N: best-of-N at inference and for a′ (1 = the flow's sample)
+  double actor_lr = 3e-4;
+  double critic_lr = 3e-4;
+
+  explicit FlowCriticConfig(int64_t nfe = 10, int64_t n = 1) {
+    flow.nfe = nfe;
+    flow.clip = true;
+    num_samples = n;
+  }
+  template <class V>
+  void visit_flow_critic(V& v) {
+    v.section("flow", flow);
+    v.section("critic", critic);
+    v("num_samples", num_samples, at_least(1));
+    v("actor_lr", actor_lr, positive());
+    v("critic_lr", critic_lr, positive());
+  }
+};
+
+// flow + critic + target critic, registered under the names the agents' checkpoints use
+// (`flow_name`: "policy" for otql, "flow" for the baselines). Q̄ starts as a copy of Q.
+class FlowCriticModelImpl : public torch::nn::Module {
+ public:
+  FlowCriticModelImpl(const AgentContext& ctx, const FlowConfig& flow_cfg, const CriticConfig& critic_cfg,
+                      const std::string& flow_name = "flow");
+  FlowPolicy flow{nullptr};
+  CriticEnsemble critic{nullptr}, target_critic{nullptr};
+};
+TORCH_MODULE(FlowCriticModel);
+
+// The Agent plumbing of those agents: config, model, an actor and a critic optimizer, the
+// checkpoint hooks, and best-of-N inference (override act() for anything else).
+template <class Config, class Model>
+class FlowCriticAgent : public Agent {
+ public:
+  torch::Tensor act(const torch::Tensor& obs) override;
+  int64_t nfe_per_chunk() const override { return cfg_.flow.nfe * cfg_.num_samples; }
+  torch::nn::Module& model() override { return *model_; }
+  std::vector<torch::optim::Optimizer*> optimizers() override { return {&actor_opt_, &critic_opt_}; }
+  Model& net() { return model_; }
+
+ protected:
+  // The actor optimizer covers `actor_params` (the flow's parameters when empty). The base
+  // flow is loaded from `base_checkpoint` when one is named, then the model moves to the device.
+  FlowCriticAgent(const Config& cfg, const AgentContext& ctx, Model model,
+                  std::vector<torch::Tensor> actor_params = {}, const std::string& base_checkpoint = "");
+  Config cfg_;
+  Model model_;
+  torch::optim::Adam actor_opt_, critic_opt_;
+};
+
+template <class Config, class Model>
+FlowCriticAgent<Config, Model>::FlowCriticAgent(const Config& cfg, const AgentContext& ctx, Model model,
+                                                std::vector<torch::Tensor> actor_params,
+                                                const std::string& base_checkpoint)
+    : cfg_(cfg), model_(std::move(model)),
+      actor_opt_(actor_params.empty() ? model_->flow->parameters() : actor_params,
+                 torch::optim::AdamOptions(cfg.actor_lr)),
+      critic_opt_(model_->critic->parameters(), torch::optim::AdamOptions(cfg.critic_lr)) {
+  // v_θ starts from the base flow v_θ̄ (a flow_bc checkpoint holds exactly a FlowPolicy).
+  if (!base_checkpoint.empty()) load_base_flow(model_->flow, base_checkpoint);
+  model_->to(ctx.device);
+}
+
+template <class Config, class Model>
+torch::Tensor FlowCriticAgent<Config, Model>::act(const torch::Tensor& obs) {
+  auto& flow = model_->flow;
+  return best_of_n(flow, model_->critic, flow->normalizer->forward(obs), cfg_.num_samples, cfg_.flow.nfe);
+}
+
+}  // namespace otql
