@@ -1,5 +1,5 @@
 # Navigate data for the large maze: `otql collect --config configs/pointmaze/collect_large.yaml`
-# (1000 episodes x 1000 steps, as OGBench; ~10 s here).
+# (OGBench navigate: 1000 episodes x 1001 rows, stored as the transitions between them).
 base: ../base.yaml
 task: pointmaze-large-task1   # picks the maze; rewards are relabelled per task at load time
 episodes: 1000

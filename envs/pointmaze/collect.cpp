@@ -1,6 +1,7 @@
 #include "envs/pointmaze/collect.h"
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <stdexcept>
 
@@ -14,12 +15,23 @@ TransitionData collect_navigate(const std::string& task, const NavigateOptions& 
   auto* pm = dynamic_cast<PointMazeEnv*>(env.get());
   if (!pm) throw std::invalid_argument(task + ": navigate collection needs a point-maze task");
   const auto maze = std::shared_ptr<const Maze>(&pm->maze(), [](const Maze*) {});  // owned by the env
-  const auto cells = maze->free_cells();
+  const auto starts = maze->free_cells();  // OGBench: episodes start in any free cell...
+  const auto goals = maze->vertex_cells();  // ...and walk to vertex cells (no corridor pieces)
   MazeExpert expert(maze);
   std::mt19937_64 rng(opt.seed);
-  std::uniform_int_distribution<size_t> pick(0, cells.size() - 1);
+  std::uniform_int_distribution<size_t> pick_start(0, starts.size() - 1), pick_goal(0, goals.size() - 1);
   std::uniform_real_distribution<double> jitter(-1.0, 1.0);
   std::normal_distribution<double> noise(0.0, opt.noise);
+  // The data env is the goal-conditioned one: every goal gets ±1 noise per axis, and the
+  // oracle (which heads for the goal cell's centre) is given a new goal when the state after
+  // a step is within 1.0 of the noisy goal ("post" timing, at most one new goal per step).
+  double gx = 0, gy = 0;
+  const auto draw_goal = [&] {
+    const Cell g = goals[pick_goal(rng)];
+    expert.set_goal(g);
+    Maze::center(g, gx, gy);
+    gx += jitter(rng), gy += jitter(rng);
+  };
 
   TransitionData d;
   d.n = int64_t(opt.episodes) * opt.episode_steps;
@@ -35,12 +47,11 @@ TransitionData collect_navigate(const std::string& task, const NavigateOptions& 
   const mjData* data = pm->data();
   for (int ep = 0; ep < opt.episodes; ++ep) {
     double x, y;
-    Maze::center(cells[pick(rng)], x, y);
+    Maze::center(starts[pick_start(rng)], x, y);
     pm->reset_to(x + jitter(rng), y + jitter(rng));
-    expert.set_goal(cells[pick(rng)]);
+    draw_goal();
     for (int t = 0; t < opt.episode_steps; ++t) {
       const double px = data->qpos[0], py = data->qpos[1];
-      while (expert.at_goal(px, py)) expert.set_goal(cells[pick(rng)]);  // arrived: next goal
       float a[2];
       expert.act(px, py, a);
       for (float& ak : a) ak = float(std::clamp(double(ak) + noise(rng), -1.0, 1.0));
@@ -49,7 +60,9 @@ TransitionData collect_navigate(const std::string& task, const NavigateOptions& 
       d.qvel.insert(d.qvel.end(), {float(data->qvel[0]), float(data->qvel[1])});
       d.actions.insert(d.actions.end(), {a[0], a[1]});
       if (!pm->physics_step(a)) throw std::runtime_error(task + ": simulation became unstable during collection");
-      d.next_observations.insert(d.next_observations.end(), {float(data->qpos[0]), float(data->qpos[1])});
+      const double nx = data->qpos[0], ny = data->qpos[1];
+      d.next_observations.insert(d.next_observations.end(), {float(nx), float(ny)});
+      if (std::hypot(nx - gx, ny - gy) <= opt.goal_tolerance) draw_goal();  // arrived: the next goal
     }
     d.timeouts[size_t(int64_t(ep + 1) * opt.episode_steps - 1)] = 1;
   }

@@ -61,14 +61,34 @@ std::vector<int> Maze::bfs_distances(const Cell& goal) const {
   return dist;
 }
 
+// OGBench's point model (locomaze/assets/point.xml, maze.py): RK4 at 0.02 s, a sphere of
+// density 100 and friction 1 0.5 0.5 resting on a floor plane (its contact sits at distance
+// exactly 0, which MuJoCo excludes: it never produces a constraint row), two slide joints,
+// walls as boxes of the cell size, 2 high. Gravity acts along z, which no joint moves.
+std::vector<Cell> Maze::vertex_cells() const {
+  std::vector<Cell> out;
+  for (const Cell& c : free_cells()) {
+    const bool up = free(c.i - 1, c.j), down = free(c.i + 1, c.j), left = free(c.i, c.j - 1), right = free(c.i, c.j + 1);
+    const bool corridor = (up && down && !left && !right) || (left && right && !up && !down);
+    if (!corridor) out.push_back(c);
+  }
+  return out;
+}
+
 std::string Maze::mjcf(double point_radius) const {
   std::ostringstream x;
+  x.precision(17);  // the sphere's size and its body height must parse to the same double
   const double half = kCellSize / 2;
   x << "<mujoco model=\"pointmaze-" << name_ << "\">\n"
-    << "  <compiler angle=\"radian\"/>\n"
-    // 0.02 s physics steps, 5 per 10 Hz control step; the point moves in the plane only.
-    << "  <option timestep=\"0.02\" gravity=\"0 0 0\" integrator=\"Euler\"/>\n"
-    << "  <worldbody>\n";
+    << "  <compiler angle=\"radian\" inertiafromgeom=\"true\"/>\n"
+    << "  <option timestep=\"0.02\" integrator=\"RK4\"/>\n"
+    << "  <default>\n"
+    << "    <joint armature=\"0\" damping=\"0\" limited=\"false\"/>\n"
+    << "    <geom condim=\"3\" conaffinity=\"0\" margin=\"0\" friction=\"1 0.5 0.5\" density=\"100\"/>\n"
+    << "  </default>\n"
+    << "  <worldbody>\n"
+    << "    <geom name=\"floor\" type=\"plane\" pos=\"" << 2.0 * (width() - 3) << " " << 2.0 * (height() - 3)
+    << " 0\" size=\"" << 2.0 * width() << " " << 2.0 * height() << " 0.2\" conaffinity=\"1\"/>\n";
   for (int i = 0; i < height(); ++i)
     for (int j = 0; j < width(); ++j) {
       if (free(i, j)) continue;
@@ -78,10 +98,9 @@ std::string Maze::mjcf(double point_radius) const {
         << " " << half / 2 << "\" contype=\"1\" conaffinity=\"1\"/>\n";
     }
   x << "    <body name=\"point\" pos=\"0 0 " << point_radius << "\">\n"
-    << "      <joint name=\"x\" type=\"slide\" axis=\"1 0 0\" limited=\"false\"/>\n"
-    << "      <joint name=\"y\" type=\"slide\" axis=\"0 1 0\" limited=\"false\"/>\n"
-    << "      <geom name=\"point\" type=\"sphere\" size=\"" << point_radius
-    << "\" mass=\"1\" contype=\"1\" conaffinity=\"1\"/>\n"
+    << "      <joint name=\"x\" type=\"slide\" axis=\"1 0 0\"/>\n"
+    << "      <joint name=\"y\" type=\"slide\" axis=\"0 1 0\"/>\n"
+    << "      <geom name=\"point\" type=\"sphere\" size=\"" << point_radius << "\" contype=\"1\"/>\n"
     << "    </body>\n"
     << "  </worldbody>\n"
     << "</mujoco>\n";

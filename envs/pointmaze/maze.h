@@ -26,6 +26,9 @@ class Maze {
   int width() const { return int(rows_.front().size()); }
   bool free(int i, int j) const;
   std::vector<Cell> free_cells() const;
+  // OGBench's goal cells for navigate data: free cells that are not straight corridor pieces
+  // (free on exactly two opposite sides, walls on the other two).
+  std::vector<Cell> vertex_cells() const;
   const std::vector<std::string>& rows() const { return rows_; }
 
   static void center(const Cell& c, double& x, double& y);

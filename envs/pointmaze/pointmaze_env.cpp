@@ -61,9 +61,12 @@ void PointMazeEnv::reset(uint64_t seed, float* obs) {
   Maze::center(start_, x, y);
   data_->qpos[0] = x + noise(rng);
   data_->qpos[1] = y + noise(rng);
-  std::uniform_real_distribution<double> goal_noise(-opt_.goal_noise, opt_.goal_noise);
-  goal_x_ = centre_x_ + goal_noise(rng);
-  goal_y_ = centre_y_ + goal_noise(rng);
+  goal_x_ = centre_x_, goal_y_ = centre_y_;
+  if (opt_.goal_noise > 0) {
+    std::uniform_real_distribution<double> goal_noise(-opt_.goal_noise, opt_.goal_noise);
+    goal_x_ += goal_noise(rng);
+    goal_y_ += goal_noise(rng);
+  }
   mj_forward(model_.get(), data_.get());
   t_ = 0;
   write_obs(obs);
@@ -85,10 +88,12 @@ bool PointMazeEnv::physics_step(const float* action) {
   }
   data_->warning[mjWARN_BADQACC].number = 0;
   if (opt_.skip_contact_free && clear_of_walls(data_->qpos[0], data_->qpos[1])) {
-    // No contact means no force at all (no gravity, actuators, springs or damping), and the
-    // velocity was just zeroed: each mj_step would compute qacc = 0, store it as the solver's
-    // warm start, leave qvel = 0 and qpos unchanged, and advance the time. The same, without
-    // the kinematics and collision passes over every wall box (most of a step's cost).
+    // No wall contact means no force in the plane: the floor contact sits at distance exactly
+    // 0, which MuJoCo excludes (no constraint row; tested), gravity acts along z, which no
+    // joint moves, and there are no actuators, springs or damping. The velocity was just
+    // zeroed, so each RK4 mj_step would compute qacc = 0, store it as the solver's warm start,
+    // leave qvel = 0 and qpos unchanged, and advance the time. The same, without the
+    // kinematics and collision passes over every wall box (most of a step's cost).
     for (int k = 0; k < model_->nv; ++k) data_->qacc[k] = 0, data_->qacc_warmstart[k] = 0;
     for (int s = 0; s < opt_.physics_steps; ++s) data_->time += model_->opt.timestep;
     ++skipped_;
@@ -120,11 +125,13 @@ bool PointMazeEnv::clear_of_walls(double x, double y) const {
 
 StepResult PointMazeEnv::step(const float* action, float* obs) {
   StepResult r;
+  // "pre" timing: success of the state the action is taken in (OGBench >= 1.2.0 single-task).
+  const bool success_before = is_success(data_->qpos[0], data_->qpos[1]);
   const bool stable = physics_step(action);
   ++t_;
   write_obs(obs);
   r.unstable = !stable;
-  r.success = !r.unstable && is_success(data_->qpos[0], data_->qpos[1]);
+  r.success = !r.unstable && success_before;
   r.reward = r.success ? 0.0 : -1.0;
   r.terminated = r.success || r.unstable;  // an unstable state ends the episode, flagged
   r.truncated = !r.terminated && t_ >= opt_.max_steps;
@@ -139,16 +146,12 @@ void MazeExpert::set_goal(const Cell& goal) {
   dist_ = maze_->bfs_distances(goal);
 }
 
-bool MazeExpert::at_goal(double x, double y) const {
-  return std::hypot(x - goal_x_, y - goal_y_) <= arrival_radius_;
-}
-
 void MazeExpert::act(double x, double y, float* action) const {
   Cell c = maze_->cell_at(x, y);
   Cell target = goal_;
   const int w = maze_->width();
   if (maze_->free(c.i, c.j) && !(c == goal_)) {
-    const int di[4] = {1, -1, 0, 0}, dj[4] = {0, 0, 1, -1};
+    const int di[4] = {-1, 0, 1, 0}, dj[4] = {0, -1, 0, 1};  // up, left, down, right (OGBench's order)
     int best = dist_[size_t(c.i * w + c.j)];
     for (int k = 0; k < 4; ++k) {
       const int ni = c.i + di[k], nj = c.j + dj[k];
@@ -159,10 +162,10 @@ void MazeExpert::act(double x, double y, float* action) const {
   }
   double tx = goal_x_, ty = goal_y_;
   if (!(target == goal_)) Maze::center(target, tx, ty);
-  // Unit-speed heading toward the target centre (|a| ≤ 1 per axis after the clip).
-  const double dx = tx - x, dy = ty - y, n = std::max(1e-9, std::hypot(dx, dy));
-  action[0] = float(std::clamp(dx / n, -1.0, 1.0));
-  action[1] = float(std::clamp(dy / n, -1.0, 1.0));
+  // Unit-speed heading toward the target centre, as OGBench: d / (‖d‖ + 1e−6).
+  const double dx = tx - x, dy = ty - y, n = std::hypot(dx, dy) + 1e-6;
+  action[0] = float(dx / n);
+  action[1] = float(dy / n);
 }
 
 }  // namespace otql::pointmaze

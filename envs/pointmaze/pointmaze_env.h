@@ -1,10 +1,11 @@
-// A single-task point maze: reach the goal cell from the start cell (OGBench pointmaze dynamics).
-// Each control step adds 0.2·action to the position, zeroes the velocity and runs 5 physics
-// steps of 0.02 s (10 Hz control), so contacts push the point back out of walls.
-// Observation: the 2-D position. Reward: success − 1; the episode ends at success or after
-// max_steps. Success: within goal_tolerance of the episode's goal, which is the goal cell's
-// centre plus uniform ±goal_noise per axis drawn at reset (OGBench). Dataset relabelling has
-// one fixed goal for all stored states (OGBench uses one noisy draw); ours is the centre.
+// A single-task point maze as OGBench's single-task envs (pointmaze-<maze>-navigate-singletask-
+// task<k>-v0, OGBench >= 1.2.0): reach the goal cell from the start cell. Each control step adds
+// 0.2·action to the position, zeroes the velocity and runs 5 RK4 physics steps of 0.02 s (10 Hz
+// control), so contacts push the point back out of walls. Observation: the 2-D position. The
+// start gets uniform ±1 noise per axis; the goal is the goal cell's centre (no goal noise).
+// Success: within 1.0 of the goal, judged on the state BEFORE the step ("pre" timing), so that
+// reward = success − 1, the terminal and the episode end of an online transition are exactly
+// what the offline relabelling (otql/data/dataset.h) gives the same (s, a, s′).
 #pragma once
 
 #include <memory>
@@ -18,14 +19,14 @@ namespace otql::pointmaze {
 
 struct PointMazeOptions {
   double start_noise = 1.0;     // uniform ±noise per axis on the start position
-  double goal_noise = 1.0;      // uniform ±noise per axis on the goal position
+  double goal_noise = 0.0;      // uniform ±noise per axis on the goal (OGBench single-task: none)
   double goal_tolerance = 1.0;
   int max_steps = 1000;
   double action_scale = 0.2;
   int physics_steps = 5;
-  double point_radius = 0.5;
+  double point_radius = 0.7;  // OGBench point.xml
   // Skip mj_step when the point is strictly clear of every wall (see physics_step): the
-  // result is the same to the bit (tested), at a fraction of the cost.
+  // result is the same to the bit (tested with this model), at a fraction of the cost.
   bool skip_contact_free = true;
 };
 
@@ -43,8 +44,8 @@ class PointMazeEnv : public Env {
 
   const Maze& maze() const { return *maze_; }
   Cell goal_cell() const { return goal_; }
-  bool is_success(double x, double y) const;  // against this episode's (noisy) goal
-  bool success_from_obs(const float* obs) const override;  // against the goal cell's centre
+  bool is_success(double x, double y) const;  // against this episode's goal
+  bool success_from_obs(const float* obs) const override;  // against the goal cell's centre (relabelling)
   std::vector<double> get_state() const override;
   void set_state(const std::vector<double>& state) override;
   void goal_position(double& x, double& y) const { x = goal_x_, y = goal_y_; }
@@ -70,19 +71,14 @@ class PointMazeEnv : public Env {
   int t_ = 0;
 };
 
-// The navigate-style BFS oracle: heads for the neighbouring cell with the lowest BFS distance
-// to its goal cell, then for the goal cell's centre. Noise is the caller's business.
+// The navigate-style BFS oracle (OGBench maze.py): heads for the centre of the neighbouring
+// cell with a strictly smaller BFS distance to the goal cell (ties: up, left, down, right),
+// inside the goal cell for its centre; action d / (‖d‖ + 1e−6). Noise is the caller's business.
 class MazeExpert {
  public:
   explicit MazeExpert(std::shared_ptr<const Maze> maze);
   void set_goal(const Cell& goal);  // heads for the goal cell's centre
-  // Inside the goal cell, head for this point instead (an episode's noisy goal).
-  void set_goal_point(double x, double y) { goal_x_ = x, goal_y_ = y; }
   const Cell& goal() const { return goal_; }
-  // Arrived: within `arrival_radius` of the goal cell's centre (the tasks' success radius, so
-  // that navigate data pass through success states of every cell).
-  bool at_goal(double x, double y) const;
-  double arrival_radius_ = 1.0;
   void act(double x, double y, float* action) const;
 
  private:

@@ -72,8 +72,9 @@ TEST_CASE("walls stop the point", "[envs]") {
   const auto cell = pm.maze().cell_at(obs[0], obs[1]);
   CHECK(cell.i == 1);
   CHECK(cell.j == 1);
-  // The wall's face is at y = 4·1 − 4 − 2 = −2; the point (radius 0.5) rests near y = −1.5.
+  // The wall's face is at y = 4·1 − 4 − 2 = −2; the point (radius 0.7) rests near y = −1.3.
   CHECK(obs[1] > -2.0f);
+  CHECK(obs[1] < -1.2f);
 }
 
 TEST_CASE("the BFS expert solves every task without noise", "[envs]") {
@@ -85,9 +86,6 @@ TEST_CASE("the BFS expert solves every task without noise", "[envs]") {
     expert.set_goal(pm.goal_cell());
     float obs[2], act[2];
     env->reset(7, obs);
-    double gx, gy;
-    pm.goal_position(gx, gy);  // the episode's noisy goal
-    expert.set_goal_point(gx, gy);
     bool success = false;
     for (int k = 0; k < env->max_episode_steps() && !success; ++k) {
       expert.act(obs[0], obs[1], act);
@@ -151,4 +149,92 @@ TEST_CASE("skipping mj_step away from walls gives the same trajectory to the bit
     CHECK(fast.skipped_steps() > steps / 10);      // the shortcut is exercised...
     CHECK(fast.skipped_steps() < steps * 9 / 10);  // ...and so are the walls
   }
+}
+
+TEST_CASE("the point-maze model is OGBench's: RK4, radius 0.7, density 100, an inert floor", "[envs]") {
+  const auto& spec = pointmaze::reference_mazes().front();
+  pointmaze::Maze maze(spec.name, spec.rows);
+  auto model = load_model_from_xml(maze.mjcf(0.7), "fidelity");
+  CHECK(model->opt.integrator == mjINT_RK4);
+  CHECK(model->opt.timestep == 0.02);
+  const int point = mj_name2id(model.get(), mjOBJ_GEOM, "point");
+  REQUIRE(point >= 0);
+  CHECK(model->geom_size[3 * point] == 0.7);
+  CHECK(model->geom_friction[3 * point] == 1.0);
+  CHECK(model->geom_friction[3 * point + 1] == 0.5);
+  CHECK(model->body_mass[model->geom_bodyid[point]] == Approx(100 * 4.0 / 3.0 * M_PI * 0.343).epsilon(1e-9));  // ≈ 143.7
+  CHECK(mj_name2id(model.get(), mjOBJ_GEOM, "floor") >= 0);
+  // At rest in free space the floor contact exists at distance 0 and is excluded: no
+  // constraint row, so nothing acts in the plane (what the contact-free shortcut relies on).
+  auto data = make_data(model.get());
+  data->qpos[0] = 0, data->qpos[1] = 0;  // cell (1, 1)'s centre, clear of walls
+  mj_forward(model.get(), data.get());
+  CHECK(data->ncon == 1);
+  CHECK(data->nefc == 0);
+  CHECK(data->qacc[0] == 0.0);
+  CHECK(data->qacc[1] == 0.0);
+}
+
+TEST_CASE("single-task success is judged on the state before the step ('pre' timing), goal without noise", "[envs]") {
+  auto env = make_task("pointmaze-medium-task1");  // goal cell (6, 6): centre (20, 20)
+  auto& pm = dynamic_cast<pointmaze::PointMazeEnv&>(*env);
+  float obs[2];
+  for (uint64_t seed = 0; seed < 5; ++seed) {  // no goal noise: every episode's goal is the centre
+    env->reset(seed, obs);
+    double gx, gy;
+    pm.goal_position(gx, gy);
+    CHECK(gx == 20.0);
+    CHECK(gy == 20.0);
+  }
+  // Enter the goal region: the step INTO it is not yet a success, the next one (taken in it) is.
+  pm.reset_to(18.9, 20.0);  // 1.1 from the goal; a step moves 0.2·action
+  const float right[2] = {1.f, 0.f};
+  auto r = env->step(right, obs);  // moves to x = 19.1, inside the radius
+  CHECK(std::hypot(obs[0] - 20.0, obs[1] - 20.0) <= 1.0);
+  CHECK_FALSE(r.success);
+  CHECK(r.reward == -1.0);
+  CHECK_FALSE(r.terminated);
+  r = env->step(right, obs);
+  CHECK(r.success);
+  CHECK(r.reward == 0.0);
+  CHECK(r.terminated);
+  // Leaving it: a step taken inside counts even when it ends outside.
+  pm.reset_to(20.9, 20.0);
+  r = env->step(right, obs);  // ends at x = 21.1, outside
+  CHECK(std::hypot(obs[0] - 20.0, obs[1] - 20.0) > 1.0);
+  CHECK(r.success);
+  // Online and offline agree: the relabelling's test on the stored state gives the same.
+  const float before[2] = {20.9f, 20.f};
+  CHECK(env->success_from_obs(before));
+}
+
+TEST_CASE("vertex cells are the free cells that are not straight corridor pieces (OGBench counts)", "[envs]") {
+  const std::pair<const char*, std::pair<size_t, size_t>> counts[] = {
+      {"medium", {26, 21}}, {"large", {46, 22}}, {"giant", {86, 46}}};
+  for (const auto& [name, n] : counts) {
+    const auto& specs = pointmaze::reference_mazes();
+    const auto spec = *std::find_if(specs.begin(), specs.end(), [&](const auto& s) { return s.name == name; });
+    pointmaze::Maze maze(spec.name, spec.rows);
+    INFO(name);
+    CHECK(maze.free_cells().size() == n.first);
+    CHECK(maze.vertex_cells().size() == n.second);
+  }
+  // A horizontal corridor piece is not a vertex, its dead ends are.
+  pointmaze::Maze corridor("c", {"11111", "10001", "11111"});
+  const auto v = corridor.vertex_cells();
+  REQUIRE(v.size() == 2);
+  CHECK((v[0] == pointmaze::Cell{1, 1}));
+  CHECK((v[1] == pointmaze::Cell{1, 3}));
+}
+
+TEST_CASE("the oracle breaks BFS ties up, left, down, right, as OGBench", "[envs]") {
+  // From (1, 1) to (2, 2) in an open 2x2 room both (2, 1) (down) and (1, 2) (right) are one
+  // step closer; OGBench scans up, left, down, right, so it heads down (+y).
+  auto maze = std::make_shared<const pointmaze::Maze>("room", std::vector<std::string>{"1111", "1001", "1001", "1111"});
+  pointmaze::MazeExpert expert(maze);
+  expert.set_goal({2, 2});
+  float a[2];
+  expert.act(0.0, 0.0, a);  // the centre of (1, 1)
+  CHECK(a[0] == Approx(0.0).margin(1e-6));
+  CHECK(a[1] == Approx(1.0).margin(1e-6));
 }

@@ -1,6 +1,7 @@
 // The vectorized env, env state save/restore, goal noise and custom maze grids (torch-free).
 #include <catch2/catch.hpp>
 
+#include "envs/mujoco_model.h"
 #include "envs/pointmaze/pointmaze_env.h"
 #include "envs/registry.h"
 #include "envs/vec_env.h"
@@ -83,18 +84,29 @@ TEST_CASE("an env restored from its state continues exactly", "[envs]") {
   CHECK_THROWS_WITH(b->set_state({1, 2}), Catch::Contains("expected 10"));
 }
 
-TEST_CASE("goals get uniform noise per episode, relabelling uses the goal cell centre", "[envs]") {
-  auto env = make_task("pointmaze-medium-task1");
-  auto& pm = dynamic_cast<pointmaze::PointMazeEnv&>(*env);
+TEST_CASE("goal noise is off in the single-task envs and uniform when asked for", "[envs]") {
+  auto maze = std::make_shared<const pointmaze::Maze>(pointmaze::reference_mazes().front().name,
+                                                      pointmaze::reference_mazes().front().rows);
+  auto model = load_model_from_xml(maze->mjcf(0.7), "goal-noise");
+  const auto& task = pointmaze::reference_mazes().front().tasks.front();
+  pointmaze::PointMazeOptions noisy;
+  noisy.goal_noise = 1.0;
+  pointmaze::PointMazeEnv plain("plain", maze, model, task.first, task.second), env("noisy", maze, model, task.first,
+                                                                                     task.second, noisy);
   float obs[2];
   double cx, cy;
-  pointmaze::Maze::center(pm.goal_cell(), cx, cy);
+  pointmaze::Maze::center(task.second, cx, cy);
   double gx0 = 0, gy0 = 0, max_dev = 0;
   bool differ = false;
   for (uint64_t s = 0; s < 20; ++s) {
-    env->reset(s, obs);
+    plain.reset(s, obs);
+    double px, py;
+    plain.goal_position(px, py);
+    REQUIRE(px == cx);
+    REQUIRE(py == cy);
+    env.reset(s, obs);
     double gx, gy;
-    pm.goal_position(gx, gy);
+    env.goal_position(gx, gy);
     max_dev = std::max({max_dev, std::abs(gx - cx), std::abs(gy - cy)});
     if (s > 0 && (gx != gx0 || gy != gy0)) differ = true;
     gx0 = gx, gy0 = gy;
@@ -103,9 +115,9 @@ TEST_CASE("goals get uniform noise per episode, relabelling uses the goal cell c
   CHECK(max_dev <= 1.0);
   CHECK(max_dev > 0.3);
   const float centre[2] = {float(cx), float(cy)};
-  CHECK(env->success_from_obs(centre));
+  CHECK(env.success_from_obs(centre));
   const float away[2] = {float(cx + 1.2), float(cy)};
-  CHECK_FALSE(env->success_from_obs(away));
+  CHECK_FALSE(env.success_from_obs(away));
 }
 
 TEST_CASE("custom maze grids from YAML become tasks, bad grids are rejected by key", "[envs]") {
