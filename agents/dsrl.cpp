@@ -8,9 +8,16 @@
 namespace otql {
 
 DSRLModelImpl::DSRLModelImpl(const AgentContext& ctx, const DSRLConfig& cfg)
-    : bound(cfg.noise_bound), nfe(cfg.flow.nfe) {
+    : bound(cfg.noise_bound), nfe(cfg.flow.nfe), joint(cfg.base_mode == "joint") {
+  if (cfg.noise_critic.num_critics != cfg.critic.num_critics)
+    throw std::invalid_argument("agent.noise_critic.num_critics: must equal agent.critic.num_critics (" +
+                                std::to_string(cfg.critic.num_critics) + "): each Q_W head distills its Q_A head");
   const int64_t D = ctx.horizon * ctx.act_dim;
   base = register_module("base", FlowPolicy(ctx, cfg.flow));
+  if (joint) {
+    target_base = register_module("target_base", FlowPolicy(ctx, cfg.flow));
+    hard_update(*target_base, *base);
+  }
   MLPOptions mo;
   mo.in = ctx.obs_dim, mo.out = 2 * D, mo.hidden = cfg.actor_hidden;
   actor = register_module("actor", MLP(mo));
@@ -24,24 +31,25 @@ DSRLModelImpl::DSRLModelImpl(const AgentContext& ctx, const DSRLConfig& cfg)
 
 torch::Tensor DSRLModelImpl::log_prob(const torch::Tensor& s, const torch::Tensor& u) {
   auto out = actor->forward(s).chunk(2, 1);
-  auto mu = out[0], log_std = out[1].clamp(-5, 2);
+  auto mu = out[0], log_std = out[1].clamp(-20, 2);
   auto gauss = (-0.5 * ((u - mu) / log_std.exp()).pow(2) - log_std - 0.5 * std::log(2 * M_PI)).sum(1);
-  // w = b·tanh(u): log |dw/du| = log b + log(1 − tanh²u), in the stable form
-  // log(1 − tanh²u) = 2·(log 2 − u − softplus(−2u)).
-  auto log_det = (std::log(bound) + 2 * (std::log(2.0) - u - torch::softplus(-2 * u))).sum(1);
+  // w̃ = tanh(u): log |dw̃/du| = log(1 − tanh²u), in the stable form 2·(log 2 − u − softplus(−2u)).
+  // The reference takes the density of w̃, before the scaling w = b·w̃ (no D·log b term, which
+  // would shift the entropy the temperature is tuned against).
+  auto log_det = (2 * (std::log(2.0) - u - torch::softplus(-2 * u))).sum(1);
   return gauss - log_det;
 }
 
 std::pair<torch::Tensor, torch::Tensor> DSRLModelImpl::sample_noise(const torch::Tensor& s) {
   auto out = actor->forward(s).chunk(2, 1);
-  auto mu = out[0], log_std = out[1].clamp(-5, 2);
+  auto mu = out[0], log_std = out[1].clamp(-20, 2);
   auto u = mu + log_std.exp() * torch::randn_like(mu);
   return {bound * torch::tanh(u), log_prob(s, u)};
 }
 
 torch::Tensor DSRLModelImpl::decode(const torch::Tensor& s, const torch::Tensor& w) {
   torch::NoGradGuard g;
-  return euler_sample(base->field, w, s, nfe, true, 1.0);
+  return euler_sample(joint ? target_base->field : base->field, w, s, nfe, true, 1.0);
 }
 
 DSRLAgent::DSRLAgent(const DSRLConfig& cfg, const AgentContext& ctx)
@@ -51,14 +59,17 @@ DSRLAgent::DSRLAgent(const DSRLConfig& cfg, const AgentContext& ctx)
       qa_opt_(model_->q_a->parameters(), torch::optim::AdamOptions(cfg.critic_lr)),
       qw_opt_(model_->q_w->parameters(), torch::optim::AdamOptions(cfg.critic_lr)),
       alpha_opt_(std::vector<torch::Tensor>{model_->log_alpha}, torch::optim::AdamOptions(cfg.alpha_lr)) {
-  if (!cfg.base_checkpoint.empty()) load_base_flow(model_->base, cfg.base_checkpoint);
+  if (!cfg.base_checkpoint.empty()) {
+    load_base_flow(model_->base, cfg.base_checkpoint);
+    if (model_->joint) hard_update(*model_->target_base, *model_->base);
+  }
   model_->to(ctx.device);
 }
 
 Metrics DSRLAgent::update(const ChunkBatch& b) {
   auto& base = model_->base;
-  // 0. The base flow: pretrained in this run for bc_steps updates, frozen afterwards.
-  if (cfg_.base_checkpoint.empty() && model_->updates.item<int64_t>() < cfg_.bc_steps) {
+  // Frozen mode (DSRL-NA): the base flow is pretrained in this run for bc_steps updates.
+  if (!model_->joint && cfg_.base_checkpoint.empty() && model_->updates.item<int64_t>() < cfg_.bc_steps) {
     model_->updates += 1;
     auto m = cfm_step(base, bc_opt_, independent_coupling(), b);
     return {{"critic_loss", 0.0}, {"q_mean", 0.0}, {"noise_critic_loss", 0.0}, {"actor_loss", 0.0},
@@ -68,28 +79,20 @@ Metrics DSRLAgent::update(const ChunkBatch& b) {
   auto s_next = base->normalizer->forward(b.next_obs);
   const int64_t B = s.size(0), D = base->chunk_dim;
 
-  // 1. Q_A on real chunks, a′ = flow(s′, w′), w′ ~ π(·|s′).
-  torch::Tensor a_next;
+  // 1–2. The two regression targets, from the networks before this update.
+  torch::Tensor y, w0, qw_target;
   {
     torch::NoGradGuard g;
-    a_next = model_->decode(s_next, model_->sample_noise(s_next).first);
+    auto a_next = model_->decode(s_next, model_->sample_noise(s_next).first);
+    y = td_target(model_->target_q_a, b, s_next, a_next, cfg_.critic.rho);
+    w0 = torch::randn({B, D}, s.options());                           // N(0, I), unclipped (qam)
+    qw_target = model_->q_a->forward(s, model_->decode(s, w0));      // [K, B]: head k for head k
   }
-  auto m = critic_step(model_->q_a, qa_opt_, s, b.actions, td_target(model_->target_q_a, b, s_next, a_next,
-                                                                      cfg_.critic.rho));
-  // 2. Q_W(s, w) regressed onto Q_A(s, flow(s, w)), w ~ N(0, I) clipped to the noise bound.
-  torch::Tensor w0, qw_target;
-  {
-    torch::NoGradGuard g;
-    w0 = torch::randn({B, D}, s.options()).clamp(-cfg_.noise_bound, cfg_.noise_bound);
-    qw_target = model_->q_a->forward(s, model_->decode(s, w0)).mean(0);
-  }
-  auto qw_loss = (model_->q_w->forward(s, w0) - qw_target.unsqueeze(0)).pow(2).mean(1).sum();
-  check_finite(qw_loss, "DSRL noise-critic loss");
-  qw_opt_.zero_grad();
-  qw_loss.backward();
-  qw_opt_.step();
+  // 3. Target networks, from the pre-step Q_A and v_θ.
+  ema_update(*model_->target_q_a, *model_->q_a, cfg_.critic.tau);
+  if (model_->joint) ema_update(*model_->target_base, *base, cfg_.critic.tau);
 
-  // 3. Actor in noise space (SAC), Q_W frozen.
+  // 4. Actor in noise space (SAC) against the pre-step Q_W, Q_W frozen.
   auto [w, logp] = model_->sample_noise(s);
   const auto alpha = model_->log_alpha.exp().detach();
   torch::Tensor actor_loss;
@@ -102,20 +105,31 @@ Metrics DSRLAgent::update(const ChunkBatch& b) {
   actor_loss.backward();
   actor_opt_.step();
 
-  // 4. Temperature toward the target entropy.
+  // 5. Temperature toward the target entropy: L_α = α·(H_est − H̄), H_est = −mean log π̃.
   const double target_entropy = cfg_.target_entropy_scale * double(D);
-  auto alpha_loss = (-model_->log_alpha * (logp.detach() + target_entropy)).mean();
+  auto alpha_loss = model_->log_alpha.exp() * (-logp.detach().mean() - target_entropy);
   alpha_opt_.zero_grad();
   alpha_loss.backward();
   alpha_opt_.step();
 
-  // 5. Target network of Q_A.
-  ema_update(*model_->target_q_a, *model_->q_a, cfg_.critic.tau);
+  // 6. Q_W distilled head by head.
+  auto qw_loss = (model_->q_w->forward(s, w0) - qw_target).pow(2).mean(1).sum();
+  check_finite(qw_loss, "DSRL noise-critic loss");
+  qw_opt_.zero_grad();
+  qw_loss.backward();
+  qw_opt_.step();
+
+  // 7. Q_A on the real chunks.
+  auto m = critic_step(model_->q_a, qa_opt_, s, b.actions, y);
+
+  // 8. The BC flow, every step (joint mode).
+  double bc_loss = 0.0;
+  if (model_->joint) bc_loss = cfm_step(base, bc_opt_, independent_coupling(), b).front().second;
   model_->updates += 1;
   m.push_back({"noise_critic_loss", qw_loss.item<double>()});
   m.push_back({"actor_loss", actor_loss.item<double>()});
   m.push_back({"temperature", alpha.item<double>()});
-  m.push_back({"bc_loss", 0.0});
+  m.push_back({"bc_loss", bc_loss});
   return m;
 }
 

@@ -14,8 +14,12 @@ FQLModelImpl::FQLModelImpl(const AgentContext& ctx, const FQLConfig& cfg)
   actor = register_module("actor", MLP(mo));
 }
 
+torch::Tensor FQLModelImpl::one_step_raw(const torch::Tensor& s, const torch::Tensor& z) {
+  return actor->forward(torch::cat({s, z}, 1));
+}
+
 torch::Tensor FQLModelImpl::one_step(const torch::Tensor& s, const torch::Tensor& z) {
-  return actor->forward(torch::cat({s, z}, 1)).clamp(-1, 1);
+  return one_step_raw(s, z).clamp(-1, 1);
 }
 
 FQLAgent::FQLAgent(const FQLConfig& cfg, const AgentContext& ctx)
@@ -57,9 +61,11 @@ FQLAgent::ActorTerms FQLAgent::block_terms(const ActorInputs& in, int64_t lo, in
     torch::NoGradGuard g;  // sg(ODE_θ(s, z)): the distillation target, clipped
     target = euler_sample(flow->field, z, s, cfg_.flow.nfe, true, 1.0);
   }
-  auto mu = model_->one_step(s, z);
+  // As fql agents/fql.py: the distillation on the UNclipped output (its gradient survives
+  // where |μ| > 1), the Q term on the clipped one (the action the critic can judge).
+  auto mu = model_->one_step_raw(s, z);
   t.distill = (mu - target).pow(2).mean() * share;
-  t.q = -in.lam * model_->critic->forward(s, mu).mean(0).mean() * share;  // critic frozen by the caller
+  t.q = -in.lam * model_->critic->forward(s, mu.clamp(-1, 1)).mean(0).mean() * share;  // critic frozen by the caller
   t.total = t.cfm + cfg_.alpha * t.distill + t.q;
   return t;
 }
@@ -70,21 +76,26 @@ FQLAgent::ActorTerms FQLAgent::actor_terms(const ChunkBatch& b, const torch::Ten
   return block_terms(in, 0, in.s.size(0));
 }
 
+// The reference takes ONE gradient step of critic + actor loss, so every term sees the
+// networks as they were before the update: y from the target critic, the target EMA from the
+// pre-step critic, the actor's Q term from the pre-step critic. Two Adams (equal lr, per-
+// parameter state) stepped in this order give exactly that update.
 Metrics FQLAgent::update(const ChunkBatch& b) {
   auto& flow = model_->flow;
   auto s = flow->normalizer->forward(b.obs);
   auto s_next = flow->normalizer->forward(b.next_obs);
   const int64_t B = s.size(0), D = flow->chunk_dim;
 
-  // 1. Critic: a′ = clip(μ_ω(s′, z′)).
+  // 1. Critic target: a′ = clip(μ_ω(s′, z′)), y from the target critic.
   torch::Tensor a_next;
   {
     torch::NoGradGuard g;
     a_next = model_->one_step(s_next, torch::randn({B, D}, s.options()));
   }
-  auto m = critic_step(model_->critic, critic_opt_, s, b.actions, td_target(model_->target_critic, b, s_next, a_next,
-                                                                            cfg_.critic.rho));
-  // 2. Actor: flow BC + distillation + Q, differentiated in row blocks (otql/row_blocks.h).
+  auto y = td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.rho);
+  // 2. Target network, from the critic before this step.
+  ema_update(*model_->target_critic, *model_->critic, cfg_.critic.tau);
+  // 3. Actor: flow BC + distillation + Q under the pre-step critic, in row blocks (otql/nn/row_blocks.h).
   auto in = actor_inputs(b, torch::randn({B, D}, s.options()));
   BlockGradients r;
   std::vector<torch::Tensor> params;
@@ -99,8 +110,8 @@ Metrics FQLAgent::update(const ChunkBatch& b) {
   }
   check_finite(r.loss, "FQL actor loss");
   apply_gradients(actor_opt_, params, r.grads);
-  // 3. Target network.
-  ema_update(*model_->target_critic, *model_->critic, cfg_.critic.tau);
+  // 4. Critic step on L_Q with the y of step 1.
+  auto m = critic_step(model_->critic, critic_opt_, s, b.actions, y);
   m.push_back({"actor_loss", r.loss.item<double>()});
   m.push_back({"bc_flow_loss", r.stats[0].item<double>()});
   m.push_back({"distill_loss", r.stats[1].item<double>()});

@@ -1,13 +1,17 @@
-// FQL, flow Q-learning (Park, Li & Levine 2025). A BC flow v_θ trained by CFM and a one-step
-// policy μ_ω(s, z) that distills it while maximizing Q. Each update:
-//   1. critic:  y = R + γ^H·m·Q̄(s′, a′),  a′ = clip(μ_ω(s′, z′)),  z′ ~ N(0, I)
-//               L_Q = Σ_k mean_j (Q_k(s_j, a_j) − y_j)²
-//   2. actor:   L(θ, ω) = L_CFM(θ) + α·‖μ_ω(s, z) − sg(clip(ODE_θ(s, z)))‖² − λ_Q·mean_k Q_k(s, clip(μ_ω(s, z)))
-//               ODE_θ: Euler with flow.nfe steps from the same z, detached; the critic's
-//               parameters get no gradient (only the action does); λ_Q = sg(1/mean|Q|) with
-//               normalize_q_loss, else 1. L_CFM and the distillation term are per-dimension
-//               means, as in the reference.
-//   3. target:  Q̄ ← (1 − τ) Q̄ + τ Q
+// FQL, flow Q-learning (Park, Li & Levine 2025; reference seohongpark/fql agents/fql.py). A BC
+// flow v_θ trained by CFM and a one-step policy μ_ω(s, z) that distills it while maximizing Q.
+// With runner.horizon = 1 this is FQL; with chunks (H > 1) it is QC-FQL (ColinQiyangLi/qc
+// agents/acfql.py, "distill-ddpg"), and results are labelled so. Each update (one joint step
+// in the reference: every term uses the networks from before the update):
+//   1. target:  y = R + γ^H·m·Q̄(s′, a′),  a′ = clip(μ_ω(s′, z′)),  z′ ~ N(0, I)
+//   2. EMA:     Q̄ ← (1 − τ) Q̄ + τ Q   (Q before this update)
+//   3. actor:   L(θ, ω) = L_CFM(θ) + α·‖μ_ω(s, z) − sg(clip(ODE_θ(s, z)))‖² − λ_Q·mean_k Q_k(s, clip(μ_ω(s, z)))
+//               the distillation on the UNclipped μ_ω, the Q term on the clipped one; ODE_θ:
+//               Euler with flow.nfe steps from the same z, detached; the critic's parameters get
+//               no gradient (only the action does); λ_Q = sg(1/mean|Q|) with normalize_q_loss,
+//               else 1. L_CFM and the distillation term are per-dimension means, as the reference.
+//   4. critic:  L_Q = Σ_k mean_j (Q_k(s_j, a_j) − y_j)²
+// The reference's q_agg = min (antmaze) is critic.rho = 1 with K = 2 (mean − std = min of two).
 // Inference: clip(μ_ω(s, z)), one network evaluation per chunk (NFE 1), no best-of-N.
 #pragma once
 
@@ -46,7 +50,8 @@ struct FQLConfig {
 class FQLModelImpl : public FlowCriticModelImpl {
  public:
   FQLModelImpl(const AgentContext& ctx, const FQLConfig& cfg);
-  // μ_ω(s, z), clipped to [−1, 1]; s normalized.
+  // μ_ω(s, z) as the network gives it, and clipped to [−1, 1]; s normalized.
+  torch::Tensor one_step_raw(const torch::Tensor& s, const torch::Tensor& z);
   torch::Tensor one_step(const torch::Tensor& s, const torch::Tensor& z);
   MLP actor{nullptr};
 };

@@ -9,14 +9,15 @@ Metrics QCAgent::update(const ChunkBatch& b) {
   auto& flow = model_->flow;
   auto s = flow->normalizer->forward(b.obs);
   auto s_next = flow->normalizer->forward(b.next_obs);
-  // 1. Critic: a′ picked by the online critic, valued by the target critic.
+  // 1. Target: a′ picked by the online critic, valued by the target critic.
   auto a_next = best_of_n(flow, model_->critic, s_next, cfg_.num_samples, cfg_.flow.nfe);
-  auto m = critic_step(model_->critic, critic_opt_, s, b.actions,
-                       td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.rho));
-  // 2. Actor: behaviour cloning of the chunks only.
-  auto actor = cfm_step(flow, actor_opt_, independent_coupling(), b);
-  // 3. Target network.
+  auto y = td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.rho);
+  // 2. Target network, from the critic before this step (the reference's joint step).
   ema_update(*model_->target_critic, *model_->critic, cfg_.critic.tau);
+  // 3. Critic step.
+  auto m = critic_step(model_->critic, critic_opt_, s, b.actions, y);
+  // 4. Actor: behaviour cloning of the chunks only.
+  auto actor = cfm_step(flow, actor_opt_, independent_coupling(), b);
   m.push_back(actor.front());
   return m;
 }

@@ -84,9 +84,26 @@ TEST_CASE("FQL: each actor term matches its formula, stop-gradients hold", "[age
   auto t = fql.actor_terms(b, z);
   auto s = m->flow->normalizer->forward(b.obs);
   auto ode = euler_sample(m->flow->field, z, s, 4, true, 1.0).detach();
-  auto mu = (m->actor->forward(torch::cat({s, z}, 1))).clamp(-1, 1);
-  CHECK(t.distill.item<double>() == Approx((mu - ode).pow(2).mean().item<double>()));
-  CHECK(t.q.item<double>() == Approx(-m->critic->forward(s, mu).mean().item<double>()));
+  // Distillation on the unclipped one-step output, the Q term on the clipped one (fql.py).
+  auto raw = m->actor->forward(torch::cat({s, z}, 1));
+  REQUIRE(raw.abs().max().item<double>() > 0);
+  CHECK(t.distill.item<double>() == Approx((raw - ode).pow(2).mean().item<double>()));
+  CHECK(t.q.item<double>() == Approx(-m->critic->forward(s, raw.clamp(-1, 1)).mean().item<double>()));
+  {
+    // Where |μ| > 1 the distillation still pulls μ back (the clipped form would give it no gradient).
+    torch::NoGradGuard g;
+    for (auto& p : m->actor->parameters()) p.mul_(40.0);
+  }
+  auto big = fql.actor_terms(b, z);
+  auto raw_big = m->actor->forward(torch::cat({s, z}, 1));
+  REQUIRE(raw_big.abs().max().item<double>() > 1.0);
+  CHECK(big.distill.item<double>() == Approx((raw_big - ode).pow(2).mean().item<double>()));
+  CHECK(big.distill.item<double>() > (raw_big.clamp(-1, 1) - ode).pow(2).mean().item<double>());
+  {
+    torch::NoGradGuard g;
+    for (auto& p : m->actor->parameters()) p.div_(40.0);
+  }
+  t = fql.actor_terms(b, z);
   CHECK(t.total.item<double>() == Approx((t.cfm + 3.0 * t.distill + t.q).item<double>()));
   // The distillation target is detached: its gradient reaches μ_ω, not v_θ.
   m->zero_grad();
@@ -101,6 +118,35 @@ TEST_CASE("FQL: each actor term matches its formula, stop-gradients hold", "[age
   CHECK(fql.nfe_per_chunk() == 1);
 }
 
+TEST_CASE("FQL updates as one joint step: Q term and target EMA from the pre-update critic", "[agents][fql]") {
+  // The reference (fql.py) differentiates critic + actor loss once and moves the target toward
+  // the critic as it was before the step. After one update the target must equal
+  // (1 − τ)·Q̄₀ + τ·Q₀, not a mix with the updated critic.
+  torch::manual_seed(8);
+  FQLConfig cfg;
+  cfg.flow.hidden = {16}, cfg.actor_hidden = {16}, cfg.critic.hidden = {16};
+  cfg.critic.tau = 0.5;
+  FQLAgent fql(cfg, ctx1());
+  auto& m = fql.net();
+  {
+    torch::NoGradGuard g;  // make Q̄₀ differ from Q₀
+    for (auto& p : m->target_critic->parameters()) p.add_(0.3);
+  }
+  std::vector<torch::Tensor> q0, t0;
+  for (const auto& p : m->critic->parameters()) q0.push_back(p.detach().clone());
+  for (const auto& p : m->target_critic->parameters()) t0.push_back(p.detach().clone());
+  fql.update(bandit(32));
+  size_t k = 0;
+  bool critic_moved = false;
+  for (const auto& p : m->target_critic->parameters()) {
+    CHECK(torch::allclose(p, 0.5 * t0[k] + 0.5 * q0[k], 1e-6, 1e-6));
+    ++k;
+  }
+  k = 0;
+  for (const auto& p : m->critic->parameters()) critic_moved |= !torch::equal(p, q0[k++]);
+  CHECK(critic_moved);
+}
+
 TEST_CASE("EWFM weights are min(e^(lambda A), w_max) over their batch mean", "[agents][ewfm]") {
   auto A = torch::tensor({-1.0, 0.0, 0.5, 2.0, 0.1});
   auto w = ewfm_weights(A, 2.0, 10.0);
@@ -109,20 +155,22 @@ TEST_CASE("EWFM weights are min(e^(lambda A), w_max) over their batch mean", "[a
   CHECK(w.mean().item<double>() == Approx(1.0));
 }
 
-TEST_CASE("DSRL: tanh-Gaussian log-density, frozen base flow, noise critic target", "[agents][dsrl]") {
+TEST_CASE("DSRL: tanh-Gaussian log-density of tanh(u) (no bound term), frozen base flow (DSRL-NA)", "[agents][dsrl]") {
   torch::manual_seed(3);
   DSRLConfig cfg;
   cfg.flow.hidden = {16}, cfg.actor_hidden = {16}, cfg.critic.hidden = {16}, cfg.noise_critic.hidden = {16};
   cfg.noise_bound = 1.5;
+  cfg.base_mode = "frozen";
   DSRLAgent dsrl(cfg, ctx1());
   auto& m = dsrl.net();
-  // log π(w|s) = log N(u; μ, σ) − log |d(b·tanh u)/du|
+  // log π̃(w̃|s) = log N(u; μ, σ) − log |d tanh(u)/du|, as qam: the density of w̃ = tanh u, not of
+  // w = b·tanh u (which would add −log 1.5 per dimension).
   auto s = torch::zeros({6, 1});
   auto u = torch::linspace(-3, 3, 6).reshape({6, 1});
   auto out = m->actor->forward(s).chunk(2, 1);
-  auto mu = out[0], sd = out[1].clamp(-5, 2).exp();
+  auto mu = out[0], sd = out[1].clamp(-20, 2).exp();
   auto expected = (-0.5 * ((u - mu) / sd).pow(2) - sd.log() - 0.5 * std::log(2 * M_PI)) -
-                  torch::log(1.5 * (1 - torch::tanh(u).pow(2)));
+                  torch::log(1 - torch::tanh(u).pow(2));
   CHECK(torch::allclose(m->log_prob(s, u), expected.squeeze(1), 1e-4, 1e-4));
   // The base flow is frozen: an update changes neither its parameters nor gives them gradient.
   std::vector<torch::Tensor> before;
@@ -135,6 +183,65 @@ TEST_CASE("DSRL: tanh-Gaussian log-density, frozen base flow, noise critic targe
   CHECK(dsrl.nfe_per_chunk() == 10);
 }
 
+TEST_CASE("DSRL (qam): the BC flow trains every step and decodes through its EMA", "[agents][dsrl]") {
+  torch::manual_seed(9);
+  DSRLConfig cfg;
+  cfg.flow.hidden = {16}, cfg.actor_hidden = {16}, cfg.critic.hidden = {16}, cfg.noise_critic.hidden = {16};
+  cfg.critic.tau = 0.25;
+  DSRLAgent dsrl(cfg, ctx1());  // base_mode: joint (the default)
+  auto& m = dsrl.net();
+  REQUIRE(m->target_base);
+  std::vector<torch::Tensor> b0;
+  for (const auto& p : m->base->parameters()) b0.push_back(p.detach().clone());
+  {
+    torch::NoGradGuard g;  // a target that differs from the flow
+    for (auto& p : m->target_base->parameters()) p.add_(0.1);
+  }
+  std::vector<torch::Tensor> t0;
+  for (const auto& p : m->target_base->parameters()) t0.push_back(p.detach().clone());
+  const auto metrics = dsrl.update(bandit(64));
+  size_t k = 0;
+  bool base_moved = false;
+  for (const auto& p : m->base->parameters()) base_moved |= !torch::equal(p, b0[k++]);
+  CHECK(base_moved);  // a CFM step on v_θ in the very first update
+  k = 0;
+  for (const auto& p : m->target_base->parameters()) {  // θ̄ ← (1 − τ) θ̄ + τ θ with the pre-step θ
+    CHECK(torch::allclose(p, 0.75 * t0[k] + 0.25 * b0[k], 1e-6, 1e-6));
+    ++k;
+  }
+  const auto bc = std::find_if(metrics.begin(), metrics.end(), [](const auto& kv) { return kv.first == "bc_loss"; });
+  REQUIRE(bc != metrics.end());
+  CHECK(bc->second > 0);
+  // Decoding uses v_θ̄, not v_θ.
+  auto s = torch::randn({4, 1}), w = torch::randn({4, 1});
+  CHECK(torch::equal(m->decode(s, w), euler_sample(m->target_base->field, w, s, cfg.flow.nfe, true, 1.0)));
+  // Each Q_W head distills its own Q_A head: the ensembles must have the same size.
+  cfg.noise_critic.num_critics = 3;
+  CHECK_THROWS_WITH(DSRLAgent(cfg, ctx1()), Catch::Contains("agent.noise_critic.num_critics"));
+}
+
+TEST_CASE("QC moves the target toward the pre-update critic (the reference's joint step)", "[agents][qc]") {
+  torch::manual_seed(10);
+  QCConfig cfg;
+  cfg.flow.hidden = {16}, cfg.critic.hidden = {16};
+  cfg.num_samples = 4, cfg.flow.nfe = 2, cfg.critic.tau = 0.5;
+  QCAgent qc(cfg, ctx1());
+  auto& m = qc.net();
+  {
+    torch::NoGradGuard g;
+    for (auto& p : m->target_critic->parameters()) p.add_(0.3);
+  }
+  std::vector<torch::Tensor> q0, t0;
+  for (const auto& p : m->critic->parameters()) q0.push_back(p.detach().clone());
+  for (const auto& p : m->target_critic->parameters()) t0.push_back(p.detach().clone());
+  qc.update(bandit(32));
+  size_t k = 0;
+  for (const auto& p : m->target_critic->parameters()) {
+    CHECK(torch::allclose(p, 0.5 * t0[k] + 0.5 * q0[k], 1e-6, 1e-6));
+    ++k;
+  }
+}
+
 TEST_CASE("every baseline reaches the bandit optimum in a short run", "[agents][bandit]") {
   // BC of U[−1, 1] has E|a − 0.6| ≈ 0.58; each agent must get well below it.
   SECTION("fql") {
@@ -144,7 +251,7 @@ TEST_CASE("every baseline reaches the bandit optimum in a short run", "[agents][
     cfg.alpha = 0.3;
     cfg.actor_lr = cfg.critic_lr = 1e-3;
     FQLAgent agent(cfg, ctx1());
-    const double err = bandit_error(agent, 500);
+    const double err = bandit_error(agent, 800);  // reference form (unclipped distillation, joint step): 0.201 at 500 steps
     INFO("fql |a - 0.6| = " << err);
     CHECK(err < 0.2);
   }
@@ -175,7 +282,7 @@ TEST_CASE("every baseline reaches the bandit optimum in a short run", "[agents][
     DSRLConfig cfg;
     cfg.flow.hidden = {64, 64}, cfg.actor_hidden = {64, 64}, cfg.critic.hidden = {64, 64};
     cfg.noise_critic.hidden = {64, 64};
-    cfg.flow.nfe = 5, cfg.bc_steps = 400;
+    cfg.flow.nfe = 5;
     cfg.init_temperature = 0.01;  // from 1.0 the temperature needs thousands of steps to come down
     cfg.bc_lr = cfg.actor_lr = cfg.critic_lr = 1e-3;
     DSRLAgent agent(cfg, ctx1());
