@@ -2,6 +2,7 @@
 
 #include "otql/nn/losses.h"
 #include "otql/core/profile.h"
+#include "otql/nn/fast_forward.h"
 #include "otql/nn/row_blocks.h"
 
 namespace otql {
@@ -34,12 +35,23 @@ Metrics critic_step(CriticEnsemble& critic, torch::optim::Optimizer& opt, const 
   return {{"critic_loss", r.loss.item<double>()}, {"q_mean", r.stats.item<double>()}};
 }
 
-torch::Tensor best_of_n(FlowPolicy& policy, CriticEnsemble& critic, const torch::Tensor& c, int64_t n, int64_t nfe) {
+namespace {
+bool can_fuse(bool fused, VectorField& field, const torch::Tensor& c) { return fused && c.is_cpu() && field->is_mlp(); }
+}  // namespace
+
+torch::Tensor best_of_n(FlowPolicy& policy, CriticEnsemble& critic, const torch::Tensor& c, int64_t n, int64_t nfe,
+                        bool fused) {
   ScopedPhase phase("target");  // flow sampling + ranking (also at inference)
   torch::NoGradGuard g;
   // Noise for all B·n candidates is drawn first, in one call: the random stream is the
   // same whichever way the states are then split over threads.
   auto z = policy->noise(c.size(0) * n, c);
+  if (can_fuse(fused, policy->field, c)) {
+    const auto& fc = policy->cfg;
+    FastBestOfN fast(*policy->field, fc.activation, *critic, critic->activation(), critic->layer_norm(), nfe, fc.clip,
+                     fc.clip_value);
+    return fast.sample_from(c, z, n);
+  }
   return map_row_blocks(c.size(0), c.device(), [&](int64_t lo, int64_t hi) {
     auto cb = c.slice(0, lo, hi);
     auto cc = n == 1 ? cb : cb.repeat_interleave(n, 0);
@@ -51,11 +63,27 @@ torch::Tensor best_of_n(FlowPolicy& policy, CriticEnsemble& critic, const torch:
   });
 }
 
+torch::Tensor integrate_noise(VectorField& field, const FlowConfig& cfg, const torch::Tensor& z, const torch::Tensor& c,
+                              int64_t nfe, bool clip, double clip_value, bool fused) {
+  torch::NoGradGuard g;
+  if (can_fuse(fused, field, c)) return FastBestOfN(*field, cfg.activation, nfe, clip, clip_value).sample_from(c, z, 1);
+  return euler_sample(field, z, c, nfe, clip, clip_value);
+}
+
 std::pair<torch::Tensor, double> advantage(CriticEnsemble& critic, FlowPolicy& policy, const torch::Tensor& s,
-                                           const torch::Tensor& actions, int64_t kv, int64_t nfe) {
+                                           const torch::Tensor& actions, int64_t kv, int64_t nfe, bool fused) {
   ScopedPhase phase("advantage");
   torch::NoGradGuard g;
   auto z = policy->noise(s.size(0) * kv, s);
+  if (can_fuse(fused, policy->field, s)) {
+    // The kv samples of every state in one fused pass, then the critic on LibTorch's GEMMs.
+    auto s_rep = s.repeat_interleave(kv, 0);
+    const auto& fc = policy->cfg;
+    auto a_hat = FastBestOfN(*policy->field, fc.activation, nfe, fc.clip, fc.clip_value).sample_from(s_rep, z, 1);
+    auto q_data = critic->forward(s, actions).mean(0);
+    auto v_hat = critic->forward(s_rep, a_hat).mean(0).view({s.size(0), kv}).mean(1);
+    return {q_data - v_hat, v_hat.mean().item<double>()};
+  }
   // Per state: [mean_k Q_k(s, a), V̂(s)].
   auto qv = map_row_blocks(s.size(0), s.device(), [&](int64_t lo, int64_t hi) {
     auto sb = s.slice(0, lo, hi);

@@ -17,14 +17,25 @@ torch::Tensor td_target(CriticEnsemble& target, const ChunkBatch& b, const torch
 Metrics critic_step(CriticEnsemble& critic, torch::optim::Optimizer& opt, const torch::Tensor& s,
                     const torch::Tensor& actions, const torch::Tensor& y);
 
+// The no-grad sampling below runs through the fused CPU forward (otql/nn/fast_forward.h) when
+// `fused` is set and it can run there (CPU tensors, an MLP vector field): a fresh snapshot of
+// the weights per call, since they change every update; the noise is drawn as LibTorch's path
+// draws it, so both give the same samples to float rounding (tested). LibTorch's path otherwise.
+
 // N flow samples per state (Euler, nfe steps), the one with the highest mean_k Q kept.
 // n = 1 returns the flow's sample. No gradient. c normalized [B, do] → [B, H·da].
-torch::Tensor best_of_n(FlowPolicy& policy, CriticEnsemble& critic, const torch::Tensor& c, int64_t n, int64_t nfe);
+torch::Tensor best_of_n(FlowPolicy& policy, CriticEnsemble& critic, const torch::Tensor& c, int64_t n, int64_t nfe,
+                        bool fused = false);
+
+// Euler with nfe steps from given noise z [B, H·da] through `field` (the policy's own or an
+// EMA copy's), clipped to ±clip_value when `clip`. No gradient.
+torch::Tensor integrate_noise(VectorField& field, const FlowConfig& cfg, const torch::Tensor& z, const torch::Tensor& c,
+                              int64_t nfe, bool clip, double clip_value, bool fused = false);
 
 // A_j = mean_k Q_k(s_j, a_j) − V̂(s_j), V̂(s) = mean over kv samples â ~ π_θ(·|s) of
 // mean_k Q_k(s, â). No gradient. Also returns mean V̂ (a diagnostic).
 std::pair<torch::Tensor, double> advantage(CriticEnsemble& critic, FlowPolicy& policy, const torch::Tensor& s,
-                                           const torch::Tensor& actions, int64_t kv, int64_t nfe);
+                                           const torch::Tensor& actions, int64_t kv, int64_t nfe, bool fused = false);
 
 // The plain CFM coupling (noise and data paired at random), for the BC flows of the baselines.
 CouplingConfig independent_coupling();

@@ -8,7 +8,7 @@
 namespace otql {
 
 DSRLModelImpl::DSRLModelImpl(const AgentContext& ctx, const DSRLConfig& cfg)
-    : bound(cfg.noise_bound), nfe(cfg.flow.nfe), joint(cfg.base_mode == "joint") {
+    : bound(cfg.noise_bound), nfe(cfg.flow.nfe), joint(cfg.base_mode == "joint"), fused(cfg.fast_sampling) {
   if (cfg.noise_critic.num_critics != cfg.critic.num_critics)
     throw std::invalid_argument("agent.noise_critic.num_critics: must equal agent.critic.num_critics (" +
                                 std::to_string(cfg.critic.num_critics) + "): each Q_W head distills its Q_A head");
@@ -48,8 +48,8 @@ std::pair<torch::Tensor, torch::Tensor> DSRLModelImpl::sample_noise(const torch:
 }
 
 torch::Tensor DSRLModelImpl::decode(const torch::Tensor& s, const torch::Tensor& w) {
-  torch::NoGradGuard g;
-  return euler_sample(joint ? target_base->field : base->field, w, s, nfe, true, 1.0);
+  auto& flow = joint ? target_base : base;
+  return integrate_noise(flow->field, flow->cfg, w, s, nfe, true, 1.0, fused);
 }
 
 DSRLAgent::DSRLAgent(const DSRLConfig& cfg, const AgentContext& ctx)

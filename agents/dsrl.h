@@ -37,6 +37,7 @@ struct DSRLConfig {
   double alpha_lr = 3e-4;
   double init_temperature = 1.0;
   double target_entropy_scale = -0.5;
+  bool fast_sampling = true;       // decoding (no grad) through the fused CPU forward
 
   DSRLConfig() {
     flow.nfe = 10;
@@ -58,6 +59,7 @@ struct DSRLConfig {
     v("alpha_lr", alpha_lr, positive());
     v("init_temperature", init_temperature, positive());
     v("target_entropy_scale", target_entropy_scale);
+    v("fast_sampling", fast_sampling);
   }
 };
 
@@ -75,7 +77,7 @@ class DSRLModelImpl : public torch::nn::Module {
   torch::Tensor log_alpha, updates;
   double bound;
   int64_t nfe;
-  bool joint;
+  bool joint, fused;
 };
 TORCH_MODULE(DSRLModel);
 

@@ -12,11 +12,12 @@ Metrics EWFMAgent::update(const ChunkBatch& b) {
   auto s = flow->normalizer->forward(b.obs);
   auto s_next = flow->normalizer->forward(b.next_obs);
   // 1. Critic, as OTQL.
-  auto a_next = best_of_n(flow, model_->critic, s_next, cfg_.num_samples, cfg_.flow.nfe);
+  auto a_next = best_of_n(flow, model_->critic, s_next, cfg_.num_samples, cfg_.flow.nfe, cfg_.fast_sampling);
   auto m = critic_step(model_->critic, critic_opt_, s, b.actions,
                        td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.rho));
   // 2–3. Advantage and the energy weights.
-  auto [adv, v_mean] = advantage(model_->critic, flow, s, b.actions, cfg_.num_value_samples, cfg_.flow.nfe);
+  auto [adv, v_mean] = advantage(model_->critic, flow, s, b.actions, cfg_.num_value_samples, cfg_.flow.nfe,
+                                   cfg_.fast_sampling);
   auto w = ewfm_weights(adv, cfg_.lambda, cfg_.w_max);
   // 4. Weighted CFM with the independent coupling.
   auto actor = cfm_step(flow, actor_opt_, independent_coupling(), b, {}, w);

@@ -18,6 +18,8 @@ struct FlowCriticConfig {
   int64_t num_samples = 1;  // N: best-of-N at inference and for a′ (1 = the flow's sample)
   double actor_lr = 3e-4;
   double critic_lr = 3e-4;
+  // Training's no-grad sampling (a′, V̂ samples) through the fused CPU forward (agents/actor_critic.h).
+  bool fast_sampling = true;
 
   explicit FlowCriticConfig(int64_t nfe = 10, int64_t n = 1) {
     flow.nfe = nfe;
@@ -31,6 +33,7 @@ struct FlowCriticConfig {
     v("num_samples", num_samples, at_least(1));
     v("actor_lr", actor_lr, positive());
     v("critic_lr", critic_lr, positive());
+    v("fast_sampling", fast_sampling);
   }
 };
 
@@ -82,7 +85,8 @@ FlowCriticAgent<Config, Model>::FlowCriticAgent(const Config& cfg, const AgentCo
 template <class Config, class Model>
 torch::Tensor FlowCriticAgent<Config, Model>::act(const torch::Tensor& obs) {
   auto& flow = model_->flow;
-  return best_of_n(flow, model_->critic, flow->normalizer->forward(obs), cfg_.num_samples, cfg_.flow.nfe);
+  return best_of_n(flow, model_->critic, flow->normalizer->forward(obs), cfg_.num_samples, cfg_.flow.nfe,
+                   cfg_.fast_sampling);
 }
 
 }  // namespace otql

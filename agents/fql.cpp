@@ -40,6 +40,7 @@ FQLAgent::ActorInputs FQLAgent::actor_inputs(const ChunkBatch& b, const torch::T
   in.s = flow->normalizer->forward(b.obs);
   in.z = z;
   in.pairs = cfm_pairs(flow, independent_coupling(), b);
+  in.target = integrate_noise(flow->field, flow->cfg, z, in.s, cfg_.flow.nfe, true, 1.0, cfg_.fast_sampling);
   in.lam = 1.0;
   if (cfg_.normalize_q_loss) {  // λ = 1 / mean |Q(s, μ)| over the whole batch, not per block
     torch::NoGradGuard g;
@@ -56,11 +57,7 @@ FQLAgent::ActorTerms FQLAgent::block_terms(const ActorInputs& in, int64_t lo, in
   auto s = in.s.slice(0, lo, hi), z = in.z.slice(0, lo, hi);
   ActorTerms t;
   t.cfm = pairs_loss(flow, in.pairs, lo, hi) * (share / D);  // per-dimension mean, as the reference
-  torch::Tensor target;
-  {
-    torch::NoGradGuard g;  // sg(ODE_θ(s, z)): the distillation target, clipped
-    target = euler_sample(flow->field, z, s, cfg_.flow.nfe, true, 1.0);
-  }
+  auto target = in.target.slice(0, lo, hi);
   // As fql agents/fql.py: the distillation on the UNclipped output (its gradient survives
   // where |μ| > 1), the Q term on the clipped one (the action the critic can judge).
   auto mu = model_->one_step_raw(s, z);

@@ -28,6 +28,7 @@ struct FQLConfig {
   bool normalize_q_loss = false;
   double actor_lr = 3e-4;
   double critic_lr = 3e-4;
+  bool fast_sampling = true;       // the distillation target through the fused CPU forward
 
   FQLConfig() {
     flow.nfe = 10;
@@ -43,6 +44,7 @@ struct FQLConfig {
     v("normalize_q_loss", normalize_q_loss);
     v("actor_lr", actor_lr, positive());
     v("critic_lr", critic_lr, positive());
+    v("fast_sampling", fast_sampling);
   }
 };
 
@@ -77,6 +79,7 @@ class FQLAgent : public Agent {
   // What the actor loss needs, drawn for the whole batch before the rows are split.
   struct ActorInputs {
     torch::Tensor s, z;  // normalized states, noise of μ_ω and of the distillation target
+    torch::Tensor target;  // sg(clip(ODE_θ(s, z))), the distillation target
     CFMPairs pairs;      // the BC flow's CFM pairs
     double lam = 1.0;    // Q-loss scale
   };

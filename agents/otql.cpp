@@ -20,12 +20,13 @@ Metrics OTQLAgent::update(const ChunkBatch& b) {
   auto s_next = policy->normalizer->forward(b.next_obs);
 
   // 1. Critic update (eq. 6): a′ from the current flow, best of N, pessimistic target.
-  auto a_next = best_of_n(policy, model_->critic, s_next, cfg_.num_samples, cfg_.flow.nfe);
+  auto a_next = best_of_n(policy, model_->critic, s_next, cfg_.num_samples, cfg_.flow.nfe, cfg_.fast_sampling);
   auto y = td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.rho);
   auto m = critic_step(model_->critic, critic_opt_, s, b.actions, y);
 
   // 2. Advantage A_j = Q(s_j, a_j) − V̂(s_j), V̂ from K_v samples of π_θ (the text's V̂(s_t)).
-  auto [adv, v_mean] = advantage(model_->critic, policy, s, b.actions, cfg_.num_value_samples, cfg_.flow.nfe);
+  auto [adv, v_mean] = advantage(model_->critic, policy, s, b.actions, cfg_.num_value_samples, cfg_.flow.nfe,
+                                   cfg_.fast_sampling);
 
   // 3–4. wCOT coupling (eqs. 3–7) and the CFM update (eq. 1); uniform weights (plain
   // OT-CFM) during the first bc_steps updates.

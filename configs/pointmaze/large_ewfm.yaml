@@ -1,26 +1,5 @@
-# EWFM on pointmaze-large-task1: OTQL's critic and advantage, e^(lambda A) weights on an
-# independent-coupling CFM loss, NFE 10 at inference.
-base: train_base.yaml
+# ewfm on pointmaze-large (any task: task=pointmaze-large-taskK), CPU-sized: see train_base.yaml and agents/ewfm.yaml.
+base: [train_base.yaml, agents/ewfm.yaml]
 task: pointmaze-large-task1
 dataset:
   path: datasets/pointmaze-large-navigate.h5
-agent:
-  name: ewfm
-  lambda: 3.0
-  w_max: 100.0
-  num_samples: 1
-  num_value_samples: 4
-  actor_lr: 3.0e-4
-  critic_lr: 3.0e-4
-  flow:
-    hidden: [256, 256, 256]
-    nfe: 10
-    clip: true
-  critic:
-    num_critics: 2
-    hidden: [256, 256, 256, 256]
-    layer_norm: true
-    tau: 0.005
-    rho: 0.0
-runner:
-  steps: 6000

@@ -1,16 +1,5 @@
-# flow_bc on pointmaze-large-task1 (~2 min on one core).
-base: train_base.yaml
+# flow_bc on pointmaze-large (any task: task=pointmaze-large-taskK), CPU-sized: see train_base.yaml and agents/flow_bc.yaml.
+base: [train_base.yaml, agents/flow_bc.yaml]
 task: pointmaze-large-task1
 dataset:
   path: datasets/pointmaze-large-navigate.h5
-agent:
-  name: flow_bc
-  lr: 3.0e-4
-  flow:
-    hidden: [256, 256, 256]
-    nfe: 10
-    clip: true
-  coupling:
-    kind: independent
-runner:
-  steps: 20000

@@ -362,6 +362,13 @@ void FastMLP::forward(const float* x, int64_t rows, float* y, std::vector<float>
 FastBestOfN::FastBestOfN(VectorFieldImpl& field, const std::string& flow_activation, CriticEnsembleImpl& critic,
                          const std::string& critic_activation, bool critic_layer_norm, int64_t nfe, bool clip,
                          double clip_value, FastIsa isa)
+    : FastBestOfN(field, flow_activation, nfe, clip, clip_value, isa) {
+  for (int64_t k = 0; k < critic.num_critics(); ++k)
+    heads_.push_back(FastMLP::from_critic_head(critic, k, critic_activation, critic_layer_norm, isa));
+}
+
+FastBestOfN::FastBestOfN(VectorFieldImpl& field, const std::string& flow_activation, int64_t nfe, bool clip,
+                         double clip_value, FastIsa isa)
     : x_dim_(field.x_dim()), cond_dim_(field.cond_dim()), nfe_(nfe), clip_(clip), clip_value_(float(clip_value)) {
   if (!field.is_mlp()) throw std::invalid_argument("fast forward: only MLP vector fields (flow.architecture: mlp)");
   for (const auto& item : field.named_buffers(false))
@@ -370,14 +377,19 @@ FastBestOfN::FastBestOfN(VectorFieldImpl& field, const std::string& flow_activat
   time_dim_ = fourier_ ? int64_t(2 * freqs_.size()) : 1;
   for (const auto& child : field.named_children())
     if (child.key() == "mlp") field_ = FastMLP::from_mlp(*child.value()->as<MLPImpl>(), flow_activation, isa);
-  for (int64_t k = 0; k < critic.num_critics(); ++k)
-    heads_.push_back(FastMLP::from_critic_head(critic, k, critic_activation, critic_layer_norm, isa));
 }
 
 torch::Tensor FastBestOfN::sample(const torch::Tensor& c, int64_t n) {
+  // The same draw as the LibTorch path's policy->noise.
+  return sample_from(c, torch::randn({c.size(0) * n, x_dim_}), n);
+}
+
+torch::Tensor FastBestOfN::sample_from(const torch::Tensor& c, const torch::Tensor& z_in, int64_t n) {
   const int64_t B = c.size(0), R = B * n, D = x_dim_;
-  auto z = torch::randn({R, D});  // the same draw as the LibTorch path's policy->sample
-  auto cc = c.contiguous();
+  TORCH_CHECK(n == 1 || !heads_.empty(), "fast forward: best of n > 1 needs a critic");
+  TORCH_CHECK(z_in.size(0) == R && z_in.size(1) == D, "fast forward: noise must be [B·n, D]");
+  auto z = z_in.to(torch::kCPU, torch::kFloat).contiguous();
+  auto cc = c.to(torch::kFloat).contiguous();
   auto out = torch::empty({B, D});
   const float *cp = cc.data_ptr<float>(), *zp = z.data_ptr<float>();
   float* op = out.data_ptr<float>();

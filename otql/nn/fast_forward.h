@@ -5,8 +5,9 @@
 // snapshot into panels of 16 (AVX2) or 32 (AVX-512) outputs, and each layer is one pass over
 // its panels with all rows of a small batch (up to 6 or 8) in registers, with a vectorized
 // erf for GELU.
-// Used for inference and evaluation only; training stays on LibTorch autograd. Results match
-// the LibTorch forward to float rounding (tested).
+// Used for inference, evaluation and the no-grad sampling of training (targets, V̂ samples,
+// distillation targets; agents/actor_critic.h); gradients stay on LibTorch autograd. Results
+// match the LibTorch forward to float rounding (tested).
 #pragma once
 
 #include <torch/torch.h>
@@ -62,9 +63,14 @@ class FastBestOfN {
   FastBestOfN(VectorFieldImpl& field, const std::string& flow_activation, CriticEnsembleImpl& critic,
               const std::string& critic_activation, bool critic_layer_norm, int64_t nfe, bool clip,
               double clip_value, FastIsa isa = best_fast_isa());
+  // The flow alone (no ranking: sample_from with n = 1 only).
+  FastBestOfN(VectorFieldImpl& field, const std::string& flow_activation, int64_t nfe, bool clip, double clip_value,
+              FastIsa isa = best_fast_isa());
   // c: normalized conditions [B, do] on the CPU → chunks [B, D]. Blocks of states run on
   // the intra-op threads (one block per thread from 16 candidates per block on).
   torch::Tensor sample(const torch::Tensor& c, int64_t n);
+  // The same from given noise z [B·n, D] (candidate j of state b in row b·n + j).
+  torch::Tensor sample_from(const torch::Tensor& c, const torch::Tensor& z, int64_t n);
 
  private:
   struct Workspace {  // one per block: buffers reused across calls (no allocation once warm)

@@ -214,7 +214,7 @@ TEST_CASE("DSRL (qam): the BC flow trains every step and decodes through its EMA
   CHECK(bc->second > 0);
   // Decoding uses v_θ̄, not v_θ.
   auto s = torch::randn({4, 1}), w = torch::randn({4, 1});
-  CHECK(torch::equal(m->decode(s, w), euler_sample(m->target_base->field, w, s, cfg.flow.nfe, true, 1.0)));
+  CHECK(torch::allclose(m->decode(s, w), euler_sample(m->target_base->field, w, s, cfg.flow.nfe, true, 1.0), 1e-5, 1e-6));
   // Each Q_W head distills its own Q_A head: the ensembles must have the same size.
   cfg.noise_critic.num_critics = 3;
   CHECK_THROWS_WITH(DSRLAgent(cfg, ctx1()), Catch::Contains("agent.noise_critic.num_critics"));

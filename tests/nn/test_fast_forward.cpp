@@ -82,3 +82,31 @@ TEST_CASE("the fused sampler gives the same chunks on 1 and 2 threads", "[fast]"
   at::set_num_threads(before);
   CHECK(torch::equal(one, two));
 }
+
+TEST_CASE("training's fused no-grad sampling matches LibTorch's: best-of-N, V-hat samples, given noise", "[fast]") {
+  AgentContext ctx;
+  ctx.obs_dim = 3, ctx.act_dim = 2, ctx.horizon = 2;
+  torch::manual_seed(4);
+  FlowConfig fc;
+  fc.hidden = {48, 48}, fc.nfe = 4, fc.clip = true;
+  CriticConfig cc;
+  cc.hidden = {40, 40};
+  FlowPolicy policy(ctx, fc);
+  CriticEnsemble critic(3, 4, cc);
+  auto c = torch::randn({70, 3});  // a training batch: several blocks of states
+  auto actions = torch::rand({70, 4}) * 2 - 1;
+  torch::manual_seed(21);
+  auto ref = best_of_n(policy, critic, c, 6, 4, false);
+  torch::manual_seed(21);
+  auto got = best_of_n(policy, critic, c, 6, 4, true);
+  CHECK(torch::allclose(got, ref, 1e-4, 1e-5));
+  torch::manual_seed(22);
+  auto [adv_ref, v_ref] = advantage(critic, policy, c, actions, 3, 4, false);
+  torch::manual_seed(22);
+  auto [adv_got, v_got] = advantage(critic, policy, c, actions, 3, 4, true);
+  CHECK(torch::allclose(adv_got, adv_ref, 1e-4, 1e-5));
+  CHECK(v_got == Approx(v_ref).epsilon(1e-5));
+  auto z = torch::randn({70, 4});
+  CHECK(torch::allclose(integrate_noise(policy->field, fc, z, c, 4, true, 1.0, true),
+                        euler_sample(policy->field, z, c, 4, true, 1.0), 1e-4, 1e-5));
+}

@@ -1,0 +1,4 @@
+# The paper's network scale for qc: 4x512 MLPs, K = 10 critics (its offline settings, all agents).
+agent:
+  flow: {hidden: [512, 512, 512, 512]}
+  critic: {num_critics: 10, hidden: [512, 512, 512, 512]}
