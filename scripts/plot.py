@@ -51,7 +51,13 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     for task, by_label in sorted(curves.items()):
         fig, ax = plt.subplots(figsize=(6, 4))
+        # Equal steps: every curve of a task is cut at the step the shortest one reached, so
+        # that no agent is shown further along than another.
+        x_end = min(c[-1][0] for seeds in by_label.values() for c in seeds)
+        if any(c[-1][0] > x_end for seeds in by_label.values() for c in seeds):
+            print(f"plot.py: {task}: curves cut at {args.x} {x_end:g} (the shortest run)", file=sys.stderr)
         for label, seeds in sorted(by_label.items()):
+            seeds = [[p for p in c if p[0] <= x_end] for c in seeds]
             n = min(len(c) for c in seeds)  # seeds evaluated at the same steps; cut to the shortest
             xs = [seeds[0][i][0] for i in range(n)]
             ys = [[c[i][1] for c in seeds] for i in range(n)]

@@ -31,3 +31,6 @@ set_tests_properties(bench_smoke PROPERTIES TIMEOUT 300)
 # The include rule of docs/design.md: no folder includes one above it or beside it.
 add_test(NAME layers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/layers.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(layers PROPERTIES TIMEOUT 60)
+# scripts/aggregate: last-3-evaluation headline, mean ± std over seeds, unfinished runs counted.
+add_test(NAME aggregate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/aggregate.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(aggregate PROPERTIES TIMEOUT 60)
