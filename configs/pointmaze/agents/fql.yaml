@@ -1,7 +1,7 @@
-# FQL (horizon 1, so plain FQL, not QC-FQL): alpha 10 as seohongpark/fql's antmaze-large
-# command (the nearest navigation task; the reference has no point maze); flow NFE 10 for the
-# distillation target; rho 0.5 as the paper's protocol for all agents (the reference's
-# antmaze q_agg = min would be rho 1 with K = 2).
+# FQL (horizon 1, so plain FQL, not QC-FQL): alpha 10 and q_agg = min as seohongpark/fql's
+# antmaze-large command (the nearest navigation task; the reference has no point maze): with
+# K = 2 critics, mean - 1.0 * std (population) is exactly the min of the two; flow NFE 10 for
+# the distillation target.
 agent:
   name: fql
   alpha: 10.0
@@ -10,4 +10,4 @@ agent:
   critic_lr: 3.0e-4
   actor_hidden: [256, 256, 256]
   flow: {hidden: [256, 256, 256], nfe: 10, clip: true}
-  critic: {num_critics: 2, hidden: [256, 256, 256, 256], layer_norm: true, tau: 0.005, rho: 0.5}
+  critic: {num_critics: 2, hidden: [256, 256, 256, 256], layer_norm: true, tau: 0.005, rho: 1.0}

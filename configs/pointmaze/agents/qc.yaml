@@ -1,6 +1,7 @@
 # QC's best-of-N (ColinQiyangLi/qc: N 32, NFE 10). At horizon 1 (the maze protocol) there is
 # no chunk, so this is the best-of-N critic steering of QC without its chunking ("BFN" in the
-# QC paper's terms); rho 0.5 as the paper's protocol.
+# QC paper's terms); rho 0.5 as the paper's protocol (qc's own runs aggregate by the mean,
+# rho 0: a deviation, kept so that QC's target is as pessimistic as OTQL's, EWFM's and DSRL's).
 agent:
   name: qc
   num_samples: 32
