@@ -3,12 +3,16 @@
 
   scripts/plot.py runs/pointmaze [--out plots] [--x step|env_steps] [--metric success_rate]
 
-Reads every eval.csv under the roots (sweep layout <task>/<agent>[/<variant>]/seed<k>); one
-figure per task, one curve per agent (and variant). Uses Debian's python3-matplotlib.
+Reads every eval.csv under the roots: the sweep layout <task>/<agent>[/<variant>]/seed<k>, or
+any `otql train --out DIR` folder (task and agent then come from its summary.json or
+config.yaml); one figure per task, one curve per agent (and variant), a marker at every
+evaluation. Uses Debian's python3-matplotlib.
 """
 import argparse
 import csv
+import json
 import os
+import re
 import sys
 
 import matplotlib
@@ -23,6 +27,32 @@ def read_eval(path, x, metric):
     if rows and (x not in rows[0] or metric not in rows[0]):
         sys.exit(f"plot.py: {path}: no column '{x}' or '{metric}'")
     return [(float(r[x]), float(r[metric])) for r in rows]
+
+
+def task_agent(run):
+    """(task, agent) of a run folder outside the sweep layout, from summary.json or config.yaml."""
+    try:
+        with open(os.path.join(run, "summary.json")) as f:
+            s = json.load(f)
+        return s["task"], s["agent"]
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    task = agent = None
+    try:
+        section = ""
+        with open(os.path.join(run, "config.yaml")) as f:
+            for line in f:
+                if re.match(r"^\w", line):
+                    section = line.split(":")[0]
+                m = re.match(r"^task:\s*(\S+)", line)
+                if m:
+                    task = m.group(1)
+                m = re.match(r"^\s+name:\s*(\S+)", line)
+                if m and section == "agent":
+                    agent = m.group(1)
+    except OSError:
+        pass
+    return task or "task", agent or os.path.basename(os.path.abspath(run))
 
 
 def main():
@@ -40,9 +70,10 @@ def main():
             if "eval.csv" not in filenames:
                 continue
             rel = os.path.relpath(dirpath, root).split(os.sep)
-            if len(rel) < 3:
-                continue
-            task, label = rel[0], "/".join(rel[1:-1])
+            if len(rel) >= 3 and rel[-1].startswith("seed"):
+                task, label = rel[0], "/".join(rel[1:-1])
+            else:  # a plain run folder: one curve per (task, agent)
+                task, label = task_agent(dirpath)
             curve = read_eval(os.path.join(dirpath, "eval.csv"), args.x, args.metric)
             if curve:
                 curves.setdefault(task, {}).setdefault(label, []).append(curve)
@@ -63,7 +94,7 @@ def main():
             ys = [[c[i][1] for c in seeds] for i in range(n)]
             m = [sum(v) / len(v) for v in ys]
             sd = [(sum((y - mu) ** 2 for y in v) / max(len(v) - 1, 1)) ** 0.5 for v, mu in zip(ys, m)]
-            ax.plot(xs, m, label=f"{label} ({len(seeds)} seeds)")
+            ax.plot(xs, m, marker="o", markersize=3, label=f"{label} ({len(seeds)} seed{'s' if len(seeds) > 1 else ''})")
             ax.fill_between(xs, [a - b for a, b in zip(m, sd)], [a + b for a, b in zip(m, sd)], alpha=0.2)
         ax.set_title(task)
         ax.set_xlabel("gradient steps" if args.x == "step" else "environment steps")
