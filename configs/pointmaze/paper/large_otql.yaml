@@ -2,6 +2,7 @@
 # evaluations every 50k): not run on this 2-core machine (see the README's budget note).
 base: [../large_otql.yaml, agents/otql.yaml]
 runner:
+  horizon: 1             # the paper: no chunking on the mazes
   steps: 1000000
   eval_every: 50000
   checkpoint_every: 50000
