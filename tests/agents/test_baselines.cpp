@@ -118,33 +118,38 @@ TEST_CASE("FQL: each actor term matches its formula, stop-gradients hold", "[age
   CHECK(fql.nfe_per_chunk() == 1);
 }
 
-TEST_CASE("FQL updates as one joint step: Q term and target EMA from the pre-update critic", "[agents][fql]") {
-  // The reference (fql.py) differentiates critic + actor loss once and moves the target toward
-  // the critic as it was before the step. After one update the target must equal
-  // (1 − τ)·Q̄₀ + τ·Q₀, not a mix with the updated critic.
-  torch::manual_seed(8);
-  FQLConfig cfg;
-  cfg.flow.hidden = {16}, cfg.actor_hidden = {16}, cfg.critic.hidden = {16};
-  cfg.critic.tau = 0.5;
-  FQLAgent fql(cfg, ctx1());
-  auto& m = fql.net();
+// One update with τ = 0.5 must leave the target at (1 − τ)·Q̄₀ + τ·Q₀ (the critic before the
+// step), not a mix with the updated critic; Q̄₀ is moved away from Q₀ first so the two differ.
+template <class A, class M>
+void check_ema_from_pre_step_critic(A& agent, M& m) {
   {
-    torch::NoGradGuard g;  // make Q̄₀ differ from Q₀
+    torch::NoGradGuard g;
     for (auto& p : m->target_critic->parameters()) p.add_(0.3);
   }
   std::vector<torch::Tensor> q0, t0;
   for (const auto& p : m->critic->parameters()) q0.push_back(p.detach().clone());
   for (const auto& p : m->target_critic->parameters()) t0.push_back(p.detach().clone());
-  fql.update(bandit(32));
+  agent.update(bandit(32));
   size_t k = 0;
-  bool critic_moved = false;
   for (const auto& p : m->target_critic->parameters()) {
     CHECK(torch::allclose(p, 0.5 * t0[k] + 0.5 * q0[k], 1e-6, 1e-6));
     ++k;
   }
+  bool critic_moved = false;
   k = 0;
   for (const auto& p : m->critic->parameters()) critic_moved |= !torch::equal(p, q0[k++]);
   CHECK(critic_moved);
+}
+
+TEST_CASE("FQL updates as one joint step: Q term and target EMA from the pre-update critic", "[agents][fql]") {
+  // The reference (fql.py) differentiates critic + actor loss once: the target moves toward
+  // the critic as it was before the step.
+  torch::manual_seed(8);
+  FQLConfig cfg;
+  cfg.flow.hidden = {16}, cfg.actor_hidden = {16}, cfg.critic.hidden = {16};
+  cfg.critic.tau = 0.5;
+  FQLAgent fql(cfg, ctx1());
+  check_ema_from_pre_step_critic(fql, fql.net());
 }
 
 TEST_CASE("EWFM weights are min(e^(lambda A), w_max) over their batch mean", "[agents][ewfm]") {
@@ -226,20 +231,7 @@ TEST_CASE("QC moves the target toward the pre-update critic (the reference's joi
   cfg.flow.hidden = {16}, cfg.critic.hidden = {16};
   cfg.num_samples = 4, cfg.flow.nfe = 2, cfg.critic.tau = 0.5;
   QCAgent qc(cfg, ctx1());
-  auto& m = qc.net();
-  {
-    torch::NoGradGuard g;
-    for (auto& p : m->target_critic->parameters()) p.add_(0.3);
-  }
-  std::vector<torch::Tensor> q0, t0;
-  for (const auto& p : m->critic->parameters()) q0.push_back(p.detach().clone());
-  for (const auto& p : m->target_critic->parameters()) t0.push_back(p.detach().clone());
-  qc.update(bandit(32));
-  size_t k = 0;
-  for (const auto& p : m->target_critic->parameters()) {
-    CHECK(torch::allclose(p, 0.5 * t0[k] + 0.5 * q0[k], 1e-6, 1e-6));
-    ++k;
-  }
+  check_ema_from_pre_step_critic(qc, qc.net());
 }
 
 TEST_CASE("every baseline reaches the bandit optimum in a short run", "[agents][bandit]") {
