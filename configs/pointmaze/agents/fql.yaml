@@ -1,4 +1,5 @@
-# FQL (horizon 1, so plain FQL, not QC-FQL): alpha 10 and q_agg = min as seohongpark/fql's
+# FQL; with the CPU-sized table's chunks of 5 it is QC-FQL (qc agents/acfql.py), at the
+# paper-scale configs' horizon 1 plain FQL. alpha 10 and q_agg = min as seohongpark/fql's
 # antmaze-large command (the nearest navigation task; the reference has no point maze): with
 # K = 2 critics, mean - 1.0 * std (population) is exactly the min of the two; flow NFE 10 for
 # the distillation target.

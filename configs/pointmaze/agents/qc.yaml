@@ -1,6 +1,6 @@
-# QC's best-of-N (ColinQiyangLi/qc: N 32, NFE 10). At horizon 1 (the maze protocol) there is
-# no chunk, so this is the best-of-N critic steering of QC without its chunking ("BFN" in the
-# QC paper's terms); rho 0.5 as the paper's protocol (qc's own runs aggregate by the mean,
+# QC's best-of-N (ColinQiyangLi/qc: N 32, NFE 10), on chunks of 5 in the CPU-sized table; at
+# the paper-scale configs' horizon 1 it is QC's best-of-N without chunking ("BFN" in the QC
+# paper's terms); rho 0.5 as the paper's protocol (qc's own runs aggregate by the mean,
 # rho 0: a deviation, kept so that QC's target is as pessimistic as OTQL's, EWFM's and DSRL's).
 agent:
   name: qc
