@@ -30,7 +30,7 @@ const std::vector<AgentEntry>& registered_agents() {
       entry<FQLConfig, FQLAgent>("fql", "flow Q-learning: BC flow distilled into a one-step policy that maximizes Q"),
       entry<QCConfig, QCAgent>("qc", "Q-chunking: BC flow, best-of-N chunks ranked by the critic"),
       entry<EWFMConfig, EWFMAgent>("ewfm", "energy-weighted flow matching: e^(lambda A)-weighted CFM, independent coupling"),
-      entry<DSRLConfig, DSRLAgent>("dsrl", "noise-space steering of a frozen base flow (DSRL-NA, SAC in noise space)"),
+      entry<DSRLConfig, DSRLAgent>("dsrl", "noise-space steering of a BC flow decoded through its EMA (qam DSRL; base_mode frozen: DSRL-NA)"),
   };
   return agents;
 }
