@@ -49,12 +49,20 @@ set_source_files_properties(
   otql/core/config.cpp otql/core/json.cpp otql/core/files.cpp otql/core/run_dir.cpp otql/data/h5.cpp otql/core/profile.cpp
   otql/cli/main.cpp otql/cli/common.cpp otql/cli/list.cpp otql/cli/collect.cpp envs/env.cpp envs/mujoco_model.cpp envs/registry.cpp
   envs/pointmaze/maze.cpp envs/pointmaze/pointmaze_env.cpp envs/pointmaze/collect.cpp otql/data/dataset.cpp envs/vec_env.cpp
+  envs/render/offscreen.cpp envs/render/png.cpp otql/cli/render.cpp
   PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
 
 # ---- tasks (envs/): toy problems now, MuJoCo tasks later --------------------------------------
 file(GLOB_RECURSE OTQL_ENV_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/envs/*.cpp)
 add_library(otql_envs STATIC ${OTQL_ENV_SOURCES})
 target_link_libraries(otql_envs PUBLIC otql_core mujoco::mujoco)
+# Offscreen rendering (envs/render/): MuJoCo's renderer finds its GL functions at run time
+# through OSMesaGetProcAddress, so OSMesa is linked here; libpng writes the frames.
+find_library(OSMESA_LIB OSMesa REQUIRED)
+find_path(OSMESA_INCLUDE_DIR GL/osmesa.h REQUIRED)
+find_package(PNG REQUIRED)
+target_include_directories(otql_envs SYSTEM PRIVATE ${OSMESA_INCLUDE_DIR})
+target_link_libraries(otql_envs PUBLIC ${OSMESA_LIB} PNG::PNG)
 target_precompile_headers(otql_envs REUSE_FROM otql_core)
 otql_set_warnings(otql_envs)
 

@@ -7,6 +7,9 @@
 #include <string>
 #include <vector>
 
+struct mjModel_;
+struct mjData_;
+
 namespace otql {
 
 struct BoxSpace {
@@ -38,6 +41,12 @@ class Env {
   // The simulator and episode state, so that a resumed run continues an episode exactly.
   virtual std::vector<double> get_state() const = 0;
   virtual void set_state(const std::vector<double>& state) = 0;
+  // The single-task reward of a stored observation ("pre" timing; dataset relabelling). The
+  // default is OGBench's binary form, success − 1; multi-subtask tasks count subtasks.
+  virtual double reward_from_obs(const float* obs) const { return success_from_obs(obs) ? 0.0 : -1.0; }
+  // The simulator behind a MuJoCo task (for rendering); null for tasks without one.
+  virtual const mjModel_* mj_model() const { return nullptr; }
+  virtual const mjData_* mj_data() const { return nullptr; }
 };
 
 // An action chunk a_{t:t+H} executed open loop; stops early when the episode ends.

@@ -4,6 +4,7 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "envs/manip/manip_tasks.h"
 #include "envs/pointmaze/pointmaze_env.h"
 
 namespace otql {
@@ -86,10 +87,12 @@ std::vector<TaskInfo> registered_tasks() {
                          std::to_string(spec.rows.front().size()) + "), cell (" + std::to_string(s.i) + "," +
                          std::to_string(s.j) + ") -> (" + std::to_string(g.i) + "," + std::to_string(g.j) + ")"});
     }
+  for (const auto& t : manip::manip_tasks()) out.push_back({t.name, t.description});
   return out;
 }
 
 std::unique_ptr<Env> make_task(const std::string& name) {
+  if (auto env = manip::make_manip_task(name)) return env;
   for (const auto& spec : all_mazes())
     for (size_t k = 0; k < spec.tasks.size(); ++k) {
       if (name != "pointmaze-" + spec.name + "-task" + std::to_string(k + 1)) continue;

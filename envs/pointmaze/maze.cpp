@@ -82,6 +82,7 @@ std::string Maze::mjcf(double point_radius) const {
   x << "<mujoco model=\"pointmaze-" << name_ << "\">\n"
     << "  <compiler angle=\"radian\" inertiafromgeom=\"true\"/>\n"
     << "  <option timestep=\"0.02\" integrator=\"RK4\"/>\n"
+    << "  <visual><global offwidth=\"512\" offheight=\"512\"/></visual>\n"  // rendering only (otql render, up to 512x512): no effect on physics
     << "  <default>\n"
     << "    <joint armature=\"0\" damping=\"0\" limited=\"false\"/>\n"
     << "    <geom condim=\"3\" conaffinity=\"0\" margin=\"0\" friction=\"1 0.5 0.5\" density=\"100\"/>\n"

@@ -53,6 +53,8 @@ class PointMazeEnv : public Env {
   void reset_to(double x, double y);
   bool physics_step(const float* action);  // false if the simulator became unstable
   const mjData* data() const { return data_.get(); }  // qpos, qvel, time (poses may be stale)
+  const mjModel* mj_model() const override { return model_.get(); }
+  const mjData* mj_data() const override { return data_.get(); }
   int64_t skipped_steps() const { return skipped_; }  // control steps that needed no mj_step
 
  private:

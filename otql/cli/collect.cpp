@@ -1,8 +1,11 @@
-// `otql collect`: writes a navigate-style HDF5 dataset for a point-maze task.
+// `otql collect`: writes an HDF5 dataset for a task: navigate-style data for the point mazes,
+// play data or demonstrations for the manipulation tasks (envs/manip/collect.h).
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <filesystem>
 
+#include "envs/manip/collect.h"
 #include "envs/pointmaze/collect.h"
 #include "envs/registry.h"
 #include "otql/cli/common.h"
@@ -20,8 +23,12 @@ struct CollectConfig {
   std::string task = "pointmaze-medium-task1";
   int64_t episodes = 1000;
   int64_t episode_steps = 1000;
-  double noise = 0.5;
-  std::string path;  // default: datasets/<maze>-navigate-seed<seed>.h5
+  std::string mode;  // navigate (point mazes), play or demos (manipulation); "" = the family's first
+  double noise = 0.5;             // navigate: Gaussian action noise σ
+  double max_noise = 0.1;         // play: ξ ~ U(0, max_noise) per episode
+  double random_action_prob = -1; // play: < 0 = the family's default (0.1 cubes, 0.2 puzzle)
+  double demo_noise = 0.02;       // demos: ξ of the action noise
+  std::string path;  // default: datasets/<task>-<mode>-seed<seed>.h5
   MazeConfig maze;   // optional custom grid
 
   template <class V>
@@ -31,7 +38,11 @@ struct CollectConfig {
     v.section("maze", maze);
     v("episodes", episodes, at_least(1));
     v("episode_steps", episode_steps, at_least(2));
+    v("mode", mode, one_of({"", "navigate", "play", "demos"}));
     v("noise", noise, at_least(0));
+    v("max_noise", max_noise, in_range(0, 1));
+    v("random_action_prob", random_action_prob, in_range(-1, 1));
+    v("demo_noise", demo_noise, in_range(0, 1));
     v("path", path);
   }
 };
@@ -43,19 +54,35 @@ int run_collect() {
   apply_runtime(cfg.runtime, g_args.config);
   register_custom_maze(cfg.maze, g_args.config);
   make_task(cfg.task);  // an unknown task stops before the run directory exists
-  if (cfg.path.empty()) cfg.path = "datasets/" + cfg.task + "-navigate-seed" + std::to_string(cfg.runtime.seed) + ".h5";
+  const bool maze = cfg.task.rfind("pointmaze-", 0) == 0;
+  if (cfg.mode.empty()) cfg.mode = maze ? "navigate" : "play";
+  if (maze != (cfg.mode == "navigate"))
+    throw ConfigError(g_args.config + ": mode: '" + cfg.mode + "' does not apply to " + cfg.task +
+                      (maze ? " (point mazes collect 'navigate' data)" : " (manipulation tasks collect 'play' or 'demos')"));
+  if (cfg.path.empty())
+    cfg.path = "datasets/" + cfg.task + "-" + cfg.mode + "-seed" + std::to_string(cfg.runtime.seed) + ".h5";
   RunDir run_dir({g_args.out, "collect", g_args.overwrite}, dump_config(cfg));
-  pointmaze::NavigateOptions opt{int(cfg.episodes), int(cfg.episode_steps), cfg.noise, uint64_t(cfg.runtime.seed)};
-  const auto data = pointmaze::collect_navigate(cfg.task, opt);
+  const uint64_t seed = uint64_t(cfg.runtime.seed);
+  TransitionData data;
+  if (cfg.mode == "navigate") {
+    data = pointmaze::collect_navigate(cfg.task, {int(cfg.episodes), int(cfg.episode_steps), cfg.noise, seed});
+  } else if (cfg.mode == "play") {
+    data = manip::collect_play(cfg.task, {int(cfg.episodes), int(cfg.episode_steps), cfg.max_noise,
+                                          cfg.random_action_prob, seed});
+  } else {
+    data = manip::collect_demos(cfg.task, {int(cfg.episodes), cfg.demo_noise, 0, seed});
+  }
   const double gen_s = run_dir.elapsed_s();
   if (auto dir = std::filesystem::path(cfg.path).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
   write_dataset(cfg.path, data);
-  spdlog::info("wrote {} transitions ({} episodes x {} steps) to {} in {:.1f} s (generation {:.1f} s)", data.n,
-               cfg.episodes, cfg.episode_steps, cfg.path, run_dir.elapsed_s(), gen_s);
+  spdlog::info("wrote {} transitions ({} {} episodes) to {} in {:.1f} s (generation {:.1f} s, {:.0f} steps/s)", data.n,
+               cfg.episodes, cfg.mode, cfg.path, run_dir.elapsed_s(), gen_s, double(data.n) / std::max(gen_s, 1e-9));
   Json summary = Json::object();
   summary.set("path", cfg.path);
   summary.set("transitions", data.n);
+  summary.set("mode", cfg.mode);
   summary.set("generation_s", gen_s);
+  summary.set("bytes", int64_t(std::filesystem::file_size(cfg.path)));
   summary.set("total_s", run_dir.elapsed_s());
   run_dir.write_summary(summary);
   return 0;
@@ -64,7 +91,7 @@ int run_collect() {
 }  // namespace
 
 void register_collect(CLI::App& app, std::function<int()>& action) {
-  auto* c = app.add_subcommand("collect", "write a navigate-style HDF5 dataset (noisy BFS expert)");
+  auto* c = app.add_subcommand("collect", "write an HDF5 dataset: navigate (point mazes), play or demos (manipulation)");
   add_run_options(c, g_args);
   c->callback([&action] { action = run_collect; });
 }

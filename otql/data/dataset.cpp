@@ -88,11 +88,12 @@ TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim, int
   return d;
 }
 
-void relabel_single_task(TransitionData& d, const std::function<bool(const float*)>& success) {
+void relabel_single_task(TransitionData& d, const std::function<double(const float*)>& reward,
+                         const std::function<bool(const float*)>& success) {
   for (int64_t t = 0; t < d.n; ++t) {
-    const bool s = success(d.observations.data() + t * d.obs_dim);
-    d.rewards[size_t(t)] = s ? 0.f : -1.f;
-    d.terminals[size_t(t)] = s ? 1 : 0;
+    const float* o = d.observations.data() + t * d.obs_dim;
+    d.rewards[size_t(t)] = float(reward(o));
+    d.terminals[size_t(t)] = success(o) ? 1 : 0;
   }
 }
 

@@ -25,8 +25,10 @@ void write_dataset(const std::string& path, const TransitionData& d);
 // Reads and validates; `expect_obs_dim`/`expect_act_dim` (if > 0) must match the task's.
 TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim = 0, int64_t expect_act_dim = 0);
 
-// Single-task relabelling from stored states ("pre" timing, as OGBench): success_t is the
-// task's success test on observations[t]; rewards = success − 1, terminals = success.
-void relabel_single_task(TransitionData& d, const std::function<bool(const float*)>& success);
+// Single-task relabelling from stored states ("pre" timing, as OGBench): rewards[t] is the
+// task's reward of observations[t] (success − 1 for binary tasks, #solved − #subtasks for the
+// manipulation families), terminals[t] its success test.
+void relabel_single_task(TransitionData& d, const std::function<double(const float*)>& reward,
+                         const std::function<bool(const float*)>& success);
 
 }  // namespace otql

@@ -105,7 +105,9 @@ class Trainer {
     std::vector<float> am, as;
     if (!cfg_.dataset.path.empty()) {
       auto data = read_dataset(cfg_.dataset.path, od, ad);
-      relabel_single_task(data, [&](const float* o) { return env_->success_from_obs(o); });
+      relabel_single_task(
+          data, [&](const float* o) { return env_->reward_from_obs(o); },
+          [&](const float* o) { return env_->success_from_obs(o); });
       int64_t successes = 0;
       for (auto t : data.terminals) successes += t;
       spdlog::info("dataset {}: {} transitions, {} success states for {}", cfg_.dataset.path, data.n, successes,

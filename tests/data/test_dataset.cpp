@@ -74,7 +74,8 @@ TEST_CASE("single-task relabelling uses the task's success test on stored states
   auto env = make_task("pointmaze-medium-task1");
   // Put one state exactly on the goal cell's centre (6,6) → (20, 20).
   d.observations[10] = 20.f, d.observations[11] = 20.f;
-  relabel_single_task(d, [&](const float* o) { return env->success_from_obs(o); });
+  relabel_single_task(
+      d, [&](const float* o) { return env->reward_from_obs(o); }, [&](const float* o) { return env->success_from_obs(o); });
   CHECK(d.rewards[5] == 0.f);
   CHECK(d.terminals[5] == 1);
   CHECK(d.rewards[0] == -1.f);

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "envs/mujoco_model.h"
 #include "envs/pointmaze/pointmaze_env.h"
@@ -20,16 +21,18 @@ TEST_CASE("every registered task resets and steps (smoke test over the registry)
     INFO(t.name);
     auto env = make_task(t.name);
     REQUIRE(env->name() == t.name);
-    REQUIRE(env->observation_space().dim == 2);
-    REQUIRE(env->action_space().dim == 2);
-    float obs[2], act[2];
-    env->reset(1, obs);
+    const int od = env->observation_space().dim, ad = env->action_space().dim;
+    REQUIRE(od >= 2);
+    REQUIRE(ad >= 2);
+    std::vector<float> obs(static_cast<size_t>(od)), act(static_cast<size_t>(ad));
+    env->reset(1, obs.data());
     for (int k = 0; k < 30; ++k) {
-      act[0] = u(rng), act[1] = u(rng);
-      const auto r = env->step(act, obs);
-      CHECK(std::isfinite(obs[0]));
-      CHECK(std::isfinite(obs[1]));
-      CHECK((r.reward == -1.0 || r.reward == 0.0));
+      for (auto& a : act) a = u(rng);
+      const auto r = env->step(act.data(), obs.data());
+      for (float o : obs) REQUIRE(std::isfinite(o));
+      // Rewards are −(unsolved subtasks): whole numbers ≤ 0 (binary tasks: −1 or 0).
+      CHECK(r.reward <= 0.0);
+      CHECK(r.reward == std::round(r.reward));
       CHECK_FALSE(r.unstable);
       if (r.terminated || r.truncated) break;
     }
@@ -79,6 +82,7 @@ TEST_CASE("walls stop the point", "[envs]") {
 
 TEST_CASE("the BFS expert solves every task without noise", "[envs]") {
   for (const auto& t : registered_tasks()) {
+    if (t.name.rfind("pointmaze-", 0) != 0) continue;  // the manipulation experts: tests/envs/manip/
     INFO(t.name);
     auto env = make_task(t.name);
     auto& pm = dynamic_cast<pointmaze::PointMazeEnv&>(*env);

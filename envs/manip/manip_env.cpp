@@ -1,0 +1,170 @@
+#include "envs/manip/manip_env.h"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace otql::manip {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
+
+ManipEnv::ManipEnv(std::string name, MjModelPtr model, ManipOptions opt, int object_obs_dim)
+    : name_(std::move(name)), model_(std::move(model)), opt_(opt) {
+  data_ = make_data(model_.get());
+  ids_ = robot_ids(model_.get());
+  const double control_dt = 1.0 / opt_.control_hz;
+  substeps_ = int(std::lround(control_dt / model_->opt.timestep));
+  if (substeps_ < 1 || std::abs(substeps_ * model_->opt.timestep - control_dt) > 1e-9)
+    throw std::invalid_argument(name_ + ": control period " + std::to_string(control_dt) +
+                                " s is not a multiple of the physics step");
+  const int od = kRobotObs + object_obs_dim, ad = opt_.yaw_action ? 5 : 4;
+  obs_space_ = {od, std::vector<float>(size_t(od), -10.f), std::vector<float>(size_t(od), 10.f)};
+  act_space_ = {ad, std::vector<float>(size_t(ad), -1.f), std::vector<float>(size_t(ad), 1.f)};
+  obs_.assign(size_t(od), 0.f);
+}
+
+void ManipEnv::set_free_pose(int adr, const double pos[3], double yaw) {
+  for (int k = 0; k < 3; ++k) data_->qpos[adr + k] = pos[k];
+  data_->qpos[adr + 3] = std::cos(yaw / 2), data_->qpos[adr + 4] = 0, data_->qpos[adr + 5] = 0;
+  data_->qpos[adr + 6] = std::sin(yaw / 2);
+}
+
+void ManipEnv::reset_dynamics(std::mt19937_64& rng) {
+  mj_resetData(model_.get(), data_.get());
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  double pos[3];
+  for (int k = 0; k < 3; ++k) pos[k] = opt_.arm_low[k] + (opt_.arm_high[k] - opt_.arm_low[k]) * u(rng);
+  const double yaw = opt_.random_yaw ? -kPi + 2 * kPi * u(rng) : 0.0;
+  place_robot(model_.get(), data_.get(), ids_, pos, yaw);
+  place_objects(rng);
+  mj_forward(model_.get(), data_.get());
+  t_ = 0;
+  out_of_bounds_ = false;
+  observe(obs_.data());
+}
+
+void ManipEnv::reset(uint64_t seed, float* obs) {
+  std::mt19937_64 rng(seed);
+  reset_dynamics(rng);
+  std::copy(obs_.begin(), obs_.end(), obs);
+}
+
+void ManipEnv::observe(float* obs) const {
+  const RobotState s = robot_state();
+  for (int k = 0; k < 3; ++k) obs[k] = float((s.pos[k] - kObsCentre[k]) * kObsPosScale);
+  obs[3] = float(std::cos(s.yaw));
+  obs[4] = float(std::sin(s.yaw));
+  obs[5] = float(s.opening);
+  obs[6] = float(s.opening_vel);
+  write_objects(obs + kRobotObs);
+}
+
+bool ManipEnv::control_step(const double a_in[5]) {
+  double a[5];
+  for (int k = 0; k < 5; ++k) a[k] = std::isfinite(a_in[k]) ? std::clamp(a_in[k], -1.0, 1.0) : 0.0;
+  apply_action(model_.get(), data_.get(), ids_, a, opt_.yaw_action);
+  before_control_step();
+  data_->warning[mjWARN_BADQACC].number = 0;
+  for (int s = 0; s < substeps_; ++s) mj_step(model_.get(), data_.get());
+  after_control_step();
+  bool finite = true;
+  for (int k = 0; k < model_->nq && finite; ++k) finite = std::isfinite(data_->qpos[k]);
+  out_of_bounds_ = finite && !objects_in_bounds();
+  observe(obs_.data());
+  return finite && data_->warning[mjWARN_BADQACC].number == 0 && !out_of_bounds_;
+}
+
+StepResult ManipEnv::step(const float* action, float* obs) {
+  StepResult r;
+  // "pre" timing: the reward of the observation the action is taken in.
+  const int solved = solved_from_obs(obs_.data());
+  double a[5] = {0, 0, 0, 0, 0};
+  if (opt_.yaw_action) {
+    for (int k = 0; k < 5; ++k) a[k] = action[k];
+  } else {
+    a[0] = action[0], a[1] = action[1], a[2] = action[2], a[4] = action[3];
+  }
+  const bool ok = control_step(a);
+  ++t_;
+  std::copy(obs_.begin(), obs_.end(), obs);
+  r.unstable = !ok && !out_of_bounds_;
+  r.success = ok && solved == num_subtasks();
+  r.reward = double(solved - num_subtasks());
+  r.terminated = r.success || !ok;  // an unstable state or an object off the table ends it, flagged
+  r.truncated = !r.terminated && t_ >= opt_.max_steps;
+  return r;
+}
+
+bool ManipEnv::success_from_obs(const float* obs) const { return solved_from_obs(obs) == num_subtasks(); }
+
+double ManipEnv::reward_from_obs(const float* obs) const { return double(solved_from_obs(obs) - num_subtasks()); }
+
+// Everything that decides the future: positions, velocities, the solver's warm start, the
+// servo targets and applied forces, time, the step counter, and the family's own state.
+std::vector<double> ManipEnv::get_state() const {
+  const mjModel* m = model_.get();
+  const mjData* d = data_.get();
+  std::vector<double> s;
+  s.reserve(size_t(m->nq + 3 * m->nv + m->nu + 2) + 16);
+  s.insert(s.end(), d->qpos, d->qpos + m->nq);
+  s.insert(s.end(), d->qvel, d->qvel + m->nv);
+  s.insert(s.end(), d->qacc_warmstart, d->qacc_warmstart + m->nv);
+  s.insert(s.end(), d->qfrc_applied, d->qfrc_applied + m->nv);
+  s.insert(s.end(), d->ctrl, d->ctrl + m->nu);
+  s.push_back(d->time);
+  s.push_back(double(t_));
+  const auto extra = extra_state();
+  s.insert(s.end(), extra.begin(), extra.end());
+  return s;
+}
+
+void ManipEnv::set_state(const std::vector<double>& s) {
+  const mjModel* m = model_.get();
+  mjData* d = data_.get();
+  const size_t base = size_t(m->nq + 3 * m->nv + m->nu + 2), extra = extra_state().size();
+  if (s.size() != base + extra)
+    throw std::invalid_argument(name_ + ": env state has " + std::to_string(s.size()) + " values, expected " +
+                                std::to_string(base + extra));
+  mj_resetData(m, d);
+  const double* p = s.data();
+  std::copy(p, p + m->nq, d->qpos), p += m->nq;
+  std::copy(p, p + m->nv, d->qvel), p += m->nv;
+  const double* warm = p;
+  p += m->nv;
+  std::copy(p, p + m->nv, d->qfrc_applied), p += m->nv;
+  std::copy(p, p + m->nu, d->ctrl), p += m->nu;
+  set_extra_state(p + 2, extra);
+  mj_forward(m, d);
+  std::copy(warm, warm + m->nv, d->qacc_warmstart);
+  d->time = p[0];
+  t_ = int(p[1]);
+  out_of_bounds_ = false;
+  observe(obs_.data());
+}
+
+void ManipEnv::set_extra_state(const double*, size_t n) {
+  if (n != 0) throw std::logic_error(name_ + ": unexpected extra state");
+}
+
+void write_body_pose(const mjData* d, int adr, float* out) {
+  const double* q = d->qpos + adr;
+  for (int k = 0; k < 3; ++k) out[k] = float((q[k] - kObsCentre[k]) * kObsPosScale);
+  for (int k = 0; k < 4; ++k) out[3 + k] = float(q[3 + k]);
+  const double yaw = quat_yaw(q + 3);
+  out[7] = float(std::cos(yaw));
+  out[8] = float(std::sin(yaw));
+}
+
+void read_obs_position(const float* block, double pos[3]) {
+  for (int k = 0; k < 3; ++k) pos[k] = double(block[k]) / kObsPosScale + kObsCentre[k];
+}
+
+double quat_yaw(const double q[4]) {
+  return std::atan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] * q[2] + q[3] * q[3]));
+}
+
+}  // namespace otql::manip

@@ -1,0 +1,110 @@
+// The base of every manipulation task: the gantry robot (robot.h) on a table, a control loop of
+// `substeps` physics steps per action, OGBench's single-task reward and timing, exact state
+// save/restore. A task family (cube/, puzzle/, ...) adds its objects, their reset, their part of
+// the observation and its subtask tests.
+//
+// Observation (state mode), robot part first (7 values):
+//   [0:3]  pinch position, (p − [0.425, 0, 0])·10
+//   [3:5]  cos yaw, sin yaw
+//   [5]    gripper opening, 0 open … 1 closed
+//   [6]    opening velocity (travel fractions per second)
+// then the family's object part (see each family's header).
+//
+// Reward and timing (OGBench single-task, "pre"): the reward of a step is (#subtasks solved −
+// #subtasks) of the observation the action is taken in, computed from that observation's floats,
+// so online transitions and the offline relabelling of stored observations agree bit for bit;
+// success = all solved, which ends the episode after that step (reward 0).
+#pragma once
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include "envs/env.h"
+#include "envs/manip/robot.h"
+#include "envs/mujoco_model.h"
+
+namespace otql::manip {
+
+constexpr int kRobotObs = 7;
+
+struct ManipOptions {
+  int control_hz = 20;   // 20 for the OGBench-style families, 10 for the LeRobot-style tasks
+  int max_steps = 200;
+  bool yaw_action = true;  // false: 4-D actions (Δxyz, grip), the yaw held
+  // The reset's random hand pose (OGBench's arm box).
+  double arm_low[3] = {0.25, -0.35, 0.20}, arm_high[3] = {0.60, 0.35, 0.35};
+  bool random_yaw = true;  // yaw ~ U(−π, π) at reset; else 0
+};
+
+class ManipEnv : public Env {
+ public:
+  ManipEnv(std::string name, MjModelPtr model, ManipOptions opt, int object_obs_dim);
+
+  std::string name() const override { return name_; }
+  const BoxSpace& observation_space() const override { return obs_space_; }
+  const BoxSpace& action_space() const override { return act_space_; }
+  int max_episode_steps() const override { return opt_.max_steps; }
+  void reset(uint64_t seed, float* obs) override;
+  StepResult step(const float* action, float* obs) override;
+  bool success_from_obs(const float* obs) const override;
+  double reward_from_obs(const float* obs) const override;
+  std::vector<double> get_state() const override;
+  void set_state(const std::vector<double>& state) override;
+  const mjModel* mj_model() const override { return model_.get(); }
+  const mjData* mj_data() const override { return data_.get(); }
+
+  // For oracles and tests.
+  const RobotIds& robot() const { return ids_; }
+  RobotState robot_state() const { return read_robot(model_.get(), data_.get(), ids_); }
+  mjData* data() { return data_.get(); }
+  const ManipOptions& options() const { return opt_; }
+  int substeps() const { return substeps_; }
+  // The number of subtasks and how many a stored observation solves.
+  virtual int num_subtasks() const = 0;
+  virtual int solved_from_obs(const float* obs) const = 0;
+  // Dynamics only (no reward, no time limit): one control step from a 5-D action (clipped);
+  // false if the simulator became unstable or an object left the workspace.
+  bool control_step(const double a[5]);
+  void observe(float* obs) const;
+  // A reset of the objects only (dataset collection draws its own starts): the hand goes to a
+  // random pose, the family places its objects.
+  void reset_dynamics(std::mt19937_64& rng);
+  bool last_step_out_of_bounds() const { return out_of_bounds_; }
+
+ protected:
+  // Family hooks.
+  virtual void place_objects(std::mt19937_64& rng) = 0;      // the task's start (qpos set, no forward)
+  virtual void write_objects(float* out) const = 0;          // object_obs_dim values
+  virtual bool objects_in_bounds() const { return true; }
+  virtual void before_control_step() {}                      // e.g. remember button heights
+  virtual void after_control_step() {}                       // e.g. toggle pressed buttons
+  virtual std::vector<double> extra_state() const { return {}; }  // state outside mjData
+  virtual void set_extra_state(const double* s, size_t n);
+
+  const mjModel* model() const { return model_.get(); }
+  // Writes a free joint's pose (position + yaw about z, level).
+  void set_free_pose(int qpos_adr, const double pos[3], double yaw);
+
+ private:
+  std::string name_;
+  MjModelPtr model_;
+  MjDataPtr data_;
+  ManipOptions opt_;
+  RobotIds ids_;
+  BoxSpace obs_space_, act_space_;
+  int substeps_ = 25;
+  int t_ = 0;
+  bool out_of_bounds_ = false;
+  std::vector<float> obs_;  // the current observation (the pre-step reward is computed from it)
+};
+
+// Writes a free body's observation block (OGBench's cube layout, 9 values): position as the
+// pinch's transform, quaternion wxyz, cos/sin of the yaw.
+void write_body_pose(const mjData* d, int qpos_adr, float* out);
+// The position of a body block written by write_body_pose, back in world coordinates.
+void read_obs_position(const float* block, double pos[3]);
+// Yaw of a unit quaternion (w, x, y, z) about z.
+double quat_yaw(const double q[4]);
+
+}  // namespace otql::manip

@@ -1,0 +1,121 @@
+#include "envs/manip/pick_place.h"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace otql::manip {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kCarryZ = 0.20;     // travel height of the pinch (OGBench: 0.18 above, rise to 0.16+)
+constexpr double kApproach = 0.12;   // pinch this far above the object before descending
+constexpr double kXyTol = 0.008, kZTol = 0.008;
+
+double wrap(double x) { return std::remainder(x, 2 * kPi); }
+
+// The hand yaw nearest to `current` that aligns the fingers with an object of yaw `obj` and
+// rotational symmetry `sym`, within the hinge's ±π.
+double aligned_yaw(double obj, double sym, double current) {
+  double best = current, best_d = 1e9;
+  for (int k = -8; k <= 8; ++k) {
+    const double y = wrap(obj + k * sym);
+    if (std::abs(y) > kPi - 0.05) continue;
+    const double d = std::abs(y - current);
+    if (d < best_d) best_d = d, best = y;
+  }
+  return best;
+}
+}  // namespace
+
+void servo_action(const RobotState& s, const double target[3], double yaw, double a[5]) {
+  for (int k = 0; k < 3; ++k) a[k] = std::clamp((target[k] - s.pos[k]) / kMaxStep, -1.0, 1.0);
+  a[3] = std::clamp((yaw - s.yaw) / kMaxYawStep, -1.0, 1.0);
+}
+
+PickPlace::PickPlace(ManipEnv& env, int body_qpos, int object_body, double yaw_symmetry)
+    : env_(env), qpos_(body_qpos), body_(object_body), symmetry_(yaw_symmetry) {}
+
+void PickPlace::object_position(double p[3]) const {
+  for (int k = 0; k < 3; ++k) p[k] = env_.mj_data()->qpos[qpos_ + k];
+}
+
+void PickPlace::start(const std::array<double, 3>& target) {
+  target_ = target;
+  phase_ = Phase::Above;
+  phase_steps_ = 0;
+  steps_ = 0;
+}
+
+void PickPlace::act(double a[5]) {
+  const RobotState s = env_.robot_state();
+  double obj[3];
+  object_position(obj);
+  const double obj_yaw = quat_yaw(env_.mj_data()->qpos + qpos_ + 3);
+  const bool touching = finger_touches(env_.mj_model(), env_.mj_data(), env_.robot(), body_);
+  const auto next = [&](Phase p) { phase_ = p, phase_steps_ = 0; };
+  ++steps_, ++phase_steps_;
+  double tgt[3] = {s.pos[0], s.pos[1], s.pos[2]};
+  double yaw = s.yaw, grip = -1;
+  // A dropped object (held phases without contact, or it fell while lifted) restarts the pick.
+  if ((phase_ == Phase::Lift || phase_ == Phase::Carry || phase_ == Phase::Lower) && !touching) next(Phase::Above);
+  switch (phase_) {
+    case Phase::Above: {
+      yaw = aligned_yaw(obj_yaw, symmetry_, s.yaw);
+      tgt[0] = obj[0], tgt[1] = obj[1], tgt[2] = std::min(obj[2] + kApproach, kWorkHigh[2]);
+      const bool xy_ok = std::hypot(s.pos[0] - obj[0], s.pos[1] - obj[1]) < kXyTol;
+      if (xy_ok && std::abs(s.yaw - yaw) < 0.05 && s.opening < 0.15) next(Phase::Descend);
+      break;
+    }
+    case Phase::Descend:
+      yaw = aligned_yaw(obj_yaw, symmetry_, s.yaw);
+      tgt[0] = obj[0], tgt[1] = obj[1], tgt[2] = obj[2];
+      if (std::abs(s.pos[2] - obj[2]) < kZTol) next(Phase::Close);
+      else if (std::hypot(s.pos[0] - obj[0], s.pos[1] - obj[1]) > 3 * kXyTol) next(Phase::Above);
+      break;
+    case Phase::Close:
+      tgt[0] = obj[0], tgt[1] = obj[1], tgt[2] = obj[2];
+      grip = 1;
+      // Closed on the object: both fingers stopped against it.
+      if (phase_steps_ >= 3 && touching && std::abs(s.opening_vel) < 0.2) next(Phase::Lift);
+      else if (phase_steps_ > 12 || s.opening > 0.95) next(Phase::Above);  // closed on nothing
+      hold_yaw_ = s.yaw;
+      break;
+    case Phase::Lift:
+      grip = 1, yaw = hold_yaw_;
+      tgt[2] = std::max(kCarryZ, target_[2] + kApproach);
+      if (s.pos[2] > tgt[2] - 0.04) next(Phase::Carry);
+      break;
+    case Phase::Carry: {
+      grip = 1, yaw = hold_yaw_;
+      // Move the pinch so that the object (not the pinch) lands above the target.
+      tgt[0] = s.pos[0] + target_[0] - obj[0], tgt[1] = s.pos[1] + target_[1] - obj[1];
+      tgt[2] = std::max(kCarryZ, target_[2] + kApproach);
+      if (std::hypot(obj[0] - target_[0], obj[1] - target_[1]) < kXyTol) next(Phase::Lower);
+      break;
+    }
+    case Phase::Lower:
+      grip = 1, yaw = hold_yaw_;
+      tgt[0] = s.pos[0] + target_[0] - obj[0], tgt[1] = s.pos[1] + target_[1] - obj[1];
+      tgt[2] = s.pos[2] + target_[2] - obj[2];
+      if (std::abs(obj[2] - target_[2]) < 0.005 || phase_steps_ > 30) next(Phase::Open);
+      break;
+    case Phase::Open:
+      grip = -1, yaw = hold_yaw_;
+      if (s.opening < 0.1) next(Phase::Rise);
+      break;
+    case Phase::Rise:
+      grip = -1;
+      tgt[2] = kCarryZ;
+      if (s.pos[2] > obj[2] + 0.08) next(Phase::Done);
+      break;
+    case Phase::Done:
+      grip = -1;
+      break;
+  }
+  servo_action(s, tgt, yaw, a);
+  a[4] = grip;
+}
+
+}  // namespace otql::manip

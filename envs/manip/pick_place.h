@@ -1,0 +1,42 @@
+// A closed-loop pick-and-place skill for the gantry gripper (the scripted experts of the cube
+// and box tasks; OGBench oracles/markov cube phases): above the object -> descend -> close until
+// the fingers stop on it -> lift -> carry above the target -> lower -> open -> rise. It reads
+// the simulator state each step (an oracle is privileged), so noise added to its actions is
+// corrected on the next step; a dropped object sends it back to the approach.
+#pragma once
+
+#include <array>
+
+#include "envs/manip/manip_env.h"
+
+namespace otql::manip {
+
+class PickPlace {
+ public:
+  // `body_qpos`: qpos address of the object's free joint; `yaw_symmetry`: the object's
+  // rotational symmetry about z (π/2 for a cube); `object_body` for contact tests.
+  PickPlace(ManipEnv& env, int body_qpos, int object_body, double yaw_symmetry = 1.5707963267948966);
+  void start(const std::array<double, 3>& target);  // a new subtask: the object's centre goes to target
+  bool done() const { return phase_ == Phase::Done; }
+  int steps() const { return steps_; }
+  // The next action (5-D: Δxyz, Δyaw, Δgrip in [−1, 1]).
+  void act(double a[5]);
+
+  enum class Phase { Above, Descend, Close, Lift, Carry, Lower, Open, Rise, Done };
+  Phase phase() const { return phase_; }
+
+ private:
+  void object_position(double p[3]) const;
+  ManipEnv& env_;
+  int qpos_, body_;
+  double symmetry_;
+  std::array<double, 3> target_{};
+  Phase phase_ = Phase::Done;
+  int phase_steps_ = 0, steps_ = 0;
+  double hold_yaw_ = 0;
+};
+
+// The proportional action that moves the pinch toward `target` and the yaw toward `yaw`.
+void servo_action(const RobotState& s, const double target[3], double yaw, double a[5]);
+
+}  // namespace otql::manip

@@ -1,0 +1,244 @@
+// The manipulation suite: contact grasps, the scripted experts, Lights Out, state round trips,
+// determinism, the single-task reward timing, and the collected datasets.
+#include <catch2/catch.hpp>
+
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "envs/manip/collect.h"
+#include "envs/manip/cube/cube_oracle.h"
+#include "envs/manip/manip_tasks.h"
+#include "envs/manip/pick_place.h"
+#include "envs/manip/puzzle/puzzle_oracle.h"
+#include "envs/registry.h"
+
+using namespace otql;
+using namespace otql::manip;
+
+namespace {
+
+std::vector<float> to_float(const double a[5], int dim) {
+  if (dim == 5) return {float(a[0]), float(a[1]), float(a[2]), float(a[3]), float(a[4])};
+  return {float(a[0]), float(a[1]), float(a[2]), float(a[4])};
+}
+
+// Runs the family's expert on the task from reset(seed); true on success.
+bool expert_episode(Env& env, uint64_t seed) {
+  std::vector<float> obs(size_t(env.observation_space().dim));
+  env.reset(seed, obs.data());
+  auto* cube = dynamic_cast<CubeEnv*>(&env);
+  auto* puzzle = dynamic_cast<PuzzleEnv*>(&env);
+  std::unique_ptr<CubeOracle> co;
+  std::unique_ptr<PuzzleOracle> po;
+  if (cube) co = std::make_unique<CubeOracle>(*cube), co->set_goals(cube->task().goal);
+  if (puzzle) po = std::make_unique<PuzzleOracle>(*puzzle), po->set_goal(puzzle->task().goal);
+  for (int t = 0; t < env.max_episode_steps(); ++t) {
+    double a[5];
+    if (co) co->act(a);
+    if (po) po->act(a);
+    const auto r = env.step(to_float(a, env.action_space().dim).data(), obs.data());
+    if (r.unstable) return false;
+    if (r.terminated || r.truncated) return r.success;
+  }
+  return false;
+}
+
+}  // namespace
+
+TEST_CASE("a grasped cube stays in the gripper while it moves (contact and friction only)", "[manip]") {
+  auto env = make_task("cube-single-task2");
+  auto& ce = dynamic_cast<CubeEnv&>(*env);
+  std::vector<float> obs(16);
+  env->reset(3, obs.data());
+  PickPlace pick(ce, ce.cube_qpos(0), ce.cube_body(0));
+  pick.start({0.5, 0.2, 0.02});
+  double a[5];
+  int t = 0;
+  for (; t < 100 && pick.phase() != PickPlace::Phase::Carry; ++t) {
+    pick.act(a);
+    ce.control_step(a);
+  }
+  REQUIRE(pick.phase() == PickPlace::Phase::Carry);
+  double cube[3];
+  ce.cube_position(0, cube);
+  const RobotState s0 = ce.robot_state();
+  REQUIRE(cube[2] > 0.1);  // lifted: nothing but the two finger contacts holds it up
+  const double off0[3] = {cube[0] - s0.pos[0], cube[1] - s0.pos[1], cube[2] - s0.pos[2]};
+  // Shake it: full-speed moves in every direction and yaw turns, the gripper kept closed.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  double travelled = 0;
+  for (int k = 0; k < 60; ++k) {
+    double m[5] = {u(rng), u(rng), u(rng), u(rng), 1.0};
+    const RobotState before = ce.robot_state();
+    REQUIRE(ce.control_step(m));
+    const RobotState after = ce.robot_state();
+    travelled += std::hypot(after.pos[0] - before.pos[0], after.pos[1] - before.pos[1], after.pos[2] - before.pos[2]);
+    ce.cube_position(0, cube);
+    // The cube moves with the pinch (its offset may shift by a few mm, it does not slide out).
+    CHECK(std::hypot(cube[0] - after.pos[0] - off0[0], cube[1] - after.pos[1] - off0[1],
+                     cube[2] - after.pos[2] - off0[2]) < 0.01);
+    CHECK(finger_touches(ce.mj_model(), ce.mj_data(), ce.robot(), ce.cube_body(0)));
+  }
+  CHECK(travelled > 1.0);
+  // Opening the gripper drops it onto the table (it may come to rest tilted against something).
+  for (int k = 0; k < 30; ++k) {
+    double open[5] = {0, 0, 0.3, 0, -1};
+    ce.control_step(open);
+  }
+  ce.cube_position(0, cube);
+  CHECK(cube[2] < 0.035);
+  CHECK_FALSE(finger_touches(ce.mj_model(), ce.mj_data(), ce.robot(), ce.cube_body(0)));
+}
+
+TEST_CASE("the fingers do not pass through a cube when squeezing it", "[manip]") {
+  auto env = make_task("cube-single-task1");
+  auto& ce = dynamic_cast<CubeEnv&>(*env);
+  std::vector<float> obs(16);
+  env->reset(0, obs.data());
+  double cube[3];
+  ce.cube_position(0, cube);
+  PickPlace pick(ce, ce.cube_qpos(0), ce.cube_body(0));
+  pick.start({0.425, -0.1, 0.02});
+  double a[5];
+  for (int t = 0; t < 60 && pick.phase() != PickPlace::Phase::Lift; ++t) pick.act(a), ce.control_step(a);
+  REQUIRE(pick.phase() == PickPlace::Phase::Lift);
+  for (int k = 0; k < 20; ++k) {
+    double squeeze[5] = {0, 0, 0, 0, 1};
+    ce.control_step(squeeze);
+  }
+  // The 4 cm cube keeps the fingers at travel 0.02 of 0.035 (opening 0.57; ~1 mm of soft-contact
+  // penetration at a 15 N squeeze), not closed.
+  CHECK(ce.robot_state().opening == Approx(0.02 / kFingerTravel).margin(0.05));
+}
+
+TEST_CASE("the scripted experts solve every manipulation task (>= 95 of 100 episodes, no noise)", "[manip][slow]") {
+  for (const auto& t : manip_tasks()) {
+    INFO(t.name);
+    auto env = make_task(t.name);
+    int solved = 0;
+    for (uint64_t seed = 0; seed < 100; ++seed) solved += expert_episode(*env, 1000 + seed);
+    CHECK(solved >= 95);
+  }
+}
+
+TEST_CASE("Lights Out: a press flips the button and its 4-neighbours; every board is solvable", "[manip]") {
+  Board b{};
+  press(b, 4);
+  CHECK(b == Board{0, 1, 0, 1, 1, 1, 0, 1, 0});
+  press(b, 0);
+  CHECK(b == Board{1, 0, 0, 0, 1, 1, 0, 1, 0});
+  std::mt19937 rng(1);
+  for (int k = 0; k < 50; ++k) {
+    Board from{}, to{};
+    for (auto& v : from) v = uint8_t(rng() & 1);
+    for (auto& v : to) v = uint8_t(rng() & 1);
+    Board x = from;
+    for (int p : solve_lights_out(from, to)) press(x, p);
+    CHECK(x == to);
+  }
+  // A physical press of the centre button with the gripper toggles exactly the plus pattern.
+  auto env = make_task("puzzle-3x3-task1");
+  auto& pe = dynamic_cast<PuzzleEnv&>(*env);
+  std::vector<float> obs(43);
+  env->reset(2, obs.data());
+  PuzzleOracle oracle(pe);
+  oracle.set_press(4);
+  double a[5];
+  int t = 0;
+  for (; t < 100 && oracle.act(a); ++t) pe.control_step(a);
+  CHECK(t < 100);
+  CHECK(pe.presses() == 1);
+  CHECK(pe.board() == Board{0, 1, 0, 1, 1, 1, 0, 1, 0});
+  pe.observe(obs.data());
+  CHECK(obs[kRobotObs + 4 * 4 + 1] == 1.f);  // button 4 shows "on"
+  CHECK(obs[kRobotObs + 4 * 0 + 0] == 1.f);  // button 0 still "off"
+}
+
+TEST_CASE("manipulation envs are deterministic per seed and resume exactly from get_state", "[manip]") {
+  for (const char* name : {"cube-double-task3", "puzzle-3x3-task2"}) {
+    INFO(name);
+    auto a = make_task(name), b = make_task(name);
+    const int od = a->observation_space().dim, ad = a->action_space().dim;
+    std::vector<float> oa(static_cast<size_t>(od)), ob(static_cast<size_t>(od)), act(static_cast<size_t>(ad));
+    a->reset(11, oa.data());
+    b->reset(11, ob.data());
+    CHECK(oa == ob);
+    b->reset(12, ob.data());
+    CHECK(oa != ob);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(-1, 1);
+    for (int k = 0; k < 15; ++k) {
+      for (auto& v : act) v = u(rng);
+      a->step(act.data(), oa.data());
+    }
+    // Copy the state mid-episode into the other env; both continue bit for bit.
+    b->set_state(a->get_state());
+    for (int k = 0; k < 20; ++k) {
+      for (auto& v : act) v = u(rng);
+      const auto ra = a->step(act.data(), oa.data());
+      const auto rb = b->step(act.data(), ob.data());
+      REQUIRE(oa == ob);
+      REQUIRE(ra.reward == rb.reward);
+    }
+    CHECK(a->get_state() == b->get_state());
+    auto bad = a->get_state();
+    bad.pop_back();
+    CHECK_THROWS_WITH(b->set_state(bad), Catch::Contains(name) && Catch::Contains("expected"));
+  }
+}
+
+TEST_CASE("manipulation rewards count subtasks with 'pre' timing, as the relabelling does", "[manip]") {
+  auto env = make_task("cube-double-task1");  // cube 0 starts on its goal, cube 1 does not
+  auto& ce = dynamic_cast<CubeEnv&>(*env);
+  std::vector<float> obs(25), prev;
+  env->reset(4, obs.data());
+  CHECK(env->reward_from_obs(obs.data()) == -1.0);
+  CubeOracle oracle(ce);
+  oracle.set_goals(ce.task().goal);
+  bool done = false;
+  for (int t = 0; t < 500 && !done; ++t) {
+    double a[5];
+    oracle.act(a);
+    prev = obs;
+    const auto r = env->step(to_float(a, 5).data(), obs.data());
+    // The reward is the one of the observation the action was taken in.
+    REQUIRE(r.reward == env->reward_from_obs(prev.data()));
+    REQUIRE(r.success == env->success_from_obs(prev.data()));
+    done = r.terminated;
+    if (done) CHECK(r.reward == 0.0);
+  }
+  CHECK(done);
+}
+
+TEST_CASE("play data and demonstrations: valid, deterministic, and the demos succeed", "[manip]") {
+  PlayOptions po;
+  po.episodes = 2, po.episode_steps = 150, po.seed = 9;
+  const auto d = collect_play("cube-double-task1", po);
+  REQUIRE(d.n == 300);
+  CHECK(d.obs_dim == 25);
+  CHECK(d.act_dim == 5);
+  CHECK(d.timeouts[149] == 1);
+  CHECK(d.timeouts[299] == 1);
+  for (int64_t t = 0; t + 1 < d.n; ++t)
+    if (!d.timeouts[size_t(t)])
+      for (int k = 0; k < 25; ++k) REQUIRE(d.next_observations[size_t(t * 25 + k)] == d.observations[size_t((t + 1) * 25 + k)]);
+  for (float a : d.actions) REQUIRE(std::abs(a) <= 1.f);
+  CHECK(collect_play("cube-double-task1", po).actions == d.actions);
+  po.seed = 10;
+  CHECK(collect_play("cube-double-task1", po).actions != d.actions);
+  // qpos rows are the state before each action: the cube's stored position matches the observation.
+  CHECK(d.qpos[size_t(6)] == Approx(d.observations[7] / 10 + 0.425).margin(1e-5));
+
+  DemoOptions dm;
+  dm.episodes = 3, dm.seed = 1;
+  const auto demos = collect_demos("puzzle-3x3-task1", dm);
+  int ends = 0;
+  for (int64_t t = 0; t < demos.n; ++t) ends += demos.terminals[size_t(t)];
+  CHECK(ends == 3);  // each kept episode ends in its success step
+  CHECK(demos.terminals.back() == 1);
+  CHECK_THROWS_WITH(collect_play("pointmaze-medium-task1", po), Catch::Contains("not a manipulation task"));
+}
