@@ -8,119 +8,12 @@
 #include <random>
 #include <stdexcept>
 
-#include "envs/manip/cube/cube_oracle.h"
-#include "envs/manip/puzzle/puzzle_oracle.h"
+#include "envs/manip/family.h"
 #include "envs/registry.h"
 
 namespace otql::manip {
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-
-// What data collection needs from a family's expert.
-class Expert {
- public:
-  virtual ~Expert() = default;
-  virtual double default_random_prob() const = 0;
-  virtual int subtask_cap() const = 0;                  // steps before a subtask is abandoned
-  virtual void random_start(std::mt19937_64& rng) = 0;  // objects of a play episode
-  virtual void new_subtask(std::mt19937_64& rng) = 0;
-  virtual void solve_task() = 0;                         // demos: the task's own goal
-  virtual bool act(double a[5]) = 0;                     // false when the subtask is done
-};
-
-class CubeExpert : public Expert {
- public:
-  explicit CubeExpert(CubeEnv& env) : env_(env), oracle_(env) {}
-  double default_random_prob() const override { return 0.1; }
-  int subtask_cap() const override { return 200; }
-  // OGBench: cubes ~ U([0.3, 0.55] × [−0.3, 0.3]) apart from each other, yaw U(0, 2π).
-  void random_start(std::mt19937_64& rng) override {
-    std::uniform_real_distribution<double> x(0.3, 0.55), y(-0.3, 0.3), yaw(0, 2 * kPi);
-    std::vector<std::array<double, 2>> placed;
-    for (int i = 0; i < env_.num_cubes(); ++i) {
-      double p[3] = {0, 0, 0.02};
-      for (int tries = 0; tries < 100; ++tries) {
-        p[0] = x(rng), p[1] = y(rng);
-        bool clear = true;
-        for (const auto& q : placed) clear = clear && std::hypot(q[0] - p[0], q[1] - p[1]) > 0.07;
-        if (clear) break;
-      }
-      placed.push_back({p[0], p[1]});
-      env_.set_cube(i, p, yaw(rng));
-    }
-    first_ = true;
-    mj_forward(env_.mj_model(), env_.data());
-  }
-  // A random top cube to a random spot, or (p_stack) onto another top cube: OGBench uses
-  // p_stack 0.5 for an episode's first target, then U(0, 0.25) for cube-double, 0 for single.
-  void new_subtask(std::mt19937_64& rng) override {
-    std::uniform_real_distribution<double> u(0, 1), x(0.3, 0.55), y(-0.3, 0.3);
-    const int n = env_.num_cubes();
-    std::vector<int> tops;
-    for (int i = 0; i < n; ++i) {
-      double p[3];
-      env_.cube_position(i, p);
-      bool covered = false;
-      for (int j = 0; j < n; ++j) {
-        double q[3];
-        env_.cube_position(j, q);
-        covered = covered || (j != i && std::hypot(q[0] - p[0], q[1] - p[1]) < 0.03 && q[2] > p[2] + 0.02);
-      }
-      if (!covered) tops.push_back(i);
-    }
-    const int cube = tops[size_t(u(rng) * double(tops.size())) % tops.size()];
-    if (first_) p_stack_ = n > 1 ? 0.5 : 0.0;
-    std::array<double, 3> target{x(rng), y(rng), 0.02};
-    if (n > 1 && u(rng) < p_stack_) {
-      for (int j : tops)
-        if (j != cube) {
-          double q[3];
-          env_.cube_position(j, q);
-          target = {q[0], q[1], q[2] + 0.04};
-          break;
-        }
-    }
-    if (first_ && n > 1) p_stack_ = 0.25 * u(rng);
-    first_ = false;
-    oracle_.set_subtask(cube, target);
-  }
-  void solve_task() override { oracle_.set_goals(env_.task().goal); }
-  bool act(double a[5]) override { return oracle_.act(a); }
-
- private:
-  CubeEnv& env_;
-  CubeOracle oracle_;
-  bool first_ = true;
-  double p_stack_ = 0;
-};
-
-class PuzzleExpert : public Expert {
- public:
-  explicit PuzzleExpert(PuzzleEnv& env) : env_(env), oracle_(env) {}
-  double default_random_prob() const override { return 0.2; }
-  int subtask_cap() const override { return 100; }
-  void random_start(std::mt19937_64& rng) override {
-    Board b{};
-    for (auto& v : b) v = uint8_t(rng() & 1);
-    env_.set_board(b);
-    mj_forward(env_.mj_model(), env_.data());
-  }
-  void new_subtask(std::mt19937_64& rng) override { oracle_.set_press(int(rng() % kButtons)); }
-  void solve_task() override { oracle_.set_goal(env_.task().goal); }
-  bool act(double a[5]) override { return oracle_.act(a); }
-
- private:
-  PuzzleEnv& env_;
-  PuzzleOracle oracle_;
-};
-
-std::unique_ptr<Expert> make_expert(ManipEnv& env) {
-  if (auto* c = dynamic_cast<CubeEnv*>(&env)) return std::make_unique<CubeExpert>(*c);
-  if (auto* p = dynamic_cast<PuzzleEnv*>(&env)) return std::make_unique<PuzzleExpert>(*p);
-  throw std::invalid_argument(env.name() + ": this task family has no scripted expert");
-}
 
 ManipEnv& manip_env(std::unique_ptr<Env>& env, const std::string& task) {
   auto* m = dynamic_cast<ManipEnv*>(env.get());
