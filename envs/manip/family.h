@@ -44,6 +44,9 @@ const std::vector<Family>& families();  // manip_tasks.cpp
 // Family glue, one per folder.
 Family cube_family();    // cube/cube_family.cpp
 Family puzzle_family();  // puzzle/puzzle_family.cpp
+Family scene_family();   // scene/scene_family.cpp
+Family boxes_family();   // boxes/boxes_family.cpp
+Family microwave_family();  // microwave/microwave_family.cpp
 
 std::unique_ptr<Expert> make_expert(ManipEnv& env);  // throws for a family without one
 

@@ -37,8 +37,9 @@ void ManipEnv::reset_dynamics(std::mt19937_64& rng) {
   mj_resetData(model_.get(), data_.get());
   std::uniform_real_distribution<double> u(0.0, 1.0);
   double pos[3];
-  for (int k = 0; k < 3; ++k) pos[k] = opt_.arm_low[k] + (opt_.arm_high[k] - opt_.arm_low[k]) * u(rng);
-  const double yaw = opt_.random_yaw ? -kPi + 2 * kPi * u(rng) : 0.0;
+  for (int k = 0; k < 3; ++k)
+    pos[k] = opt_.random_arm ? opt_.arm_low[k] + (opt_.arm_high[k] - opt_.arm_low[k]) * u(rng) : opt_.home[k];
+  const double yaw = opt_.random_arm && opt_.random_yaw ? -kPi + 2 * kPi * u(rng) : 0.0;
   place_robot(model_.get(), data_.get(), ids_, pos, yaw);
   place_objects(rng);
   mj_forward(model_.get(), data_.get());
@@ -69,7 +70,10 @@ bool ManipEnv::control_step(const double a_in[5]) {
   apply_action(model_.get(), data_.get(), ids_, a, opt_.yaw_action);
   before_control_step();
   data_->warning[mjWARN_BADQACC].number = 0;
-  for (int s = 0; s < substeps_; ++s) mj_step(model_.get(), data_.get());
+  for (int s = 0; s < substeps_; ++s) {
+    before_substep();
+    mj_step(model_.get(), data_.get());
+  }
   after_control_step();
   bool finite = true;
   for (int k = 0; k < model_->nq && finite; ++k) finite = std::isfinite(data_->qpos[k]);

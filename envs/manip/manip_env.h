@@ -35,6 +35,9 @@ struct ManipOptions {
   // The reset's random hand pose (OGBench's arm box).
   double arm_low[3] = {0.25, -0.35, 0.20}, arm_high[3] = {0.60, 0.35, 0.35};
   bool random_yaw = true;  // yaw ~ U(−π, π) at reset; else 0
+  // LeRobot-style tasks start from a fixed home pose instead (gym-hil resets to its home q).
+  bool random_arm = true;
+  double home[3] = {0.35, 0.0, 0.25};
 };
 
 class ManipEnv : public Env {
@@ -79,6 +82,7 @@ class ManipEnv : public Env {
   virtual bool objects_in_bounds() const { return true; }
   virtual void before_control_step() {}                      // e.g. remember button heights
   virtual void after_control_step() {}                       // e.g. toggle pressed buttons
+  virtual void before_substep() {}                           // before each mj_step, e.g. lock forces
   virtual std::vector<double> extra_state() const { return {}; }  // state outside mjData
   virtual void set_extra_state(const double* s, size_t n);
 

@@ -65,7 +65,9 @@ void PickPlace::act(double a[5]) {
       yaw = aligned_yaw(obj_yaw, symmetry_, s.yaw);
       tgt[0] = obj[0], tgt[1] = obj[1], tgt[2] = std::min(obj[2] + kApproach, kWorkHigh[2]);
       const bool xy_ok = std::hypot(s.pos[0] - obj[0], s.pos[1] - obj[1]) < kXyTol;
-      if (xy_ok && std::abs(s.yaw - yaw) < 0.05 && s.opening < 0.15) next(Phase::Descend);
+      // 4-D tasks cannot turn the hand: the fingers close on the object as they find it.
+      const bool yaw_ok = !env_.options().yaw_action || std::abs(s.yaw - yaw) < 0.05;
+      if (xy_ok && yaw_ok && s.opening < 0.15) next(Phase::Descend);
       break;
     }
     case Phase::Descend:

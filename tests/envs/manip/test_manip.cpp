@@ -8,9 +8,12 @@
 #include <random>
 #include <vector>
 
+#include "envs/manip/boxes/arrange_boxes_env.h"
 #include "envs/manip/collect.h"
 #include "envs/manip/cube/cube_oracle.h"
+#include "envs/manip/family.h"
 #include "envs/manip/manip_tasks.h"
+#include "envs/manip/microwave/microwave_env.h"
 #include "envs/manip/pick_place.h"
 #include "envs/manip/puzzle/puzzle_oracle.h"
 #include "envs/registry.h"
@@ -27,18 +30,13 @@ std::vector<float> to_float(const double a[5], int dim) {
 
 // Runs the family's expert on the task from reset(seed); true on success.
 bool expert_episode(Env& env, uint64_t seed) {
-  std::vector<float> obs(size_t(env.observation_space().dim));
+  std::vector<float> obs(static_cast<size_t>(env.observation_space().dim));
   env.reset(seed, obs.data());
-  auto* cube = dynamic_cast<CubeEnv*>(&env);
-  auto* puzzle = dynamic_cast<PuzzleEnv*>(&env);
-  std::unique_ptr<CubeOracle> co;
-  std::unique_ptr<PuzzleOracle> po;
-  if (cube) co = std::make_unique<CubeOracle>(*cube), co->set_goals(cube->task().goal);
-  if (puzzle) po = std::make_unique<PuzzleOracle>(*puzzle), po->set_goal(puzzle->task().goal);
+  auto expert = make_expert(dynamic_cast<ManipEnv&>(env));
+  expert->solve_task();
   for (int t = 0; t < env.max_episode_steps(); ++t) {
     double a[5];
-    if (co) co->act(a);
-    if (po) po->act(a);
+    expert->act(a);
     const auto r = env.step(to_float(a, env.action_space().dim).data(), obs.data());
     if (r.unstable) return false;
     if (r.terminated || r.truncated) return r.success;
@@ -241,4 +239,49 @@ TEST_CASE("play data and demonstrations: valid, deterministic, and the demos suc
   CHECK(ends == 3);  // each kept episode ends in its success step
   CHECK(demos.terminals.back() == 1);
   CHECK_THROWS_WITH(collect_play("pointmaze-medium-task1", po), Catch::Contains("not a manipulation task"));
+}
+
+TEST_CASE("LeRobot-style tasks: 10 Hz, 4-D actions, sparse success of the whole arrangement", "[manip]") {
+  auto boxes = make_task("arrange-boxes");
+  CHECK(boxes->action_space().dim == 4);
+  CHECK(boxes->observation_space().dim == 25);
+  CHECK(boxes->max_episode_steps() == 100);
+  auto& be = dynamic_cast<ArrangeBoxesEnv&>(*boxes);
+  CHECK(be.substeps() == 50);  // 0.1 s of 0.002 s physics steps
+  std::vector<float> obs(25);
+  boxes->reset(0, obs.data());
+  // One box on its pad is not a success; both are.
+  auto placed = obs;
+  const auto put = [&](int i) {
+    const auto c = pad_centre(i);
+    placed[size_t(kRobotObs + 9 * i)] = float((c[0] - 0.425) * 10);
+    placed[size_t(kRobotObs + 9 * i + 1)] = float(c[1] * 10);
+    placed[size_t(kRobotObs + 9 * i + 2)] = float(0.02 * 10);
+  };
+  put(0);
+  CHECK(boxes->reward_from_obs(placed.data()) == -1.0);
+  put(1);
+  CHECK(boxes->reward_from_obs(placed.data()) == 0.0);
+  // The yaw is held: a 4-D action never turns the hand.
+  const float turn[4] = {0.5f, -0.5f, 0.2f, 1.f};
+  const double yaw0 = be.robot_state().yaw;
+  for (int k = 0; k < 10; ++k) boxes->step(turn, obs.data());
+  CHECK(be.robot_state().yaw == Approx(yaw0).margin(1e-3));
+
+  auto mw = make_task("open-microwave");
+  auto& me = dynamic_cast<MicrowaveEnv&>(*mw);
+  CHECK(mw->max_episode_steps() == 150);
+  std::vector<float> o(12);
+  mw->reset(1, o.data());
+  CHECK(o[kRobotObs] < 0.11f);
+  // The door moves only when pulled: the open hand pushing beside it leaves it shut.
+  const double q0 = me.door_angle();
+  for (int k = 0; k < 10; ++k) {
+    const float idle[4] = {0, 0, 0, -1};
+    mw->step(idle, o.data());
+  }
+  CHECK(me.door_angle() == Approx(q0).margin(0.01));
+  double h[3];
+  me.handle_at(me.door_angle(), h);
+  CHECK(o[kRobotObs + 2] == Approx((h[0] - 0.425) * 10).margin(1e-4));
 }

@@ -1,0 +1,91 @@
+#include "envs/manip/boxes/arrange_boxes_env.h"
+
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace otql::manip {
+
+namespace {
+const char* kBoxRgba[kArrangeBoxes] = {"0.85 0.2 0.2 1", "0.2 0.35 0.9 1"};
+const char* kPadRgba[kArrangeBoxes] = {"0.95 0.55 0.55 1", "0.55 0.65 0.95 1"};
+}  // namespace
+
+std::array<double, 3> pad_centre(int box) { return {0.5, box == 0 ? -0.15 : 0.15, 0.0}; }
+
+std::string arrange_boxes_mjcf() {
+  std::ostringstream o;
+  for (int i = 0; i < kArrangeBoxes; ++i) {
+    const auto p = pad_centre(i);
+    // Pads are markings: flush with the table, no collision (gym-hil's pads sit at z 0).
+    o << "    <geom name=\"pad" << i << "\" type=\"box\" pos=\"" << p[0] << " " << p[1]
+      << " 0.0005\" size=\"0.05 0.05 0.0005\" contype=\"0\" conaffinity=\"0\" rgba=\"" << kPadRgba[i] << "\"/>\n"
+      << "    <body name=\"box" << i << "\" pos=\"0.35 " << (i == 0 ? -0.1 : 0.1) << " 0.02\">\n"
+      << "      <freejoint name=\"box" << i << "\"/>\n"
+      << "      <geom name=\"box" << i << "\" type=\"box\" size=\"0.02 0.02 0.02\" mass=\"0.1\" contype=\"3\" conaffinity=\"1\""
+      << " rgba=\"" << kBoxRgba[i] << "\"/>\n"
+      << "    </body>\n";
+  }
+  return scene_mjcf({"", o.str(), "", 0.002});
+}
+
+ArrangeBoxesEnv::ArrangeBoxesEnv(std::string name, MjModelPtr model, ManipOptions opt)
+    : ManipEnv(std::move(name), model, opt, 9 * kArrangeBoxes) {
+  for (int i = 0; i < kArrangeBoxes; ++i) {
+    const std::string n = "box" + std::to_string(i);
+    const int j = mj_name2id(this->model(), mjOBJ_JOINT, n.c_str()), b = mj_name2id(this->model(), mjOBJ_BODY, n.c_str());
+    if (j < 0 || b < 0) throw std::runtime_error(this->name() + ": the model lacks " + n);
+    qpos_[size_t(i)] = this->model()->jnt_qposadr[j];
+    body_[size_t(i)] = b;
+  }
+}
+
+void ArrangeBoxesEnv::place_objects(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> x(0.28, 0.40), y(-0.25, 0.25);
+  double first[3] = {0, 0, 0.02};
+  for (int i = 0; i < kArrangeBoxes; ++i) {
+    double p[3] = {x(rng), y(rng), 0.02};
+    while (i > 0 && std::hypot(p[0] - first[0], p[1] - first[1]) < 0.08) p[0] = x(rng), p[1] = y(rng);
+    if (i == 0) first[0] = p[0], first[1] = p[1];
+    set_free_pose(qpos_[size_t(i)], p, 0.0);
+  }
+}
+
+void ArrangeBoxesEnv::write_objects(float* out) const {
+  for (int i = 0; i < kArrangeBoxes; ++i) write_body_pose(mj_data(), qpos_[size_t(i)], out + 9 * i);
+}
+
+void ArrangeBoxesEnv::box_position(int i, double pos[3]) const {
+  for (int k = 0; k < 3; ++k) pos[k] = mj_data()->qpos[qpos_[size_t(i)] + k];
+}
+
+bool ArrangeBoxesEnv::box_placed(int i, double tolerance) const {
+  double p[3];
+  box_position(i, p);
+  const auto c = pad_centre(i);
+  return std::hypot(p[0] - c[0], p[1] - c[1], p[2] - c[2]) < tolerance;
+}
+
+int ArrangeBoxesEnv::solved_from_obs(const float* obs) const {
+  for (int i = 0; i < kArrangeBoxes; ++i) {
+    double p[3];
+    read_obs_position(obs + kRobotObs + 9 * i, p);
+    const auto c = pad_centre(i);
+    if (!(std::hypot(p[0] - c[0], p[1] - c[1], p[2] - c[2]) < kPadTolerance)) return 0;
+  }
+  return 1;
+}
+
+bool ArrangeBoxesEnv::objects_in_bounds() const {
+  for (int i = 0; i < kArrangeBoxes; ++i) {
+    double p[3];
+    box_position(i, p);
+    // gym-hil ends an episode when a box leaves x [−0.05, 0.85] × y [−0.5, 0.5].
+    if (p[2] < -0.01 || p[0] < -0.05 || p[0] > 0.85 || std::abs(p[1]) > 0.5) return false;
+  }
+  return true;
+}
+
+}  // namespace otql::manip

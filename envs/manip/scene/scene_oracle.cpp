@@ -1,0 +1,211 @@
+#include "envs/manip/scene/scene_oracle.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace otql::manip {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kHover = 0.06;        // pinch above a cap top while moving (OGBench button skill)
+constexpr double kPressDepth = 0.03;   // fingertips aimed this far below the cap top (it bottoms out at 0.024)
+constexpr double kApproach[2] = {0.12, 0.06};  // above the drawer's / the window's hook (OGBench)
+constexpr double kXyTol = 0.006;       // aligned above a target before going down
+constexpr double kSlideDone = 0.01;    // a drag ends within 1 cm of its goal (OGBench drag: < 0.01)
+constexpr double kPlaced = 0.02;       // a table cube counts as placed well inside the 4 cm success radius
+constexpr int kDragCap = 40;           // steps of dragging before giving up (a locked slide)
+constexpr int kPushCap = 20;
+
+// The hand yaw nearest to `current` among base + k·π (a two-finger probe looks the same turned
+// by π), within the yaw servo's ±π.
+double probe_yaw(double base, double current) {
+  double best = base, best_d = 1e9;
+  for (int k = -2; k <= 2; ++k) {
+    const double y = base + k * kPi;
+    if (std::abs(y) > kPi - 0.02) continue;
+    if (std::abs(y - current) < best_d) best_d = std::abs(y - current), best = y;
+  }
+  return best;
+}
+
+// Travel to (x, y, z) without sweeping low through the scene: far from the target in xy and
+// below its height, rise in place first.
+void travel_target(const RobotState& s, const double goal[3], double tgt[3]) {
+  const bool far = std::hypot(s.pos[0] - goal[0], s.pos[1] - goal[1]) > 0.02;
+  const bool low = s.pos[2] < goal[2] - 0.02;
+  tgt[0] = far && low ? s.pos[0] : goal[0];
+  tgt[1] = far && low ? s.pos[1] : goal[1];
+  tgt[2] = goal[2];
+}
+}  // namespace
+
+void PressSkill::start(int button) { button_ = button, phase_ = Phase::Above, phase_steps_ = 0; }
+
+void PressSkill::act(double a[5]) {
+  const RobotState s = env_.robot_state();
+  const double bx = kLockButtonXY[button_][0], by = kLockButtonXY[button_][1];
+  const double above[3] = {bx, by, kLockButtonTop + kHover};
+  double tgt[3];
+  travel_target(s, above, tgt);
+  ++phase_steps_;
+  if (phase_ == Phase::Above && std::hypot(s.pos[0] - bx, s.pos[1] - by) < kXyTol && s.opening > 0.9 &&
+      std::abs(s.pos[2] - above[2]) < 0.03) {
+    phase_ = Phase::Push, phase_steps_ = 0;
+    presses_at_push_ = env_.presses();
+  }
+  if (phase_ == Phase::Push) {
+    tgt[0] = bx, tgt[1] = by, tgt[2] = kLockButtonTop - kPressDepth + kFingerReach;
+    if (env_.presses() != presses_at_push_ || phase_steps_ > kPushCap) phase_ = Phase::Rise, phase_steps_ = 0;
+  }
+  if (phase_ == Phase::Rise) {
+    tgt[0] = bx, tgt[1] = by, tgt[2] = above[2];
+    if (s.pos[2] > kLockButtonTop + 0.045) phase_ = Phase::Done;
+  }
+  if (phase_ == Phase::Done) tgt[0] = s.pos[0], tgt[1] = s.pos[1], tgt[2] = s.pos[2];
+  servo_action(s, tgt, s.yaw, a);
+  a[4] = 1;  // pressed with the closed gripper
+}
+
+void DragSkill::start(int slide, double goal) {
+  slide_ = slide, goal_ = std::clamp(goal, kSlideLow[slide], kSlideHigh[slide]);
+  phase_ = Phase::Above, phase_steps_ = 0;
+}
+
+void DragSkill::hook(double p[3]) const {
+  if (slide_ == 0) drawer_handle(env_.slide(0), p);
+  else window_handle(env_.slide(1), p);
+}
+
+void DragSkill::act(double a[5]) {
+  const RobotState s = env_.robot_state();
+  double h[3];
+  hook(h);
+  // The probe is 2 cm thick across its fingers' width: that side faces the slide's axis
+  // (fingers along x for the drawer, which slides along y; along y for the window).
+  const double yaw = probe_yaw(slide_ == 0 ? kPi / 2 : 0.0, s.yaw);
+  const double above[3] = {h[0], h[1], h[2] + kApproach[slide_]};
+  const int along = slide_ == 0 ? 1 : 0, across = 1 - along;
+  const double axis = slide_ == 0 ? -1.0 : 1.0;  // world direction of +q along `along`
+  double tgt[3] = {s.pos[0], s.pos[1], s.pos[2]};
+  const auto next = [&](Phase p) { phase_ = p, phase_steps_ = 0; };
+  ++phase_steps_;
+  switch (phase_) {
+    case Phase::Above:
+      travel_target(s, above, tgt);
+      if (std::hypot(s.pos[0] - h[0], s.pos[1] - h[1]) < kXyTol && std::abs(s.yaw - yaw) < 0.05 &&
+          s.opening > 0.9 && std::abs(s.pos[2] - above[2]) < 0.03)
+        next(Phase::Descend);
+      break;
+    case Phase::Descend:
+      tgt[0] = h[0], tgt[1] = h[1], tgt[2] = h[2];
+      if (std::hypot(s.pos[0] - h[0], s.pos[1] - h[1]) > 2.5 * kXyTol) next(Phase::Above);
+      else if (std::abs(s.pos[2] - h[2]) < 0.008) next(Phase::Drag);
+      break;
+    case Phase::Drag: {
+      const double q = env_.slide(slide_), err = goal_ - q;
+      // Out of the handle's gap (pushed away or lifted): start over.
+      if (std::abs(s.pos[across] - h[across]) > 0.015 || std::abs(s.pos[along] - h[along]) > 0.03 ||
+          std::abs(s.pos[2] - h[2]) > 0.02) {
+        next(Phase::Above);
+        break;
+      }
+      // Move the hand by the opening still missing: it closes the probe's free play in the gap,
+      // then carries the slide, and stops as the slide reaches its goal.
+      tgt[across] = h[across], tgt[2] = h[2];
+      tgt[along] = s.pos[along] + axis * err;
+      if ((std::abs(err) < kSlideDone && std::abs(env_.slide_velocity(slide_)) < 0.05) || phase_steps_ > kDragCap)
+        next(Phase::Leave);
+      break;
+    }
+    case Phase::Leave:
+      tgt[2] = above[2];
+      if (s.pos[2] > above[2] - 0.02) next(Phase::Done);
+      break;
+    case Phase::Done:
+      break;
+  }
+  servo_action(s, tgt, phase_ == Phase::Done || phase_ == Phase::Leave ? s.yaw : yaw, a);
+  a[4] = 1;  // the closed fingers are the probe
+}
+
+SceneOracle::SceneOracle(SceneEnv& env)
+    : env_(env), pick_(env, env.cube_qpos(), env.cube_body()), press_(env), drag_(env) {}
+
+void SceneOracle::set_goal(const SceneState& goal, bool cube_in_drawer) {
+  goal_ = goal, goal_in_drawer_ = cube_in_drawer, task_ = true, skill_ = Skill::None;
+}
+
+void SceneOracle::set_cube_target(const std::array<double, 3>& target) {
+  task_ = false, skill_ = Skill::Cube;
+  pick_.start(target);
+}
+
+void SceneOracle::set_press(int button) {
+  task_ = false, skill_ = Skill::Press;
+  press_.start(button);
+}
+
+void SceneOracle::set_drag(int slide, double goal) {
+  task_ = false, skill_ = Skill::Drag;
+  drag_.start(slide, goal);
+}
+
+void SceneOracle::unlock_or_drag(int slide, double goal) {
+  if (env_.locked(slide)) {  // button k locks slide k
+    skill_ = Skill::Press;
+    press_.start(slide);
+  } else {
+    skill_ = Skill::Drag;
+    drag_.start(slide, goal);
+  }
+}
+
+void SceneOracle::plan() {
+  skill_ = Skill::None;
+  double c[3];
+  env_.cube_position(c);
+  const bool in_drawer = env_.cube_in_drawer();
+  const bool drawer_open = env_.slide(0) < kDrawerOpen + kSlideDone;
+  // 1. The cube: into the drawer (opened first), or to its table goal (out of the drawer,
+  //    opened first, if it is in there).
+  if (goal_in_drawer_ ? !in_drawer
+                      : std::hypot(c[0] - goal_.cube[0], c[1] - goal_.cube[1], c[2] - goal_.cube[2]) > kPlaced) {
+    if ((goal_in_drawer_ || in_drawer) && !drawer_open) return unlock_or_drag(0, kDrawerOpen);
+    std::array<double, 3> target = goal_.cube;
+    if (goal_in_drawer_) in_drawer_position(env_.slide(0), target.data());
+    skill_ = Skill::Cube;
+    pick_.start(target);
+    return;
+  }
+  // 2. The drawer and the window to their goal openings.
+  for (int k = 0; k < 2; ++k) {
+    const double goal = k == 0 ? goal_.drawer : goal_.window;
+    if (std::abs(env_.slide(k) - goal) > kSlideDone) return unlock_or_drag(k, goal);
+  }
+  // 3. The locks last.
+  for (int k = 0; k < kLockButtons; ++k)
+    if (env_.buttons()[size_t(k)] != goal_.buttons[size_t(k)]) {
+      skill_ = Skill::Press;
+      press_.start(k);
+      return;
+    }
+}
+
+bool SceneOracle::act(double a[5]) {
+  const bool finished = (skill_ == Skill::Cube && pick_.done()) || (skill_ == Skill::Press && press_.done()) ||
+                        (skill_ == Skill::Drag && drag_.done());
+  if (finished) skill_ = Skill::None;
+  if (skill_ == Skill::None && task_) plan();
+  switch (skill_) {
+    case Skill::Cube: pick_.act(a); return true;
+    case Skill::Press: press_.act(a); return true;
+    case Skill::Drag: drag_.act(a); return true;
+    case Skill::None: break;
+  }
+  const RobotState s = env_.robot_state();  // done: hold still
+  servo_action(s, s.pos, s.yaw, a);
+  a[4] = 0;
+  return false;
+}
+
+}  // namespace otql::manip

@@ -1,0 +1,78 @@
+// The scripted expert of the scene tasks (OGBench oracles/markov: cube, button, drawer and
+// window skills). Three closed-loop skills, each reading the simulator state every step:
+//   - pick and place of the cube (envs/manip/pick_place.h),
+//   - a press of a lock button with the closed gripper (as the puzzle's: 6 cm above the cap ->
+//     push toward 3 cm below its top -> rise),
+//   - a drag of the drawer or the window: the closed fingers (a 2 cm thick probe) go down into
+//     the handle's gap (0.12 above the drawer's handle, 0.06 above the window's, as OGBench),
+//     move along the slide until its opening is within 1 cm of the goal, then rise.
+// The task planner orders the subtasks so that each is possible: a locked slide is unlocked
+// before it is dragged, the drawer opened before the cube goes in and closed after it if the
+// goal says so, and the buttons set to their goal states last (re-locking). It re-plans from
+// the state after every skill, so a disturbance or a stray press is corrected.
+#pragma once
+
+#include "envs/manip/pick_place.h"
+#include "envs/manip/scene/scene_env.h"
+
+namespace otql::manip {
+
+class PressSkill {
+ public:
+  explicit PressSkill(SceneEnv& env) : env_(env) {}
+  void start(int button);
+  bool done() const { return phase_ == Phase::Done; }
+  void act(double a[5]);
+  enum class Phase { Above, Push, Rise, Done };
+  Phase phase() const { return phase_; }
+
+ private:
+  SceneEnv& env_;
+  int button_ = 0, presses_at_push_ = 0, phase_steps_ = 0;
+  Phase phase_ = Phase::Done;
+};
+
+class DragSkill {
+ public:
+  explicit DragSkill(SceneEnv& env) : env_(env) {}
+  void start(int slide, double goal);  // slide 0 drawer, 1 window
+  bool done() const { return phase_ == Phase::Done; }
+  void act(double a[5]);
+  enum class Phase { Above, Descend, Drag, Leave, Done };
+  Phase phase() const { return phase_; }
+
+ private:
+  void hook(double p[3]) const;  // the handle's hook point now
+  SceneEnv& env_;
+  int slide_ = 0, phase_steps_ = 0;
+  double goal_ = 0;
+  Phase phase_ = Phase::Done;
+};
+
+class SceneOracle {
+ public:
+  explicit SceneOracle(SceneEnv& env);
+  // The whole task: reach `goal` (cube_in_drawer: the cube's goal is inside the drawer).
+  void set_goal(const SceneState& goal, bool cube_in_drawer);
+  // Single subtasks (play data), each done after its one skill.
+  void set_cube_target(const std::array<double, 3>& target);
+  void set_press(int button);
+  void set_drag(int slide, double goal);
+  // The next action; false once the goal is reached / the subtask is done (holds still then).
+  bool act(double a[5]);
+
+ private:
+  enum class Skill { None, Cube, Press, Drag };
+  void plan();  // the next subtask toward goal_ (Skill::None when it is reached)
+  void unlock_or_drag(int slide, double goal);
+  SceneEnv& env_;
+  PickPlace pick_;
+  PressSkill press_;
+  DragSkill drag_;
+  Skill skill_ = Skill::None;
+  bool task_ = false;  // planning toward goal_ (else a single subtask)
+  SceneState goal_{};
+  bool goal_in_drawer_ = false;
+};
+
+}  // namespace otql::manip
