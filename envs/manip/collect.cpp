@@ -23,6 +23,13 @@ ManipEnv& manip_env(std::unique_ptr<Env>& env, const std::string& task) {
 
 TransitionData empty_data(ManipEnv& env, const std::string& generator, uint64_t seed) {
   TransitionData d;
+  d.instruction = env.instruction();
+  if (env.image_size() > 0) {
+    d.image_size = env.image_size();
+    d.cameras = env.cameras();
+    d.images.resize(d.cameras.size());
+    d.next_images.resize(d.cameras.size());
+  }
   d.obs_dim = env.observation_space().dim;
   d.act_dim = env.action_space().dim;
   d.nq = env.mj_model()->nq, d.nv = env.mj_model()->nv;
@@ -49,6 +56,17 @@ void noisy_action(const double expert[5], double xi, double random_prob, std::mt
   }
 }
 
+// Appends the env's current frames to `frames` (one vector per camera).
+void record_images(const ManipEnv& env, std::vector<std::vector<uint8_t>>& frames) {
+  const size_t bytes = size_t(env.image_size()) * size_t(env.image_size()) * 3;
+  for (size_t c = 0; c < frames.size(); ++c)
+    frames[c].insert(frames[c].end(), env.image(int(c)), env.image(int(c)) + bytes);
+}
+
+void enable_pixels(ManipEnv& env, const PixelOptions& p) {
+  if (p.size > 0) env.enable_pixels(p.size, p.cameras);
+}
+
 // Appends the pre-step state of `env` (qpos, qvel) to `d`.
 void record_state(ManipEnv& env, TransitionData& d) {
   const mjData* s = env.mj_data();
@@ -61,6 +79,7 @@ void record_state(ManipEnv& env, TransitionData& d) {
 TransitionData collect_play(const std::string& task, const PlayOptions& opt) {
   auto owned = make_task(task);
   ManipEnv& env = manip_env(owned, task);
+  enable_pixels(env, opt.pixels);
   auto expert = make_expert(env);
   const double prand = opt.random_action_prob >= 0 ? opt.random_action_prob : expert->default_random_prob();
   TransitionData d = empty_data(env, "otql play: noisy scripted expert on random subtasks, xi ~ U(0, " +
@@ -77,6 +96,7 @@ TransitionData collect_play(const std::string& task, const PlayOptions& opt) {
     env.reset_dynamics(rng);
     expert->random_start(rng);
     env.observe(obs.data());
+    env.render_images();
     const double xi = opt.max_noise * u(rng);
     expert->new_subtask(rng);
     int sub_steps = 0;
@@ -89,9 +109,11 @@ TransitionData collect_play(const std::string& task, const PlayOptions& opt) {
       }
       noisy_action(a, xi, prand, rng, env, act.data());
       record_state(env, d);
+      record_images(env, d.images);
       d.observations.insert(d.observations.end(), obs.begin(), obs.end());
       d.actions.insert(d.actions.end(), act.begin(), act.end());
       env.step(act.data(), next.data());  // rewards are relabelled at load; the episode runs on
+      record_images(env, d.next_images);
       if (env.last_step_out_of_bounds())
         throw std::runtime_error(task + ": an object left the workspace during collection (episode " +
                                  std::to_string(ep) + ", step " + std::to_string(t) + ")");
@@ -110,6 +132,7 @@ TransitionData collect_play(const std::string& task, const PlayOptions& opt) {
 TransitionData collect_demos(const std::string& task, const DemoOptions& opt) {
   auto owned = make_task(task);
   ManipEnv& env = manip_env(owned, task);
+  enable_pixels(env, opt.pixels);
   auto expert = make_expert(env);
   TransitionData d = empty_data(env, "otql demos: scripted expert on the task, xi " + std::to_string(opt.noise), opt.seed);
   std::mt19937_64 rng(opt.seed);
@@ -126,9 +149,11 @@ TransitionData collect_demos(const std::string& task, const DemoOptions& opt) {
       expert->act(a);
       noisy_action(a, opt.noise, 0.0, rng, env, act.data());
       record_state(env, ep);
+      record_images(env, ep.images);
       ep.observations.insert(ep.observations.end(), obs.begin(), obs.end());
       ep.actions.insert(ep.actions.end(), act.begin(), act.end());
       r = env.step(act.data(), next.data());
+      record_images(env, ep.next_images);
       ep.next_observations.insert(ep.next_observations.end(), next.begin(), next.end());
       ep.rewards.push_back(float(r.reward));
       ep.terminals.push_back(r.terminated);
@@ -146,6 +171,10 @@ TransitionData collect_demos(const std::string& task, const DemoOptions& opt) {
       dst->insert(dst->end(), src->begin(), src->end());
     d.terminals.insert(d.terminals.end(), ep.terminals.begin(), ep.terminals.end());
     d.timeouts.insert(d.timeouts.end(), ep.timeouts.begin(), ep.timeouts.end());
+    for (size_t c = 0; c < d.images.size(); ++c) {
+      d.images[c].insert(d.images[c].end(), ep.images[c].begin(), ep.images[c].end());
+      d.next_images[c].insert(d.next_images[c].end(), ep.next_images[c].begin(), ep.next_images[c].end());
+    }
   }
   if (kept < opt.episodes)
     throw std::runtime_error(task + ": only " + std::to_string(kept) + " of " + std::to_string(opt.episodes) +

@@ -12,10 +12,17 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "otql/data/dataset.h"
 
 namespace otql::manip {
+
+// obs_mode pixels: frames of these cameras at size×size stored next to the states.
+struct PixelOptions {
+  int size = 0;  // 0: state observations only
+  std::vector<std::string> cameras = {"front"};
+};
 
 struct PlayOptions {
   int episodes = 100;
@@ -23,6 +30,7 @@ struct PlayOptions {
   double max_noise = 0.1;          // ξ ~ U(0, max_noise) per episode
   double random_action_prob = -1;  // < 0: the family's default (0.1 cubes, 0.2 puzzle)
   uint64_t seed = 0;
+  PixelOptions pixels;
 };
 TransitionData collect_play(const std::string& task, const PlayOptions& opt);
 
@@ -31,6 +39,7 @@ struct DemoOptions {
   double noise = 0.02;   // ξ of the Gaussian action noise (no random actions)
   int max_attempts = 0;  // 0: 10 × episodes
   uint64_t seed = 0;
+  PixelOptions pixels;
 };
 TransitionData collect_demos(const std::string& task, const DemoOptions& opt);
 

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "envs/render/offscreen.h"
+
 namespace otql::manip {
 
 namespace {
@@ -27,6 +29,57 @@ ManipEnv::ManipEnv(std::string name, MjModelPtr model, ManipOptions opt, int obj
   obs_.assign(size_t(od), 0.f);
 }
 
+ManipEnv::~ManipEnv() = default;
+
+void ManipEnv::enable_pixels(int size, const std::vector<std::string>& cameras, int samples) {
+  if (size < 8 || size > 512) throw std::invalid_argument(name_ + ": image size " + std::to_string(size) + " outside [8, 512]");
+  if (cameras.empty()) throw std::invalid_argument(name_ + ": pixel observations need at least one camera");
+  renderers_.clear(), camera_ids_.clear(), images_.clear();
+  for (const auto& c : cameras) {
+    const int id = mj_name2id(model_.get(), mjOBJ_CAMERA, c.c_str());
+    if (id < 0)
+      throw std::invalid_argument(name_ + ": unknown camera '" + c + "' (cameras: " + render::camera_names(model_.get()) + ")");
+    camera_ids_.push_back(id);
+    images_.emplace_back(size_t(size) * size_t(size) * 3, uint8_t(0));
+  }
+  // One renderer (OSMesa context) for all cameras of this env.
+  renderers_.push_back(std::make_unique<render::OffscreenRenderer>(model_.get(), size, size, samples));
+  render_data_ = make_data(model_.get());
+  cameras_ = cameras;
+  image_size_ = size;
+  render_images();
+}
+
+// The poses a frame needs, computed on a scratch mjData from this state's positions.
+void ManipEnv::sync_render_data(mjData* dst) const {
+  const mjModel* m = model_.get();
+  const mjData* src = data_.get();
+  std::copy(src->qpos, src->qpos + m->nq, dst->qpos);
+  std::copy(src->mocap_pos, src->mocap_pos + 3 * m->nmocap, dst->mocap_pos);
+  std::copy(src->mocap_quat, src->mocap_quat + 4 * m->nmocap, dst->mocap_quat);
+  mj_kinematics(m, dst);
+  mj_comPos(m, dst);
+  mj_camlight(m, dst);
+}
+
+void ManipEnv::render_images() {
+  if (image_size_ == 0) return;
+  sync_render_data(render_data_.get());
+  const auto hook = [this](mjvScene& scn) { decorate(scn); };
+  for (size_t c = 0; c < camera_ids_.size(); ++c)
+    renderers_.front()->render(render_data_.get(), camera_ids_[c], images_[c].data(), hook);
+}
+
+void ManipEnv::render_picture(const std::string& camera, int size, uint8_t* rgb, int samples) const {
+  render::OffscreenRenderer r(model_.get(), size, size, samples);
+  auto scratch = make_data(model_.get());
+  sync_render_data(scratch.get());
+  const int id = camera.empty() || camera == "free" ? -1 : mj_name2id(model_.get(), mjOBJ_CAMERA, camera.c_str());
+  if (id < 0 && !(camera.empty() || camera == "free"))
+    throw std::invalid_argument(name_ + ": unknown camera '" + camera + "' (cameras: " + render::camera_names(model_.get()) + ")");
+  r.render(scratch.get(), id, rgb, [this](mjvScene& scn) { decorate(scn); });
+}
+
 void ManipEnv::set_free_pose(int adr, const double pos[3], double yaw) {
   for (int k = 0; k < 3; ++k) data_->qpos[adr + k] = pos[k];
   data_->qpos[adr + 3] = std::cos(yaw / 2), data_->qpos[adr + 4] = 0, data_->qpos[adr + 5] = 0;
@@ -46,6 +99,7 @@ void ManipEnv::reset_dynamics(std::mt19937_64& rng) {
   t_ = 0;
   out_of_bounds_ = false;
   observe(obs_.data());
+  render_images();
 }
 
 void ManipEnv::reset(uint64_t seed, float* obs) {
@@ -79,6 +133,7 @@ bool ManipEnv::control_step(const double a_in[5]) {
   for (int k = 0; k < model_->nq && finite; ++k) finite = std::isfinite(data_->qpos[k]);
   out_of_bounds_ = finite && !objects_in_bounds();
   observe(obs_.data());
+  render_images();
   return finite && data_->warning[mjWARN_BADQACC].number == 0 && !out_of_bounds_;
 }
 
@@ -148,6 +203,7 @@ void ManipEnv::set_state(const std::vector<double>& s) {
   t_ = int(p[1]);
   out_of_bounds_ = false;
   observe(obs_.data());
+  render_images();
 }
 
 void ManipEnv::set_extra_state(const double*, size_t n) {

@@ -16,6 +16,7 @@
 // success = all solved, which ends the episode after that step (reward 0).
 #pragma once
 
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -23,6 +24,10 @@
 #include "envs/env.h"
 #include "envs/manip/robot.h"
 #include "envs/mujoco_model.h"
+
+namespace otql::render {
+class OffscreenRenderer;
+}
 
 namespace otql::manip {
 
@@ -43,6 +48,7 @@ struct ManipOptions {
 class ManipEnv : public Env {
  public:
   ManipEnv(std::string name, MjModelPtr model, ManipOptions opt, int object_obs_dim);
+  ~ManipEnv() override;
 
   std::string name() const override { return name_; }
   const BoxSpace& observation_space() const override { return obs_space_; }
@@ -75,6 +81,19 @@ class ManipEnv : public Env {
   void reset_dynamics(std::mt19937_64& rng);
   bool last_step_out_of_bounds() const { return out_of_bounds_; }
 
+  // Pixel observations (obs_mode: pixels): every listed camera ("front", "wrist") is rendered
+  // at size×size RGB uint8 after each reset and step, next to the state observation, from a
+  // copy of the state (rendering never changes the dynamics). `samples`: anti-aliasing.
+  void enable_pixels(int size, const std::vector<std::string>& cameras, int samples = 0);
+  int image_size() const { return image_size_; }
+  const std::vector<std::string>& cameras() const { return cameras_; }
+  const uint8_t* image(int camera) const { return images_[size_t(camera)].data(); }
+  void render_images();  // re-renders (after objects were placed by hand)
+  // A picture of the current state (docs, `otql render`).
+  void render_picture(const std::string& camera, int size, uint8_t* rgb, int samples = -1) const;
+  // The task's language instruction (for the VLA head).
+  virtual std::string instruction() const { return ""; }
+
  protected:
   // Family hooks.
   virtual void place_objects(std::mt19937_64& rng) = 0;      // the task's start (qpos set, no forward)
@@ -85,6 +104,8 @@ class ManipEnv : public Env {
   virtual void before_substep() {}                           // before each mj_step, e.g. lock forces
   virtual std::vector<double> extra_state() const { return {}; }  // state outside mjData
   virtual void set_extra_state(const double* s, size_t n);
+  // Edits the abstract scene before drawing (state outside the model, e.g. button lights).
+  virtual void decorate(mjvScene&) const {}
 
   const mjModel* model() const { return model_.get(); }
   // Writes a free joint's pose (position + yaw about z, level).
@@ -101,6 +122,13 @@ class ManipEnv : public Env {
   int t_ = 0;
   bool out_of_bounds_ = false;
   std::vector<float> obs_;  // the current observation (the pre-step reward is computed from it)
+  void sync_render_data(mjData* dst) const;
+  int image_size_ = 0;
+  std::vector<std::string> cameras_;
+  std::vector<int> camera_ids_;
+  std::vector<std::unique_ptr<render::OffscreenRenderer>> renderers_;
+  MjDataPtr render_data_;
+  std::vector<std::vector<uint8_t>> images_;
 };
 
 // Writes a free body's observation block (OGBench's cube layout, 9 values): position as the

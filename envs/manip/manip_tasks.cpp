@@ -19,7 +19,8 @@ MjModelPtr shared_scene_model(const std::string& key, const std::function<std::s
 
 // Every family, in `otql list tasks` order. A new family: a folder with its glue + one line here.
 const std::vector<Family>& families() {
-  static const std::vector<Family> f = {cube_family(), puzzle_family(), boxes_family(), microwave_family()};
+  static const std::vector<Family> f = {cube_family(), scene_family(), puzzle_family(), boxes_family(),
+                                        microwave_family()};
   return f;
 }
 

@@ -19,7 +19,7 @@ std::string camera_names(const mjModel* m) {
   return out;
 }
 
-OffscreenRenderer::OffscreenRenderer(const mjModel* m, int width, int height)
+OffscreenRenderer::OffscreenRenderer(const mjModel* m, int width, int height, int samples)
     : m_(m), width_(width), height_(height) {
   if (!m_) throw std::invalid_argument("OffscreenRenderer: null model");
   if (width_ < 1 || height_ < 1)
@@ -46,7 +46,15 @@ OffscreenRenderer::OffscreenRenderer(const mjModel* m, int width, int height)
     scene_made_ = true;
     mjv_defaultOption(&opt_);
     mjr_defaultContext(&con_);
-    mjr_makeContext(m_, &con_, mjFONTSCALE_100);
+    if (samples >= 0) {
+      // mjr_makeContext reads the sample count from the model; a shallow copy of the struct with
+      // another count (its arrays stay the model's, only read) changes it for this renderer alone.
+      mjModel tuned = *m_;
+      tuned.vis.quality.offsamples = samples;
+      mjr_makeContext(&tuned, &con_, mjFONTSCALE_100);
+    } else {
+      mjr_makeContext(m_, &con_, mjFONTSCALE_100);
+    }
     context_made_ = true;
     mjr_setBuffer(mjFB_OFFSCREEN, &con_);
     if (con_.currentBuffer != mjFB_OFFSCREEN || !con_.offFBO)
@@ -89,7 +97,10 @@ void OffscreenRenderer::render(const mjData* d, const std::string& camera, uint8
   render(d, id, rgb);
 }
 
-void OffscreenRenderer::render(const mjData* d, int camera_id, uint8_t* rgb) {
+void OffscreenRenderer::render(const mjData* d, int camera_id, uint8_t* rgb) { render(d, camera_id, rgb, {}); }
+
+void OffscreenRenderer::render(const mjData* d, int camera_id, uint8_t* rgb,
+                               const std::function<void(mjvScene&)>& decorate) {
   if (!d || !rgb) throw std::invalid_argument("OffscreenRenderer::render: null data or output");
   if (camera_id < -1 || camera_id >= m_->ncam)
     throw std::invalid_argument("camera id " + std::to_string(camera_id) + " out of range; the model's cameras: " +
@@ -104,6 +115,7 @@ void OffscreenRenderer::render(const mjData* d, int camera_id, uint8_t* rgb) {
   // mjv_updateScene takes a non-const mjData but only reads the state (poses, contacts) into
   // scn_; do not render an mjData that another thread is stepping.
   mjv_updateScene(m_, const_cast<mjData*>(d), &opt_, nullptr, &cam, mjCAT_ALL, &scn_);
+  if (decorate) decorate(scn_);
   const mjrRect rect{0, 0, width_, height_};
   mjr_render(rect, &scn_, &con_);
   mjr_readPixels(rgb, nullptr, rect, &con_);

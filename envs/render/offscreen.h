@@ -5,6 +5,7 @@
 #include <mujoco/mujoco.h>
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -20,7 +21,9 @@ class OffscreenRenderer {
   // Renders `m` (which must outlive the renderer) at width×height. The frame is drawn into
   // MuJoCo's offscreen buffer, whose size is the model's <visual><global offwidth offheight>
   // (default 640×480): a larger size throws std::runtime_error saying what to set.
-  OffscreenRenderer(const mjModel* m, int width, int height);
+  // `samples`: multisampling (anti-aliasing) of the offscreen buffer; −1 keeps the model's
+  // <visual><quality offsamples> (MuJoCo's default 4, ~3× the cost of 0 at 64×64).
+  OffscreenRenderer(const mjModel* m, int width, int height, int samples = -1);
   ~OffscreenRenderer();
   OffscreenRenderer(const OffscreenRenderer&) = delete;
   OffscreenRenderer& operator=(const OffscreenRenderer&) = delete;
@@ -33,6 +36,9 @@ class OffscreenRenderer {
   void render(const mjData* d, const std::string& camera, uint8_t* rgb);
   // The same with a camera id: 0..m->ncam-1, or -1 for the free camera (unnamed cameras too).
   void render(const mjData* d, int camera_id, uint8_t* rgb);
+  // With a hook that may edit the abstract scene before it is drawn (e.g. colour geoms by a
+  // state that lives outside the model, such as the puzzle's button lights).
+  void render(const mjData* d, int camera_id, uint8_t* rgb, const std::function<void(mjvScene&)>& decorate);
 
   int width() const { return width_; }
   int height() const { return height_; }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "envs/mujoco_model.h"
+#include "envs/manip/manip_env.h"
 #include "envs/registry.h"
 #include "envs/render/offscreen.h"
 #include "envs/render/png.h"
@@ -70,6 +71,12 @@ int run_render() {
     const auto t0 = std::chrono::steady_clock::now();
     renderer.render(d.get(), cam, rgb.data());
     ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  // Manipulation tasks draw state that lives outside the model (the puzzle's lights): their
+  // picture comes from the env itself.
+  if (const auto* me = dynamic_cast<const manip::ManipEnv*>(env.get())) {
+    const char* n = cam >= 0 ? mj_id2name(m, mjOBJ_CAMERA, cam) : nullptr;
+    me->render_picture(n ? n : "free", a.size, rgb.data());
   }
   std::sort(ms.begin(), ms.end());
   const double median_ms = (ms[4] + ms[5]) / 2;  // the median: a slow first frame (GL warm-up) does not count

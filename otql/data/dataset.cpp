@@ -1,5 +1,6 @@
 #include "otql/data/dataset.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "otql/data/h5.h"
@@ -24,10 +25,29 @@ void write_dataset(const std::string& path, const TransitionData& d) {
   w.attr("generator", d.generator);
   w.attr("seed", d.seed);
   w.attr("version", std::string(kVersion));
+  if (!d.cameras.empty()) {
+    const size_t frames = size_t(d.n) * size_t(d.image_size) * size_t(d.image_size) * 3;
+    if (d.images.size() != d.cameras.size() || d.next_images.size() != d.cameras.size())
+      throw H5Error(path + ": image data for " + std::to_string(d.cameras.size()) + " cameras expected");
+    for (size_t c = 0; c < d.cameras.size(); ++c)
+      if (d.cameras[c].empty() || d.cameras[c].find(',') != std::string::npos || d.images[c].size() != frames ||
+          d.next_images[c].size() != frames)
+        throw H5Error(path + ": camera '" + d.cameras[c] + "': bad name or frame count");
+    std::string cams;
+    for (const auto& c : d.cameras) cams += (cams.empty() ? "" : ",") + c;
+    w.attr("cameras", cams);
+    w.attr("image_size", d.image_size);
+    const std::vector<int64_t> dims{d.n, d.image_size, d.image_size, 3};
+    for (size_t c = 0; c < d.cameras.size(); ++c) {
+      w.write_images("images/" + d.cameras[c], d.images[c], dims);
+      w.write_images("next_images/" + d.cameras[c], d.next_images[c], dims);
+    }
+  }
+  if (!d.instruction.empty()) w.attr("instruction", d.instruction);
   w.close();
 }
 
-TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim, int64_t expect_act_dim) {
+TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim, int64_t expect_act_dim, bool with_images) {
   H5Reader r(path);
   TransitionData d;
   const auto require = [&](const std::string& key, size_t rank) {
@@ -85,6 +105,29 @@ TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim, int
   d.timeouts = r.read_bool("timeouts");
   d.task = r.attr_string("task");
   d.generator = r.attr_string("generator");
+  d.instruction = r.attr_string("instruction");
+  const std::string cams = r.attr_string("cameras");
+  if (with_images && !cams.empty()) {
+    for (size_t a = 0; a <= cams.size();) {
+      const size_t b = std::min(cams.find(',', a), cams.size());
+      d.cameras.push_back(cams.substr(a, b - a));
+      a = b + 1;
+    }
+    for (const auto& c : d.cameras)
+      for (const std::string prefix : {"images/", "next_images/"}) {
+        const std::string key = prefix + c;
+        const auto dims = require(key, 4);
+        if (dims[0] != d.n || dims[1] != dims[2] || dims[3] != 3 || dims[1] < 1 || dims[1] > 1024)
+          throw H5Error(path + ": dataset '" + key + "' has shape [" + std::to_string(dims[0]) + "," +
+                        std::to_string(dims[1]) + "," + std::to_string(dims[2]) + "," + std::to_string(dims[3]) +
+                        "], expected [" + std::to_string(d.n) + ",S,S,3]");
+        if (d.image_size == 0) d.image_size = dims[1];
+        if (dims[1] != d.image_size)
+          throw H5Error(path + ": dataset '" + key + "' has frames of " + std::to_string(dims[1]) + " px, the others " +
+                        std::to_string(d.image_size));
+        (prefix == std::string("images/") ? d.images : d.next_images).push_back(r.read_u8(key));
+      }
+  }
   return d;
 }
 

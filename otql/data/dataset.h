@@ -18,12 +18,21 @@ struct TransitionData {
   std::vector<uint8_t> terminals, timeouts;
   std::string task, generator;
   int64_t seed = 0;
+  // Pixel observations (optional; datasets images/<camera> and next_images/<camera>, uint8
+  // [N, S, S, 3], chunked, compressed, checksummed): the frames of observations[t] and of
+  // next_observations[t] per camera. Loaded as uint8, never converted to float here.
+  int64_t image_size = 0;
+  std::vector<std::string> cameras;
+  std::vector<std::vector<uint8_t>> images, next_images;  // per camera, N·S·S·3
+  std::string instruction;                                // the task's language instruction
 };
 
 void write_dataset(const std::string& path, const TransitionData& d);
 
 // Reads and validates; `expect_obs_dim`/`expect_act_dim` (if > 0) must match the task's.
-TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim = 0, int64_t expect_act_dim = 0);
+// `with_images` false skips the frames of a pixel dataset (state-only training).
+TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim = 0, int64_t expect_act_dim = 0,
+                            bool with_images = false);
 
 // Single-task relabelling from stored states ("pre" timing, as OGBench): rewards[t] is the
 // task's reward of observations[t] (success − 1 for binary tasks, #solved − #subtasks for the

@@ -3,6 +3,7 @@
 #include <hdf5.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -29,12 +30,22 @@ H5Writer::~H5Writer() {
   }
 }
 
-void H5Writer::write_raw(const std::string& key, const void* data, int64_t type, const std::vector<int64_t>& dims) {
+void H5Writer::write_raw(const std::string& key, const void* data, int64_t type, const std::vector<int64_t>& dims,
+                         bool images) {
   std::vector<hsize_t> d(dims.begin(), dims.end());
   hid_t space = H5Screate_simple(int(d.size()), d.data(), nullptr);
   hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
   H5Pset_create_intermediate_group(lcpl, 1);
-  hid_t ds = H5Dcreate2(hid_t(file_), key.c_str(), hid_t(type), space, lcpl, H5P_DEFAULT, H5P_DEFAULT);
+  hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+  if (images && !d.empty() && d[0] > 0) {
+    std::vector<hsize_t> chunk = d;
+    chunk[0] = std::min<hsize_t>(d[0], 64);
+    H5Pset_chunk(dcpl, int(chunk.size()), chunk.data());
+    H5Pset_fletcher32(dcpl);
+    H5Pset_deflate(dcpl, 4);
+  }
+  hid_t ds = H5Dcreate2(hid_t(file_), key.c_str(), hid_t(type), space, lcpl, dcpl, H5P_DEFAULT);
+  H5Pclose(dcpl);
   herr_t st = ds >= 0 ? H5Dwrite(ds, hid_t(type), H5S_ALL, H5S_ALL, H5P_DEFAULT, data) : -1;
   if (ds >= 0) H5Dclose(ds);
   H5Pclose(lcpl);
@@ -50,6 +61,11 @@ void H5Writer::write(const std::string& key, const std::vector<double>& data, co
 }
 void H5Writer::write(const std::string& key, const std::vector<uint8_t>& data, const std::vector<int64_t>& dims) {
   write_raw(key, data.data(), H5T_NATIVE_UINT8, dims);
+}
+
+void H5Writer::write_images(const std::string& key, const std::vector<uint8_t>& data,
+                            const std::vector<int64_t>& dims) {
+  write_raw(key, data.data(), H5T_NATIVE_UINT8, dims, true);
 }
 
 void H5Writer::attr(const std::string& name, const std::string& value) {
@@ -137,6 +153,23 @@ std::vector<float> H5Reader::read_float(const std::string& key) const {
 
 std::vector<uint8_t> H5Reader::read_bool(const std::string& key) const {
   return read_as<uint8_t>(hid_t(file_), path_, key, H5T_NATIVE_UINT8, count_of(dims(key)));
+}
+
+std::vector<uint8_t> H5Reader::read_u8(const std::string& key) const {
+  const auto d = dims(key);
+  hid_t ds = H5Dopen2(hid_t(file_), key.c_str(), H5P_DEFAULT);
+  if (ds < 0) throw H5Error(path_ + ": cannot open dataset '" + key + "'");
+  hid_t type = H5Dget_type(ds);
+  const bool u8 = H5Tget_class(type) == H5T_INTEGER && H5Tget_size(type) == 1 && H5Tget_sign(type) == H5T_SGN_NONE;
+  H5Tclose(type);
+  H5Dclose(ds);
+  if (!u8) throw H5Error(path_ + ": dataset '" + key + "' must be stored as uint8 (images are never converted)");
+  std::vector<uint8_t> out(size_t(count_of(d)));
+  ds = H5Dopen2(hid_t(file_), key.c_str(), H5P_DEFAULT);
+  const herr_t st = H5Dread(ds, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data());
+  H5Dclose(ds);
+  if (st < 0) throw H5Error(path_ + ": cannot read dataset '" + key + "' (damaged data or checksum mismatch)");
+  return out;
 }
 
 std::string H5Reader::attr_string(const std::string& name, const std::string& fallback) const {

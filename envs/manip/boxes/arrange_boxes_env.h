@@ -33,6 +33,7 @@ class ArrangeBoxesEnv : public ManipEnv {
   int box_body(int i) const { return body_[size_t(i)]; }
   void box_position(int i, double pos[3]) const;
   bool box_placed(int i, double tolerance = kPadTolerance) const;
+  std::string instruction() const override { return "put the red box on the red square and the blue box on the blue square"; }
 
  protected:
   void place_objects(std::mt19937_64& rng) override;

@@ -34,6 +34,9 @@ class CubeEnv : public ManipEnv {
   int num_subtasks() const override { return num_cubes(); }
   int solved_from_obs(const float* obs) const override;
   const CubeTask& task() const { return task_; }
+  std::string instruction() const override {
+    return num_cubes() == 1 ? "move the red cube to its target" : "move the red and the blue cube to their targets";
+  }
   // Live state for oracles and data collection.
   void cube_position(int i, double pos[3]) const;
   double cube_yaw(int i) const;

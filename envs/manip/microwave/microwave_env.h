@@ -31,6 +31,7 @@ class MicrowaveEnv : public ManipEnv {
   void handle_at(double q, double pos[3]) const;
   int door_body() const { return door_body_; }
   void set_door(double q);  // data collection
+  std::string instruction() const override { return "open the microwave door"; }
 
  protected:
   void place_objects(std::mt19937_64& rng) override;

@@ -2,6 +2,7 @@
 
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <sstream>
 #include <stdexcept>
 
@@ -89,6 +90,19 @@ PuzzleEnv::PuzzleEnv(std::string name, MjModelPtr model, PuzzleTask task, ManipO
     if (j < 0) throw std::runtime_error(this->name() + ": the model lacks " + n);
     qpos_[size_t(k)] = this->model()->jnt_qposadr[j];
     dof_[size_t(k)] = this->model()->jnt_dofadr[j];
+    geom_[size_t(k)] = mj_name2id(this->model(), mjOBJ_GEOM, n.c_str());
+  }
+}
+
+void PuzzleEnv::decorate(mjvScene& scn) const {
+  for (int i = 0; i < scn.ngeom; ++i) {
+    mjvGeom& g = scn.geoms[i];
+    if (g.objtype != mjOBJ_GEOM) continue;
+    for (int k = 0; k < kButtons; ++k)
+      if (g.objid == geom_[size_t(k)]) {
+        const float on[4] = {1.0f, 0.8f, 0.15f, 1.f}, off[4] = {0.35f, 0.35f, 0.4f, 1.f};
+        std::copy(board_[size_t(k)] ? on : off, (board_[size_t(k)] ? on : off) + 4, g.rgba);
+      }
   }
 }
 

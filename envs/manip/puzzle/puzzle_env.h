@@ -45,6 +45,7 @@ class PuzzleEnv : public ManipEnv {
   void set_board(const Board& b) { board_ = b; }
   double cap_height(int k) const;
   int presses() const { return presses_; }  // presses counted since reset
+  std::string instruction() const override { return "press the buttons until the lights show the target pattern"; }
 
  protected:
   void place_objects(std::mt19937_64& rng) override;
@@ -53,11 +54,12 @@ class PuzzleEnv : public ManipEnv {
   void after_control_step() override;
   std::vector<double> extra_state() const override;
   void set_extra_state(const double* s, size_t n) override;
+  void decorate(mjvScene& scn) const override;  // lit buttons yellow, dark ones grey
 
  private:
   PuzzleTask task_;
   Board board_{};
-  std::array<int, kButtons> qpos_{}, dof_{};
+  std::array<int, kButtons> qpos_{}, dof_{}, geom_{};
   std::array<double, kButtons> pre_{};
   int presses_ = 0;
 };

@@ -17,10 +17,13 @@ constexpr double kDrawerX = kInDrawer[0], kDrawerY = kInDrawer[1];
 // panel (outer face +0.09) and the handle bar (inner face +0.136), at the bar's height.
 constexpr double kDrawerHookY = 0.113, kDrawerHookZ = 0.075;
 // The window panel's body (OGBench window pos) and its hook point: the slot between the two
-// fins on the panel's top edge (panel top 0.262, fins up to 0.312), 8 mm above the panel.
+// fins on the panel's top edge (panel top 0.262, fins up to 0.312); there the fingertips
+// (1 cm below the pinch) are 8 mm above the panel and the palm 1.8 cm above the fins.
 constexpr double kWindowPos[3] = {0.3, 0.3, 0.202};
 constexpr double kWindowHookZ = 0.28;
-constexpr double kLampHidden = -0.5;  // a lamp below the table is not seen
+// Geoms drawn red while their lock is engaged: the button caps, then each slide's handle.
+const char* const kLockGeoms[2][4] = {{"button0", "drawer_bar", "drawer_post_l", "drawer_post_r"},
+                                      {"button1", "window_fin_l", "window_fin_r", nullptr}};
 }  // namespace
 
 void drawer_handle(double q, double p[3]) {
@@ -40,11 +43,17 @@ bool SceneTask::cube_in_drawer() const { return goal.cube[1] < -0.3; }
 const std::vector<SceneTask>& scene_tasks() {
   const std::array<double, 3> drawer = {kInDrawer[0], kInDrawer[1], kInDrawer[2]};
   static const std::vector<SceneTask> t = {
-      {"task1_open", {{0.35, 0.05, 0.02}, {1, 1}, 0.0, 0.0}, {{0.35, 0.05, 0.02}, {1, 1}, -0.16, 0.2}},
-      {"task2_unlock_and_lock", {{0.35, -0.05, 0.02}, {0, 0}, -0.16, 0.2}, {{0.35, -0.05, 0.02}, {0, 0}, 0.0, 0.0}},
-      {"task3_rearrange_medium", {{0.4, -0.05, 0.02}, {1, 0}, 0.0, 0.2}, {{0.4, 0.15, 0.02}, {1, 1}, -0.16, 0.0}},
-      {"task4_put_in_drawer", {{0.35, 0.05, 0.02}, {0, 0}, 0.0, 0.0}, {drawer, {1, 0}, 0.0, 0.0}},
-      {"task5_rearrange_hard", {{0.35, 0.15, 0.02}, {0, 0}, 0.0, 0.0}, {drawer, {0, 0}, 0.0, 0.2}},
+      {"task1_open", "open the drawer and the window",
+       {{0.35, 0.05, 0.02}, {1, 1}, 0.0, 0.0}, {{0.35, 0.05, 0.02}, {1, 1}, -0.16, 0.2}},
+      {"task2_unlock_and_lock", "unlock the drawer and the window, close them, and lock them again",
+       {{0.35, -0.05, 0.02}, {0, 0}, -0.16, 0.2}, {{0.35, -0.05, 0.02}, {0, 0}, 0.0, 0.0}},
+      {"task3_rearrange_medium", "move the cube toward the window, open the drawer, unlock the window and close it",
+       {{0.4, -0.05, 0.02}, {1, 0}, 0.0, 0.2}, {{0.4, 0.15, 0.02}, {1, 1}, -0.16, 0.0}},
+      {"task4_put_in_drawer", "unlock the drawer, put the cube in it and close it",
+       {{0.35, 0.05, 0.02}, {0, 0}, 0.0, 0.0}, {drawer, {1, 0}, 0.0, 0.0}},
+      {"task5_rearrange_hard",
+       "put the cube in the closed drawer and open the window, with both locked again at the end",
+       {{0.35, 0.15, 0.02}, {0, 0}, 0.0, 0.0}, {drawer, {0, 0}, 0.0, 0.2}},
   };
   return t;
 }
@@ -62,9 +71,8 @@ std::string scene_mjcf() {
     </body>
 )";
   // Lock buttons: the puzzle's push-button (the cap rests against its upper limit, its spring's
-  // reference 5 mm above it: 1 N up, ~6 N for a full press). A red lamp on the housing's rim
-  // shows a locked button in pictures (OGBench colours the cap red; geom colours live in the
-  // shared model, a mocap lamp's position in each env's mjData).
+  // reference 5 mm above it: 1 N up, ~6 N for a full press). Pictures colour a locked cap and
+  // its slide's handle red (decorate()), as OGBench does.
   for (int k = 0; k < kLockButtons; ++k) {
     const double x = kLockButtonXY[k][0], y = kLockButtonXY[k][1];
     o << "    <geom name=\"housing" << k << "\" type=\"box\" pos=\"" << x << " " << y
@@ -74,10 +82,6 @@ std::string scene_mjcf() {
       << kLockButtonTravel << " 0\" stiffness=\"200\" springref=\"0.005\" damping=\"1\"/>\n"
       << "      <geom name=\"button" << k
       << "\" type=\"box\" size=\"0.03 0.03 0.01\" mass=\"0.02\" contype=\"1\" conaffinity=\"1\" rgba=\"0.9 0.9 0.9 1\"/>\n"
-      << "    </body>\n"
-      << "    <body name=\"lamp" << k << "\" mocap=\"true\" pos=\"" << x + 0.035 << " " << y << " " << kLampHidden
-      << "\">\n"
-      << "      <geom type=\"sphere\" size=\"0.005\" contype=\"0\" conaffinity=\"0\" rgba=\"0.95 0.1 0.1 1\"/>\n"
       << "    </body>\n";
   }
   // Drawer: a fixed case (top at 0.15..0.162, open toward +y at y −0.278) around a drawer body
@@ -105,13 +109,14 @@ std::string scene_mjcf() {
     << kDrawerHookY << " " << kDrawerHookZ << R"(" size="0.004" rgba="1 0 0 0.6" group="3"/>
     </body>
 )";
-  // Window: a fixed frame (posts at x 0.16 and 0.64, a sill at z 0.11..0.13) and a glass panel
-  // (x ±0.1, z 0.142..0.262 around OGBench's window position) sliding along +x (q ∈ [0, 0.2];
-  // damping 2, frictionloss 2 as OGBench). Two fins on its top edge, 4 cm apart, make the
-  // handle: the closed fingers go into the slot and push either fin.
+  // Window: a fixed frame (posts at x 0.16 and 0.64 on a solid base up to z 0.13, which keeps
+  // the cube from sliding under the window) and a glass panel (x ±0.1, z 0.142..0.262 around
+  // OGBench's window position) sliding along +x (q ∈ [0, 0.2]; damping 2, frictionloss 2 as
+  // OGBench). Two fins on its top edge, 4 cm apart, make the handle: the closed fingers go into
+  // the slot and push either fin.
   o << R"(    <geom name="window_post_l" type="box" pos="0.16 0.3 0.135" size="0.01 0.02 0.135" rgba="0.85 0.85 0.88 1"/>
     <geom name="window_post_r" type="box" pos="0.64 0.3 0.135" size="0.01 0.02 0.135" rgba="0.85 0.85 0.88 1"/>
-    <geom name="window_sill" type="box" pos="0.4 0.3 0.12" size="0.23 0.02 0.01" rgba="0.85 0.85 0.88 1"/>
+    <geom name="window_base" type="box" pos="0.4 0.3 0.065" size="0.23 0.02 0.065" rgba="0.85 0.85 0.88 1"/>
     <body name="window" pos=")"
     << kWindowPos[0] << " " << kWindowPos[1] << " " << kWindowPos[2] << R"(">
       <joint name="window" type="slide" axis="1 0 0" limited="true" range="0 0.2" damping="2" frictionloss="2"/>
@@ -145,7 +150,12 @@ SceneEnv::SceneEnv(std::string name, MjModelPtr model, SceneTask task, ManipOpti
   for (int k = 0; k < kLockButtons; ++k) {
     const int j = joint("button" + std::to_string(k));
     cap_qpos_[size_t(k)] = m->jnt_qposadr[j], cap_dof_[size_t(k)] = m->jnt_dofadr[j];
-    lamp_mocap_[size_t(k)] = mocap("lamp" + std::to_string(k));
+    for (int g = 0; g < 4; ++g) {
+      if (!kLockGeoms[k][g]) continue;
+      const int id = mj_name2id(m, mjOBJ_GEOM, kLockGeoms[k][g]);
+      if (id < 0) throw std::runtime_error(this->name() + ": the model lacks geom " + kLockGeoms[k][g]);
+      lock_geoms_[size_t(k)].push_back(id);
+    }
   }
   const char* slides[2] = {"drawer", "window"};
   const double dt = m->opt.timestep;
@@ -187,7 +197,6 @@ void SceneEnv::set_buttons(const std::array<uint8_t, kLockButtons>& b) {
     if (b[size_t(k)] == 0 && buttons_[size_t(k)] != 0) anchor_[size_t(k)] = slide(k);
   }
   buttons_ = b;
-  show_markers();
 }
 
 void SceneEnv::set_slide(int k, double q) {
@@ -197,12 +206,18 @@ void SceneEnv::set_slide(int k, double q) {
   anchor_[size_t(k)] = q;
 }
 
-void SceneEnv::show_markers() {
+void SceneEnv::show_goal() {
   for (int k = 0; k < 3; ++k) data()->mocap_pos[3 * goal_mocap_ + k] = task_.goal.cube[size_t(k)];
-  for (int k = 0; k < kLockButtons; ++k) {
-    double* p = data()->mocap_pos + 3 * lamp_mocap_[size_t(k)];
-    p[0] = kLockButtonXY[k][0] + 0.035, p[1] = kLockButtonXY[k][1];
-    p[2] = locked(k) ? 0.026 : kLampHidden;
+}
+
+void SceneEnv::decorate(mjvScene& scn) const {
+  const float red[4] = {0.9f, 0.15f, 0.15f, 1.f}, white[4] = {0.92f, 0.92f, 0.92f, 1.f};
+  for (int i = 0; i < scn.ngeom; ++i) {
+    mjvGeom& g = scn.geoms[i];
+    if (g.objtype != mjOBJ_GEOM) continue;
+    for (int k = 0; k < kLockButtons; ++k)
+      for (int id : lock_geoms_[size_t(k)])
+        if (g.objid == id) std::copy(locked(k) ? red : white, (locked(k) ? red : white) + 4, g.rgba);
   }
 }
 
@@ -217,8 +232,8 @@ void SceneEnv::place_objects(std::mt19937_64& rng) {
   set_slide(0, drawer);
   set_slide(1, window);
   buttons_ = s.buttons;
-  show_markers();
   presses_ = 0;
+  show_goal();
 }
 
 void SceneEnv::write_objects(float* out) const {
@@ -273,7 +288,6 @@ void SceneEnv::after_control_step() {
       else data()->qfrc_applied[slide_dof_[size_t(k)]] = 0;
       ++presses_;
     }
-  show_markers();
 }
 
 // The lock (see the header): a spring-damper to the anchor on a locked slide, nothing on a free
@@ -300,7 +314,7 @@ void SceneEnv::set_extra_state(const double* s, size_t n) {
   }
   anchor_[0] = s[2], anchor_[1] = s[3];
   presses_ = int(s[4]);
-  show_markers();
+  show_goal();  // mocap positions are not in the saved state
 }
 
 }  // namespace otql::manip

@@ -5,7 +5,8 @@
 // cube within 4 cm of its goal, both button states, the drawer and the window within 4 cm of
 // their goal openings; reward = #solved − 5; 750 steps.
 //
-// Object observation (21 values after the robot's 7, 28 in all):
+// Object observation (21 values after the robot's 7, 28 in all; OGBench's 40 differ only in
+// its 19-value UR5e part):
 //   [7:16]   cube: position as the pinch's transform, quaternion wxyz, cos/sin yaw
 //   [16:20]  button 0 (drawer lock): one-hot state (locked, free), cap height·120, cap velocity
 //   [20:24]  button 1 (window lock): likewise
@@ -19,8 +20,11 @@
 // every physics step (ManipEnv::before_substep). It is explicit, so its gains are bounded by
 // stability: with the slide's mass m and dt, kp = m/dt² and kd = 0.5·m/dt keep the semi-implicit
 // Euler map's eigenvalues at |λ| = 0.71 (stable up to kp·dt²/m < 4 − 2·kd·dt/m = 3), and hold a
-// 100 N pull (the gantry's force limit) to < 1 mm. A pure damper (OGBench's form) within that
-// bound (kd ≤ m/dt) would let a 100 N pull creep at 0.2 m/s: not a lock.
+// 100 N pull (the gantry's force limit) to 0.8 mm (drawer, 0.5 kg) / 1.3 mm (window, 0.3 kg).
+// A pure damper (OGBench's form) within that bound (kd ≤ m/dt) would let a 100 N pull creep at
+// 0.2–0.3 m/s: not a lock. The spring also returns the slide to where it was locked. (Resetting
+// a locked slide's q after each control step instead is not physical: the hand moves it within
+// the step, then finds itself inside a handle that jumped back.)
 #pragma once
 
 #include <array>
@@ -59,7 +63,8 @@ struct SceneState {
   double drawer, window;
 };
 struct SceneTask {
-  std::string name;  // OGBench's task name
+  std::string name;         // OGBench's task name
+  std::string instruction;  // in words (the VLA head's prompt)
   SceneState start, goal;
   bool cube_in_drawer() const;  // the goal puts the cube into the drawer
 };
@@ -73,6 +78,7 @@ class SceneEnv : public ManipEnv {
   int num_subtasks() const override { return 5; }
   int solved_from_obs(const float* obs) const override;
   const SceneTask& task() const { return task_; }
+  std::string instruction() const override { return task_.instruction; }
 
   // Live state for the oracle, the tests and data collection.
   void cube_position(double p[3]) const;
@@ -100,12 +106,14 @@ class SceneEnv : public ManipEnv {
   void before_substep() override;
   std::vector<double> extra_state() const override;
   void set_extra_state(const double* s, size_t n) override;
+  void decorate(mjvScene& scn) const override;  // locked caps and handles red, free ones white
 
  private:
-  void show_markers();  // the goal ghost and the red lamps of locked buttons (mocap, pictures only)
+  void show_goal();  // the cube's goal ghost (a mocap marker, pictures only)
   SceneTask task_;
   int cube_qpos_ = -1, cube_body_ = -1, goal_mocap_ = -1;
-  std::array<int, kLockButtons> cap_qpos_{}, cap_dof_{}, lamp_mocap_{};
+  std::array<int, kLockButtons> cap_qpos_{}, cap_dof_{};
+  std::array<std::vector<int>, kLockButtons> lock_geoms_;  // drawn red while locked
   std::array<int, 2> slide_qpos_{}, slide_dof_{};
   std::array<double, 2> kp_{}, kd_{};  // lock gains from each slide's mass (see the header)
   std::array<uint8_t, kLockButtons> buttons_{};

@@ -14,6 +14,9 @@ constexpr double kXyTol = 0.006;       // aligned above a target before going do
 constexpr double kSlideDone = 0.01;    // a drag ends within 1 cm of its goal (OGBench drag: < 0.01)
 constexpr double kPlaced = 0.02;       // a table cube counts as placed well inside the 4 cm success radius
 constexpr int kDragCap = 40;           // steps of dragging before giving up (a locked slide)
+// How far the probe may stray across the slide's axis and still be in the handle's gap: the
+// drawer bar's posts are ±0.049 apart (probe ±0.015), the window's fins ±0.015 wide.
+constexpr double kAcross[2] = {0.03, 0.015};
 constexpr int kPushCap = 20;
 
 // The hand yaw nearest to `current` among base + k·π (a two-finger probe looks the same turned
@@ -28,6 +31,9 @@ double probe_yaw(double base, double current) {
   return best;
 }
 
+// The fingers hold (or touch) the cube: open them where the hand is, until they are clear.
+bool holding(SceneEnv& env) { return finger_touches(env.mj_model(), env.mj_data(), env.robot(), env.cube_body()); }
+
 // Travel to (x, y, z) without sweeping low through the scene: far from the target in xy and
 // below its height, rise in place first.
 void travel_target(const RobotState& s, const double goal[3], double tgt[3]) {
@@ -39,7 +45,9 @@ void travel_target(const RobotState& s, const double goal[3], double tgt[3]) {
 }
 }  // namespace
 
-void PressSkill::start(int button) { button_ = button, phase_ = Phase::Above, phase_steps_ = 0; }
+void PressSkill::start(int button) {
+  button_ = button, phase_ = holding(env_) ? Phase::Release : Phase::Above, phase_steps_ = 0;
+}
 
 void PressSkill::act(double a[5]) {
   const RobotState s = env_.robot_state();
@@ -48,6 +56,12 @@ void PressSkill::act(double a[5]) {
   double tgt[3];
   travel_target(s, above, tgt);
   ++phase_steps_;
+  if (phase_ == Phase::Release) {
+    servo_action(s, s.pos, s.yaw, a);
+    a[4] = -1;
+    if (!holding(env_) && s.opening < 0.2) phase_ = Phase::Above, phase_steps_ = 0;
+    return;
+  }
   if (phase_ == Phase::Above && std::hypot(s.pos[0] - bx, s.pos[1] - by) < kXyTol && s.opening > 0.9 &&
       std::abs(s.pos[2] - above[2]) < 0.03) {
     phase_ = Phase::Push, phase_steps_ = 0;
@@ -68,7 +82,7 @@ void PressSkill::act(double a[5]) {
 
 void DragSkill::start(int slide, double goal) {
   slide_ = slide, goal_ = std::clamp(goal, kSlideLow[slide], kSlideHigh[slide]);
-  phase_ = Phase::Above, phase_steps_ = 0;
+  phase_ = holding(env_) ? Phase::Release : Phase::Above, phase_steps_ = 0, drag_steps_ = 0;
 }
 
 void DragSkill::hook(double p[3]) const {
@@ -90,6 +104,11 @@ void DragSkill::act(double a[5]) {
   const auto next = [&](Phase p) { phase_ = p, phase_steps_ = 0; };
   ++phase_steps_;
   switch (phase_) {
+    case Phase::Release:
+      servo_action(s, s.pos, s.yaw, a);
+      a[4] = -1;
+      if (!holding(env_) && s.opening < 0.2) next(Phase::Above);
+      return;
     case Phase::Above:
       travel_target(s, above, tgt);
       if (std::hypot(s.pos[0] - h[0], s.pos[1] - h[1]) < kXyTol && std::abs(s.yaw - yaw) < 0.05 &&
@@ -103,9 +122,11 @@ void DragSkill::act(double a[5]) {
       break;
     case Phase::Drag: {
       const double q = env_.slide(slide_), err = goal_ - q;
-      // Out of the handle's gap (pushed away or lifted): start over.
-      if (std::abs(s.pos[across] - h[across]) > 0.015 || std::abs(s.pos[along] - h[along]) > 0.03 ||
-          std::abs(s.pos[2] - h[2]) > 0.02) {
+      ++drag_steps_;
+      // Out of the handle's gap (pushed sideways past the drawer's posts or the window's fins,
+      // or lifted above the bar / fins): start over.
+      if (std::abs(s.pos[across] - h[across]) > kAcross[slide_] || std::abs(s.pos[along] - h[along]) > 0.03 ||
+          std::abs(s.pos[2] - h[2]) > 0.025) {
         next(Phase::Above);
         break;
       }
@@ -113,7 +134,7 @@ void DragSkill::act(double a[5]) {
       // then carries the slide, and stops as the slide reaches its goal.
       tgt[across] = h[across], tgt[2] = h[2];
       tgt[along] = s.pos[along] + axis * err;
-      if ((std::abs(err) < kSlideDone && std::abs(env_.slide_velocity(slide_)) < 0.05) || phase_steps_ > kDragCap)
+      if ((std::abs(err) < kSlideDone && std::abs(env_.slide_velocity(slide_)) < 0.05) || drag_steps_ > kDragCap)
         next(Phase::Leave);
       break;
     }

@@ -5,7 +5,11 @@
 //     push toward 3 cm below its top -> rise),
 //   - a drag of the drawer or the window: the closed fingers (a 2 cm thick probe) go down into
 //     the handle's gap (0.12 above the drawer's handle, 0.06 above the window's, as OGBench),
-//     move along the slide until its opening is within 1 cm of the goal, then rise.
+//     move along the slide until its opening is within 1 cm of the goal, then rise; a locked
+//     slide does not follow, and the drag gives up after 40 steps of pulling (as OGBench's
+//     oracle, whose play data holds such failed attempts).
+// Press and drag first let go of the cube if the fingers hold it (a play subtask can start
+// while the previous one, cut off by the step cap, still grasps it).
 // The task planner orders the subtasks so that each is possible: a locked slide is unlocked
 // before it is dragged, the drawer opened before the cube goes in and closed after it if the
 // goal says so, and the buttons set to their goal states last (re-locking). It re-plans from
@@ -23,7 +27,7 @@ class PressSkill {
   void start(int button);
   bool done() const { return phase_ == Phase::Done; }
   void act(double a[5]);
-  enum class Phase { Above, Push, Rise, Done };
+  enum class Phase { Release, Above, Push, Rise, Done };
   Phase phase() const { return phase_; }
 
  private:
@@ -38,13 +42,13 @@ class DragSkill {
   void start(int slide, double goal);  // slide 0 drawer, 1 window
   bool done() const { return phase_ == Phase::Done; }
   void act(double a[5]);
-  enum class Phase { Above, Descend, Drag, Leave, Done };
+  enum class Phase { Release, Above, Descend, Drag, Leave, Done };
   Phase phase() const { return phase_; }
 
  private:
   void hook(double p[3]) const;  // the handle's hook point now
   SceneEnv& env_;
-  int slide_ = 0, phase_steps_ = 0;
+  int slide_ = 0, phase_steps_ = 0, drag_steps_ = 0;  // drag_steps_: in Drag, over re-tries
   double goal_ = 0;
   Phase phase_ = Phase::Done;
 };

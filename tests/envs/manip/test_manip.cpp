@@ -2,7 +2,12 @@
 // determinism, the single-task reward timing, and the collected datasets.
 #include <catch2/catch.hpp>
 
+#include <hdf5.h>
 #include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <fstream>
+#include <iterator>
 
 #include <cmath>
 #include <random>
@@ -17,6 +22,8 @@
 #include "envs/manip/pick_place.h"
 #include "envs/manip/puzzle/puzzle_oracle.h"
 #include "envs/registry.h"
+#include "otql/data/dataset.h"
+#include "otql/data/h5.h"
 
 using namespace otql;
 using namespace otql::manip;
@@ -284,4 +291,101 @@ TEST_CASE("LeRobot-style tasks: 10 Hz, 4-D actions, sparse success of the whole 
   double h[3];
   me.handle_at(me.door_angle(), h);
   CHECK(o[kRobotObs + 2] == Approx((h[0] - 0.425) * 10).margin(1e-4));
+}
+
+TEST_CASE("pixel observations: identical for the same state, different when objects move, no effect on dynamics",
+          "[manip][pixels]") {
+  auto a = make_task("cube-single-task1"), b = make_task("cube-single-task1"), plain = make_task("cube-single-task1");
+  auto& ea = dynamic_cast<ManipEnv&>(*a);
+  auto& eb = dynamic_cast<ManipEnv&>(*b);
+  ea.enable_pixels(32, {"front", "wrist"});
+  eb.enable_pixels(32, {"front", "wrist"});
+  CHECK_THROWS_WITH(eb.enable_pixels(32, {"top"}), Catch::Contains("unknown camera 'top'"));
+  eb.enable_pixels(32, {"front", "wrist"});
+  std::vector<float> oa(16), ob(16), op(16);
+  a->reset(0, oa.data());
+  b->reset(0, ob.data());
+  plain->reset(0, op.data());
+  const size_t bytes = 32 * 32 * 3;
+  const std::vector<uint8_t> fa(ea.image(0), ea.image(0) + bytes), fb(eb.image(0), eb.image(0) + bytes);
+  CHECK(fa == fb);
+  CHECK(std::count(fa.begin(), fa.end(), fa[0]) < int(bytes));  // not a blank frame
+  std::vector<uint8_t> wrist(ea.image(1), ea.image(1) + bytes);
+  CHECK(wrist != fa);
+  // Moving the cube changes the front frame.
+  auto& cb = dynamic_cast<CubeEnv&>(eb);
+  const double far[3] = {0.55, -0.25, 0.02};
+  cb.set_cube(0, far, 0.3);
+  mj_forward(cb.mj_model(), cb.data());
+  eb.render_images();
+  const std::vector<uint8_t> moved(eb.image(0), eb.image(0) + bytes);
+  int differ = 0;
+  for (size_t k = 0; k < bytes; ++k) differ += moved[k] != fa[k];
+  CHECK(differ > 30);
+  // Rendering does not touch the simulation: with and without pixels, the same trajectory.
+  const float act[5] = {0.3f, -0.2f, -0.5f, 0.1f, 1.f};
+  for (int k = 0; k < 10; ++k) a->step(act, oa.data()), plain->step(act, op.data());
+  CHECK(oa == op);
+}
+
+TEST_CASE("pixel datasets round-trip as uint8 and a damaged one is refused naming the key", "[manip][pixels]") {
+  DemoOptions dm;
+  dm.episodes = 2, dm.seed = 3, dm.pixels = {24, {"front"}};
+  const auto d = collect_demos("arrange-boxes", dm);
+  REQUIRE(d.cameras == std::vector<std::string>{"front"});
+  REQUIRE(d.images[0].size() == size_t(d.n) * 24 * 24 * 3);
+  CHECK(d.instruction.find("red box") != std::string::npos);
+  // Inside an episode the next frame is the next row's frame.
+  CHECK(std::equal(d.next_images[0].begin(), d.next_images[0].begin() + 24 * 24 * 3, d.images[0].begin() + 24 * 24 * 3));
+  const std::string path = "/tmp/otql_test_pixels.h5";
+  write_dataset(path, d);
+  const auto back = read_dataset(path, 25, 4, true);
+  CHECK(back.images == d.images);
+  CHECK(back.next_images == d.next_images);
+  CHECK(back.instruction == d.instruction);
+  CHECK(read_dataset(path, 25, 4, false).images.empty());  // state-only loading skips the frames
+  // Flip one byte inside a compressed chunk of images/front: the checksum catches it.
+  std::ifstream in(path, std::ios::binary);
+  std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  haddr_t chunk_addr = 0;
+  hsize_t chunk_size = 0;
+  {
+    hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    hid_t ds = H5Dopen2(f, "images/front", H5P_DEFAULT);
+    hsize_t offset[4];
+    unsigned mask = 0;
+    hid_t space = H5Dget_space(ds);
+    REQUIRE(H5Dget_chunk_info(ds, space, 0, offset, &mask, &chunk_addr, &chunk_size) >= 0);
+    H5Sclose(space);
+    H5Dclose(ds);
+    H5Fclose(f);
+  }
+  REQUIRE(chunk_size > 16);
+  bytes[size_t(chunk_addr + chunk_size / 2)] ^= 0x5a;
+  const std::string bad = "/tmp/otql_test_pixels_bad.h5";
+  std::ofstream(bad, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
+  CHECK_THROWS_WITH(read_dataset(bad, 25, 4, true), Catch::Contains(bad) && Catch::Contains("images/front"));
+  // A frame dataset of the wrong type is refused naming it.
+  {
+    H5Writer w("/tmp/otql_test_pixels_type.h5");
+    w.write("observations", d.observations, {d.n, d.obs_dim});
+    w.write("actions", d.actions, {d.n, d.act_dim});
+    w.write("rewards", d.rewards, {d.n});
+    w.write("terminals", d.terminals, {d.n});
+    w.write("timeouts", d.timeouts, {d.n});
+    w.write("next_observations", d.next_observations, {d.n, d.obs_dim});
+    w.write("qpos", d.qpos, {d.n, d.nq});
+    w.write("qvel", d.qvel, {d.n, d.nv});
+    std::vector<float> as_float(d.images[0].begin(), d.images[0].end());
+    w.write("images/front", as_float, {d.n, 24, 24, 3});
+    w.write("next_images/front", as_float, {d.n, 24, 24, 3});
+    w.attr("cameras", std::string("front"));
+    w.close();
+  }
+  CHECK_THROWS_WITH(read_dataset("/tmp/otql_test_pixels_type.h5", 25, 4, true),
+                    Catch::Contains("images/front") && Catch::Contains("uint8"));
+  std::remove(path.c_str());
+  std::remove(bad.c_str());
+  std::remove("/tmp/otql_test_pixels_type.h5");
 }
