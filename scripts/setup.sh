@@ -9,7 +9,7 @@ PKGS=(
   libopenblas0-openmp     # fast BLAS for LibTorch (reference BLAS is ~8x slower), on LibTorch's OpenMP threads
   libmujoco-dev libqhull-dev  # MuJoCo 2.2; its CMake config needs qhull's headers
   libyaml-cpp-dev libspdlog-dev libfmt-dev catch2 libhdf5-dev libcli11-dev
-  libosmesa6-dev          # offscreen MuJoCo rendering
+  libosmesa6-dev libpng-dev  # offscreen MuJoCo rendering (envs/render), PNG pictures
   python3 python3-numpy python3-h5py python3-matplotlib python3-pot
 )
 
