@@ -1,0 +1,6 @@
+# otql on puzzle-3x3-task1 (any task of the family: task=puzzle-3x3-taskK), offline on the play data of
+# configs/manip/collect_puzzle-3x3_play.yaml; see train_base.yaml and agents/otql.yaml.
+base: [train_base.yaml, agents/otql.yaml]
+task: puzzle-3x3-task1
+dataset:
+  path: datasets/puzzle-3x3-play.h5
