@@ -5,11 +5,20 @@
 
 #include "otql/data/h5.h"
 
+#include <unistd.h>
+
 namespace otql {
 
 namespace {
 constexpr const char* kVersion = "otql-dataset-1";
+
+// The memory a dataset may take when loaded: half of this machine's RAM (checked against the
+// declared sizes before anything is allocated).
+int64_t memory_budget() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? int64_t(pages) * int64_t(page) / 2 : (int64_t(8) << 30);
 }
+}  // namespace
 
 void write_dataset(const std::string& path, const TransitionData& d) {
   H5Writer w(path);
@@ -69,6 +78,20 @@ TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim, int
       throw H5Error(path + ": dataset '" + key + "' has width " + std::to_string(dims[1]) + ", expected " +
                     std::to_string(width));
   };
+  // Sizes and types before any allocation: float data stored as floats (an int8 observation
+  // column is refused, not converted), flags as integers, every declared size within the memory
+  // budget and, where stored uncompressed, backed by the file.
+  const int64_t budget = memory_budget();
+  for (const char* k : {"observations", "actions", "next_observations", "rewards", "qpos", "qvel"}) {
+    if (!r.has(k)) continue;  // reported by require() below
+    if (!r.is_float(k)) throw H5Error(path + ": dataset '" + std::string(k) + "' must be stored as floats");
+    r.check_size(k, 4, budget);
+  }
+  for (const char* k : {"terminals", "timeouts"}) {
+    if (!r.has(k)) continue;
+    if (!r.is_integer(k)) throw H5Error(path + ": dataset '" + std::string(k) + "' must be stored as 0/1 integers");
+    r.check_size(k, 1, budget);
+  }
   const auto act = require("actions", 2);
   check_len("actions", act, -1);
   d.act_dim = act[1];
@@ -103,6 +126,28 @@ TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim, int
   finite("qvel", d.qvel);
   d.terminals = r.read_bool("terminals");
   d.timeouts = r.read_bool("timeouts");
+  // What can be checked about the content (README "Failure behaviour" lists what cannot).
+  for (const auto& [key, v] : {std::pair<const char*, const std::vector<uint8_t>*>{"terminals", &d.terminals},
+                               {"timeouts", &d.timeouts}})
+    for (size_t t = 0; t < v->size(); ++t)
+      if ((*v)[t] > 1)
+        throw H5Error(path + ": dataset '" + key + "' has value " + std::to_string(int((*v)[t])) + " at row " +
+                      std::to_string(t) + " (expected 0 or 1)");
+  for (size_t k = 0; k < d.actions.size(); ++k)
+    if (std::abs(d.actions[k]) > 1.0f + 1e-5f)
+      throw H5Error(path + ": dataset 'actions' has " + std::to_string(d.actions[k]) + " at row " +
+                    std::to_string(k / size_t(d.act_dim)) + ", column " + std::to_string(k % size_t(d.act_dim)) +
+                    ": actions must be normalized to [-1, 1] (every task's action space)");
+  // Inside an episode (no timeout or terminal at row t) the next observation is the next row's.
+  for (int64_t t = 0; t + 1 < d.n; ++t) {
+    if (d.timeouts[size_t(t)] || d.terminals[size_t(t)]) continue;
+    const float* next = d.next_observations.data() + t * d.obs_dim;
+    const float* obs = d.observations.data() + (t + 1) * d.obs_dim;
+    if (!std::equal(next, next + d.obs_dim, obs))
+      throw H5Error(path + ": row " + std::to_string(t) +
+                    ": 'next_observations' differs from the next row's 'observations' inside an episode (no "
+                    "timeout or terminal at that row): damaged data or missing episode flags");
+  }
   d.task = r.attr_string("task");
   d.generator = r.attr_string("generator");
   d.instruction = r.attr_string("instruction");

@@ -37,12 +37,17 @@ void H5Writer::write_raw(const std::string& key, const void* data, int64_t type,
   hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
   H5Pset_create_intermediate_group(lcpl, 1);
   hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
-  if (images && !d.empty() && d[0] > 0) {
+  bool nonempty = !d.empty();
+  for (hsize_t x : d) nonempty = nonempty && x > 0;
+  if (nonempty) {
+    // Chunks of 64 frames (images) or ~64k values; each chunk carries a Fletcher-32 checksum.
     std::vector<hsize_t> chunk = d;
-    chunk[0] = std::min<hsize_t>(d[0], 64);
+    hsize_t row = 1;
+    for (size_t k = 1; k < d.size(); ++k) row *= d[k];
+    chunk[0] = images ? std::min<hsize_t>(d[0], 64) : std::min<hsize_t>(d[0], std::max<hsize_t>(1, 65536 / row));
     H5Pset_chunk(dcpl, int(chunk.size()), chunk.data());
     H5Pset_fletcher32(dcpl);
-    H5Pset_deflate(dcpl, 4);
+    if (images) H5Pset_deflate(dcpl, 4);
   }
   hid_t ds = H5Dcreate2(hid_t(file_), key.c_str(), hid_t(type), space, lcpl, dcpl, H5P_DEFAULT);
   H5Pclose(dcpl);
@@ -137,7 +142,7 @@ std::vector<T> read_as(hid_t file, const std::string& path, const std::string& k
   std::vector<T> out(size_t(std::max<int64_t>(count, 0)));
   herr_t st = H5Dread(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data());
   H5Dclose(ds);
-  if (st < 0) throw H5Error(path + ": cannot read dataset '" + key + "' as numbers");
+  if (st < 0) throw H5Error(path + ": cannot read dataset '" + key + "' (not numbers, damaged data or checksum mismatch)");
   return out;
 }
 int64_t count_of(const std::vector<int64_t>& d) {
@@ -170,6 +175,60 @@ std::vector<uint8_t> H5Reader::read_u8(const std::string& key) const {
   H5Dclose(ds);
   if (st < 0) throw H5Error(path_ + ": cannot read dataset '" + key + "' (damaged data or checksum mismatch)");
   return out;
+}
+
+void H5Reader::check_size(const std::string& key, int64_t elem, int64_t max_bytes) const {
+  const auto d = dims(key);
+  // Overflow-safe product: stop as soon as it passes the budget.
+  long double bytes = (long double)elem;
+  for (auto x : d) bytes *= (long double)x;
+  if (bytes > (long double)max_bytes)
+    throw H5Error(path_ + ": dataset '" + key + "' declares " + std::to_string((double)bytes / 1e9) +
+                  " GB, more than the memory budget of " + std::to_string(double(max_bytes) / 1e9) + " GB");
+  hid_t ds = H5Dopen2(hid_t(file_), key.c_str(), H5P_DEFAULT);
+  if (ds < 0) throw H5Error(path_ + ": cannot open dataset '" + key + "'");
+  hid_t type = H5Dget_type(ds);
+  hid_t dcpl = H5Dget_create_plist(ds);
+  const long double stored_expected = (bytes / elem) * (long double)H5Tget_size(type);
+  // Compression makes the stored size smaller than the data; a checksum only adds 4 bytes per chunk.
+  bool compressed = false;
+  for (int f = 0; f < H5Pget_nfilters(dcpl); ++f) {
+    unsigned flags = 0, conf = 0;
+    size_t nelem = 0;
+    const H5Z_filter_t id = H5Pget_filter2(dcpl, unsigned(f), &flags, &nelem, nullptr, 0, nullptr, &conf);
+    compressed = compressed || id != H5Z_FILTER_FLETCHER32;
+  }
+  const hsize_t stored = H5Dget_storage_size(ds);
+  H5Pclose(dcpl);
+  H5Tclose(type);
+  H5Dclose(ds);
+  if (!compressed && (long double)stored < stored_expected)
+    throw H5Error(path_ + ": dataset '" + key + "' declares " + std::to_string((int64_t)stored_expected) +
+                  " bytes but the file stores " + std::to_string(stored) + " (truncated or forged)");
+  // Deflate compresses at most ~1000:1: a compressed dataset cannot hold more than that.
+  if ((long double)std::filesystem::file_size(path_) * 1100.0L < stored_expected)
+    throw H5Error(path_ + ": dataset '" + key + "' declares " + std::to_string((int64_t)stored_expected) +
+                  " bytes, far more than the whole file could hold");
+}
+
+bool H5Reader::is_float(const std::string& key) const {
+  hid_t ds = H5Dopen2(hid_t(file_), key.c_str(), H5P_DEFAULT);
+  if (ds < 0) throw H5Error(path_ + ": cannot open dataset '" + key + "'");
+  hid_t type = H5Dget_type(ds);
+  const bool f = H5Tget_class(type) == H5T_FLOAT;
+  H5Tclose(type);
+  H5Dclose(ds);
+  return f;
+}
+
+bool H5Reader::is_integer(const std::string& key) const {
+  hid_t ds = H5Dopen2(hid_t(file_), key.c_str(), H5P_DEFAULT);
+  if (ds < 0) throw H5Error(path_ + ": cannot open dataset '" + key + "'");
+  hid_t type = H5Dget_type(ds);
+  const bool i = H5Tget_class(type) == H5T_INTEGER || H5Tget_class(type) == H5T_ENUM;
+  H5Tclose(type);
+  H5Dclose(ds);
+  return i;
 }
 
 std::string H5Reader::attr_string(const std::string& name, const std::string& fallback) const {

@@ -1,5 +1,7 @@
 // Minimal RAII HDF5 access (C API) for float/double/int datasets and string attributes.
 // Every failure names the file and the dataset key. Writes go to a temp file renamed at close.
+// Every dataset we write is chunked with a Fletcher-32 checksum, so a flipped byte in its data
+// fails the read (naming the key) instead of loading silently.
 #pragma once
 
 #include <cstdint>
@@ -46,6 +48,12 @@ class H5Reader {
   // A dataset stored as unsigned 8-bit integers, read as is (no conversion from other types:
   // anything else is refused naming the key); a checksum failure is a read error naming it.
   std::vector<uint8_t> read_u8(const std::string& key) const;
+  // Before anything is allocated: the dataset's declared size must fit `max_bytes` (as `elem`-byte
+  // values) and, where the file stores it uncompressed, must be what the file actually holds
+  // (a forged or truncated header declaring 10^11 rows is refused naming the key).
+  void check_size(const std::string& key, int64_t elem, int64_t max_bytes) const;
+  bool is_float(const std::string& key) const;    // stored as a floating-point type
+  bool is_integer(const std::string& key) const;  // stored as an integer type
   std::string attr_string(const std::string& name, const std::string& fallback = "") const;
   const std::string& path() const { return path_; }
 
