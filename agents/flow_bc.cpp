@@ -1,5 +1,7 @@
 #include "agents/flow_bc.h"
 
+#include "otql/core/files.h"
+
 #include "otql/nn/losses.h"
 #include "otql/core/profile.h"
 #include "otql/nn/row_blocks.h"
@@ -78,6 +80,7 @@ Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const Couplin
 }
 
 void load_base_flow(FlowPolicy& policy, const std::string& path) {
+  require_regular_file(path, "agent.base_checkpoint");
   try {
     torch::serialize::InputArchive in;
     in.load_from(path);

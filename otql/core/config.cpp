@@ -20,6 +20,8 @@ constexpr int kMaxIncludeDepth = 16;
 
 YAML::Node parse_file(const std::string& path) {
   if (!fs::exists(path)) throw ConfigError(path + ": config file not found");
+  if (!fs::is_regular_file(path))
+    throw ConfigError(path + ": not a regular file (a FIFO, device or directory is refused as a config)");
   try {
     return YAML::LoadFile(path);
   } catch (const YAML::ParserException& e) {
@@ -180,7 +182,11 @@ Check readable_file_or_empty() {
   // Checked when the config is read, so that `otql train` stops before it creates a run
   // directory (the file is opened for real later, by whatever reads it).
   return {{}, [](const std::string& s) -> std::optional<std::string> {
-            if (s.empty() || std::ifstream(s).good()) return std::nullopt;
+            if (s.empty()) return std::nullopt;
+            std::error_code ec;
+            if (fs::exists(s, ec) && !fs::is_regular_file(s, ec))
+              return "'" + s + "' is not a regular file (a FIFO, device or directory would block or fail)";
+            if (std::ifstream(s).good()) return std::nullopt;
             return "cannot open '" + s + "' for reading";
           }};
 }

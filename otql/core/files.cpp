@@ -37,7 +37,16 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   }
 }
 
+void require_regular_file(const std::string& path, const std::string& what) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(st)) throw std::invalid_argument(what + ": " + path + ": file not found");
+  if (!std::filesystem::is_regular_file(st))
+    throw std::invalid_argument(what + ": " + path + ": not a regular file (a FIFO, device or directory is refused)");
+}
+
 std::string read_file(const std::string& path) {
+  require_regular_file(path, "read");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path + ": cannot open");
   std::ostringstream ss;

@@ -8,5 +8,8 @@ namespace otql {
 
 void write_file_atomic(const std::string& path, const std::string& content);
 std::string read_file(const std::string& path);  // throws std::runtime_error naming the file
+// Throws std::invalid_argument("<what>: <path>: ...") unless `path` is an existing regular file:
+// opening a FIFO or a device blocks or never ends, so such paths are refused before any open().
+void require_regular_file(const std::string& path, const std::string& what);
 
 }  // namespace otql

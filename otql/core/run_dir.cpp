@@ -4,6 +4,12 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <ctime>
 #include <sstream>
 #include <filesystem>
@@ -30,13 +36,16 @@ RunDir::RunDir(const RunDirOptions& opt, const std::string& resolved_config_yaml
   if (opt.resume) {
     if (!fs::exists(file("config.yaml")))
       throw std::invalid_argument(path_ + ": nothing to resume (no config.yaml; was the run started?)");
-  } else if (fs::exists(path_) && !fs::is_empty(path_)) {
-    if (!opt.overwrite)
-      throw std::invalid_argument(path_ + ": run directory exists and is not empty (use --overwrite)");
+  }
+  const bool clean = !opt.resume && fs::exists(path_) && !fs::is_empty(path_);
+  if (clean && !opt.overwrite)
+    throw std::invalid_argument(path_ + ": run directory exists and is not empty (use --overwrite)");
+  fs::create_directories(path_);
+  lock();  // before anything in the directory changes: another run may be writing it
+  if (clean) {
     for (const char* f : {"config.yaml", "log.txt", "metrics.csv", "eval.csv", "summary.json"}) fs::remove(path_ + "/" + f);
     fs::remove_all(path_ + "/checkpoints");  // a stale checkpoints/last must not be resumed
   }
-  fs::create_directories(path_);
   if (!opt.resume) write_file_atomic(file("config.yaml"), resolved_config_yaml);
 
   auto console = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
@@ -58,7 +67,29 @@ void RunDir::truncate_csv_after(const std::string& name, int64_t step) const {
   write_file_atomic(file(name), kept);
 }
 
+// An advisory lock (flock) on <dir>/.otql.lock, held for the run's lifetime and released by the
+// kernel when the process ends (SIGKILL included), so that two runs (a second --resume, an
+// --overwrite) never interleave their files. The file holds the owner's PID for the message.
+void RunDir::lock() {
+  const std::string f = file(".otql.lock");
+  lock_fd_ = ::open(f.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock_fd_ < 0) throw std::runtime_error(f + ": cannot create the run lock: " + std::strerror(errno));
+  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    char buf[32] = {0};
+    const ssize_t n = ::pread(lock_fd_, buf, sizeof buf - 1, 0);
+    ::close(lock_fd_);
+    lock_fd_ = -1;
+    const std::string pid = n > 0 ? std::string(buf, size_t(n)) : std::string("?");
+    throw std::invalid_argument(path_ + ": in use by another otql process (pid " + pid.substr(0, pid.find('\n')) +
+                                "); wait for it to end or choose another --out");
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(lock_fd_, 0) != 0 || ::pwrite(lock_fd_, pid.data(), pid.size(), 0) != ssize_t(pid.size()))
+    spdlog::warn("{}: cannot write the PID into the run lock", f);
+}
+
 RunDir::~RunDir() {
+  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the lock
   spdlog::default_logger()->flush();
   // Restore a console-only logger so log.txt is closed with the run.
   spdlog::set_default_logger(std::make_shared<spdlog::logger>(

@@ -38,6 +38,8 @@ class RunDir {
   void write_summary(const Json& summary) const;  // atomic
 
  private:
+  void lock();
+  int lock_fd_ = -1;
   std::string path_;
   std::ofstream metrics_;
   std::vector<std::string> columns_;

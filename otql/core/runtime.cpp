@@ -2,6 +2,10 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
+#include <thread>
+#include <utility>
+
 #include "otql/core/machine.h"
 
 namespace otql {
@@ -16,6 +20,13 @@ std::string apply_runtime(const RuntimeConfig& rt, const std::string& config_fil
   }
   if (dev.is_cuda() && !torch::cuda::is_available())
     throw ConfigError(where + ": device: '" + rt.device + "' requested but this LibTorch build sees no CUDA device");
+  // A thread count far above the cores only thrashes (and 100000 would spawn without end).
+  const int cores = int(std::max(1u, std::thread::hardware_concurrency()));
+  const int64_t max_threads = std::max(4, 4 * cores);
+  for (const auto& [key, value] : {std::pair<const char*, int64_t>{"threads", rt.threads}, {"blas_threads", rt.blas_threads}})
+    if (value > max_threads)
+      throw ConfigError(where + ": " + key + ": " + std::to_string(value) + " is more than 4 x this machine's " +
+                        std::to_string(cores) + " cores (at most " + std::to_string(max_threads) + ")");
   tune_allocator();
   configure_threads(int(rt.threads), int(rt.blas_threads));
   torch::manual_seed(uint64_t(rt.seed));

@@ -107,6 +107,8 @@ void H5Writer::close() {
 H5Reader::H5Reader(const std::string& path) : path_(path) {
   silence_hdf5();
   if (!std::filesystem::exists(path)) throw H5Error(path + ": file not found");
+  if (!std::filesystem::is_regular_file(path))
+    throw H5Error(path + ": not a regular file (a FIFO, device or directory is refused)");
   if (std::filesystem::file_size(path) == 0) throw H5Error(path + ": file is empty");
   if (H5Fis_hdf5(path.c_str()) <= 0) throw H5Error(path + ": not an HDF5 file");
   file_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);

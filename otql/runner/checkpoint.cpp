@@ -1,5 +1,7 @@
 #include "otql/runner/checkpoint.h"
 
+#include "otql/core/files.h"
+
 #include <unistd.h>
 
 #include <filesystem>
@@ -104,6 +106,7 @@ void save_checkpoint(const std::string& path, Agent& agent, const TrainState* st
 void load_checkpoint(const std::string& path, Agent& agent, TrainState* state, ReplayBuffer* buffer,
                      Collector* collector, const torch::Device& device) {
   if (!fs::exists(path)) throw std::invalid_argument(path + ": checkpoint not found");
+  require_regular_file(path, "checkpoint");
   try {
     torch::serialize::InputArchive in;
     in.load_from(path, device);
@@ -132,7 +135,8 @@ std::string last_checkpoint(const std::string& run_dir) {
   std::ifstream last(run_dir + "/checkpoints/last");
   std::string name;
   if (!last || !std::getline(last, name) || name.empty())
-    throw std::invalid_argument(run_dir + ": no checkpoints/last (was the run started?)");
+    throw std::invalid_argument(run_dir + ": no checkpoint to resume from (checkpoints/last is missing: the run was "
+                                "stopped before its first checkpoint, or never started); start it again with --overwrite");
   return run_dir + "/checkpoints/" + name;
 }
 
