@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -17,13 +18,47 @@ std::string ConfigOrigin::str() const {
 namespace {
 
 constexpr int kMaxIncludeDepth = 16;
+// Bounds on what one config file may hold. yaml-cpp shares aliased nodes, so a small file of
+// aliases of aliases ("billion laughs") expands without end when walked: the walk counts every
+// visit and stops at these limits, naming the one that was hit.
+constexpr int64_t kMaxNodes = 100000;
+constexpr int kMaxDepth = 64;
+
+// Rejects alias bombs, deep nesting and duplicate keys (yaml-cpp keeps both and reads the first).
+void check_tree(const YAML::Node& n, const std::string& path, int depth, int64_t& visited) {
+  if (++visited > kMaxNodes)
+    throw ConfigError(path + ": more than " + std::to_string(kMaxNodes) +
+                      " YAML nodes after alias expansion (an alias bomb?): refused");
+  if (depth > kMaxDepth)
+    throw ConfigError(path + ":" + std::to_string(n.Mark().line + 1) + ": nested deeper than " +
+                      std::to_string(kMaxDepth) + " levels: refused");
+  if (n.IsMap()) {
+    std::set<std::string> keys;
+    for (const auto& kv : n) {
+      if (kv.first.IsScalar() && !keys.insert(kv.first.Scalar()).second)
+        throw ConfigError(path + ":" + std::to_string(kv.first.Mark().line + 1) + ": duplicate key '" +
+                          kv.first.Scalar() + "'");
+      check_tree(kv.second, path, depth + 1, visited);
+    }
+  } else if (n.IsSequence()) {
+    for (const auto& v : n) check_tree(v, path, depth + 1, visited);
+  }
+}
 
 YAML::Node parse_file(const std::string& path) {
   if (!fs::exists(path)) throw ConfigError(path + ": config file not found");
   if (!fs::is_regular_file(path))
     throw ConfigError(path + ": not a regular file (a FIFO, device or directory is refused as a config)");
   try {
-    return YAML::LoadFile(path);
+    // One document per config: a second `---` document would be ignored silently.
+    const auto docs = YAML::LoadAllFromFile(path);
+    if (docs.size() > 1)
+      throw ConfigError(path + ":" + std::to_string(docs[1].Mark().line + 1) +
+                        ": a second YAML document ('---'); a config is one document");
+    YAML::Node root = docs.empty() ? YAML::Node() : docs.front();
+    int64_t visited = 0;
+    check_tree(root, path, 0, visited);
+    return root;
   } catch (const YAML::ParserException& e) {
     throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
   } catch (const YAML::Exception& e) {
@@ -121,6 +156,13 @@ void ConfigTree::apply_override(const std::string& assignment, int arg_index) {
     cur.reset(cur[parts[i]]);  // rebind (operator= would overwrite the node's content)
   }
   cur[parts.back()] = value;
+  // `runner=` or `runner=3` would silently replace a whole section by a leaf.
+  if (!value.IsMap()) {
+    const auto it = entries_.lower_bound(key + ".");
+    if (it != entries_.end() && it->first.rfind(key + ".", 0) == 0)
+      throw ConfigError(origin.str() + ": '" + key + "' is a section (e.g. " + it->first +
+                        "); set its keys one by one, " + it->first + "=...");
+  }
   merge_node(wrapped, "", origin.file);
   (void)arg_index;
   // Override entries have no line of their own: the origin text names the argument.

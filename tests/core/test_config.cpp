@@ -1,6 +1,7 @@
 // Typed YAML configs: defaults, base includes, overrides and the error messages.
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 
@@ -122,4 +123,28 @@ TEST_CASE("JSON writer escapes and writes non-finite numbers as null", "[json]")
   arr.push(1.5);
   j.set("a", arr);
   CHECK(j.dump(0) == "{\"s\":\"a\\\"b\\n\",\"x\":null,\"n\":3,\"a\":[1.5]}");
+}
+
+TEST_CASE("hostile YAML: alias bombs, deep nesting, duplicate keys, second documents, section resets", "[config]") {
+  // 9 levels of 9 aliases: 9^9 nodes when walked. Refused at the node limit, fast, naming it.
+  std::string bomb = "a0: &a0 [x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i < 9; ++i) {
+    bomb += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [";
+    for (int k = 0; k < 9; ++k) bomb += std::string(k ? ", " : "") + "*a" + std::to_string(i - 1);
+    bomb += "]\n";
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  CHECK_THAT(error_of(write("bomb.yaml", bomb)), Catch::Contains("alias bomb"));
+  CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5));
+  std::string deep = "train:\n  hidden: ";
+  for (int i = 0; i < 200; ++i) deep += "[";
+  for (int i = 0; i < 200; ++i) deep += "]";
+  CHECK_THAT(error_of(write("deep.yaml", deep + "\n")), Catch::Contains("nested deeper than 64"));
+  CHECK_THAT(error_of(write("dup.yaml", "kind: a\ntrain:\n  steps: 5\nkind: b\n")),
+             Catch::Contains("dup.yaml:4: duplicate key 'kind'"));
+  CHECK_THAT(error_of(write("two.yaml", "kind: a\n---\nkind: b\n")), Catch::Contains("a second YAML document"));
+  const auto ok = write("ok2.yaml", "train:\n  steps: 5\n");
+  CHECK_THAT(error_of(ok, {"train="}), Catch::Contains("'train' is a section") && Catch::Contains("train.steps=..."));
+  CHECK_THAT(error_of(ok, {"train=3"}), Catch::Contains("'train' is a section"));
+  CHECK(error_of(ok, {"train.steps=7"}).empty());
 }
