@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <vector>
+#include <array>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -43,6 +45,31 @@ void require_regular_file(const std::string& path, const std::string& what) {
   if (ec || !std::filesystem::exists(st)) throw std::invalid_argument(what + ": " + path + ": file not found");
   if (!std::filesystem::is_regular_file(st))
     throw std::invalid_argument(what + ": " + path + ": not a regular file (a FIFO, device or directory is refused)");
+}
+
+uint32_t crc32_of_file(const std::string& path, int64_t& size) {
+  static const auto table = [] {
+    std::array<uint32_t, 256> t{};
+    for (uint32_t i = 0; i < 256; ++i) {
+      uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = c & 1 ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  require_regular_file(path, "checksum");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open");
+  uint32_t crc = 0xFFFFFFFFu;
+  size = 0;
+  std::vector<char> buf(1 << 16);
+  while (in) {
+    in.read(buf.data(), std::streamsize(buf.size()));
+    const std::streamsize n = in.gcount();
+    for (std::streamsize i = 0; i < n; ++i) crc = table[(crc ^ uint8_t(buf[size_t(i)])) & 0xFF] ^ (crc >> 8);
+    size += n;
+  }
+  return crc ^ 0xFFFFFFFFu;
 }
 
 std::string read_file(const std::string& path) {

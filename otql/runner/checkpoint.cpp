@@ -4,7 +4,11 @@
 
 #include <unistd.h>
 
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
 #include <filesystem>
+#include <set>
 #include <fstream>
 #include <sstream>
 
@@ -100,16 +104,87 @@ void save_checkpoint(const std::string& path, Agent& agent, const TrainState* st
   }
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   out.save_to(tmp);
+  // The checksum goes next to the file before the file takes its name, so that a named
+  // checkpoint always has its checksum (a kill in between leaves only an orphan .crc32).
+  int64_t size = 0;
+  const uint32_t crc = crc32_of_file(tmp, size);
+  char line[64];
+  std::snprintf(line, sizeof line, "%08x %lld\n", crc, static_cast<long long>(size));
+  write_file_atomic(path + ".crc32", line);
   fs::rename(tmp, path);
 }
+
+namespace {
+
+// The file's bytes against its .crc32 side file, before any parser sees them: a damaged
+// checkpoint must never reach LibTorch's archive reader (bit flips crashed it).
+void verify_checksum(const std::string& path) {
+  const std::string side = path + ".crc32";
+  if (!fs::exists(side)) {
+    spdlog::warn("{}: no .crc32 checksum next to it (written by an older otql?): loading it unverified", path);
+    return;
+  }
+  unsigned expected = 0;
+  long long expected_size = -1;
+  if (std::sscanf(read_file(side).c_str(), "%8x %lld", &expected, &expected_size) != 2)
+    throw std::invalid_argument(side + ": not a checksum file (expected '<crc32 hex> <size>')");
+  int64_t size = 0;
+  const uint32_t crc = crc32_of_file(path, size);
+  if (size != expected_size || crc != expected)
+    throw std::invalid_argument(path + ": damaged checkpoint: " + std::to_string(size) + " bytes with CRC-32 " +
+                                std::to_string(crc) + ", its .crc32 says " + std::to_string(expected_size) +
+                                " bytes with " + std::to_string(expected) + " (truncated or altered)");
+}
+
+std::string shape_str(c10::IntArrayRef s) {
+  std::string out = "[";
+  for (size_t i = 0; i < s.size(); ++i) out += (i ? ", " : "") + std::to_string(s[i]);
+  return out + "]";
+}
+
+// Every parameter and buffer of `m` must be in the archive with the same shape, and the archive
+// must hold nothing else: a checkpoint of another configuration is refused naming the first
+// tensor that differs (LibTorch would load mismatched shapes silently).
+void check_shapes(const torch::nn::Module& m, torch::serialize::InputArchive& in, const std::string& prefix) {
+  std::set<std::string> known;
+  const auto check = [&](const std::string& name, const torch::Tensor& mine, bool buffer) {
+    known.insert(name);
+    torch::Tensor theirs;
+    if (!in.try_read(name, theirs, buffer))
+      throw std::invalid_argument(prefix + name + ": missing in the checkpoint (another agent or configuration?)");
+    if (theirs.sizes() != mine.sizes())
+      throw std::invalid_argument(prefix + name + ": shape " + shape_str(theirs.sizes()) + " in the checkpoint, " +
+                                  shape_str(mine.sizes()) + " in this run (another configuration?)");
+  };
+  for (const auto& p : m.named_parameters(false)) check(p.key(), p.value(), false);
+  for (const auto& b : m.named_buffers(false)) check(b.key(), b.value(), true);
+  for (const auto& c : m.named_children()) {
+    known.insert(c.key());
+    torch::serialize::InputArchive sub;
+    if (!in.try_read(c.key(), sub))
+      throw std::invalid_argument(prefix + c.key() + ": missing in the checkpoint (another agent or configuration?)");
+    check_shapes(*c.value(), sub, prefix + c.key() + ".");
+  }
+  // The top level also holds the optimizers and the runner's parts next to the model's.
+  const auto runner_part = [&](const std::string& k) {
+    return prefix.empty() && (k.rfind("optimizer", 0) == 0 || k == "runner" || k == "online_buffer" || k == "collector");
+  };
+  for (const auto& k : in.keys())
+    if (!known.count(k) && !runner_part(k))
+      throw std::invalid_argument(prefix + k + ": in the checkpoint but not in this run's model (another configuration?)");
+}
+
+}  // namespace
 
 void load_checkpoint(const std::string& path, Agent& agent, TrainState* state, ReplayBuffer* buffer,
                      Collector* collector, const torch::Device& device) {
   if (!fs::exists(path)) throw std::invalid_argument(path + ": checkpoint not found");
   require_regular_file(path, "checkpoint");
+  verify_checksum(path);
   try {
     torch::serialize::InputArchive in;
     in.load_from(path, device);
+    check_shapes(agent.model(), in, "");
     agent.model().load(in);
     int k = 0;
     for (auto* opt : agent.optimizers()) {

@@ -4,11 +4,13 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "envs/pointmaze/collect.h"
 #include "otql/data/dataset.h"
 #include "otql/core/run_dir.h"
+#include "otql/runner/checkpoint.h"
 #include "otql/runner/train.h"
 
 using namespace otql;
@@ -115,7 +117,7 @@ TEST_CASE("a run resumed from a middle checkpoint ends like the uninterrupted ru
   fs::remove_all(cut);
   fs::copy(kDir / "full", cut, fs::copy_options::recursive);
   for (const auto& f : fs::directory_iterator(cut / "checkpoints"))
-    if (f.path().filename() != "step_30.pt") fs::remove(f.path());
+    if (f.path().filename().string().rfind("step_30.pt", 0) != 0) fs::remove(f.path());  // keeps its .crc32
   std::ofstream(cut / "checkpoints" / "last") << "step_30.pt\n";
   fs::remove(cut / "summary.json");
   const auto resumed = train("cut", {}, true);
@@ -128,6 +130,48 @@ TEST_CASE("a run resumed from a middle checkpoint ends like the uninterrupted ru
   CHECK(a == b);
   CHECK(rows_without_timing((kDir / "full" / "metrics.csv").string()) ==
         rows_without_timing((cut / "metrics.csv").string()));
+}
+
+TEST_CASE("damaged or foreign checkpoints are refused before LibTorch parses them, naming what differs",
+          "[runner][hostile]") {
+  auto o = tiny("offline");
+  o.insert(o.end(), {"dataset.path=" + dataset(), "runner.steps=10", "runner.eval_every=10", "runner.checkpoint_every=10"});
+  train("ckpt_a", o);
+  const auto ckpt = last_checkpoint((kDir / "ckpt_a").string());
+  REQUIRE(fs::exists(ckpt + ".crc32"));
+  TrainConfig cfg;
+  auto agent = load_run_agent((kDir / "ckpt_a").string(), "", cfg, torch::kCPU);  // verified, loads
+  // Bit flips anywhere: the checksum refuses the file before any parser reads it.
+  std::string bytes;
+  {
+    std::ifstream in(ckpt, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const auto flipped = (kDir / "flipped.pt").string();
+  std::string bad = bytes;
+  for (int k = 0; k < 10; ++k) bad[bad.size() / 3 + size_t(k) * 97] ^= char(1 << (k % 8));
+  std::ofstream(flipped, std::ios::binary) << bad;
+  fs::copy_file(ckpt + ".crc32", flipped + ".crc32", fs::copy_options::overwrite_existing);
+  CHECK_THROWS_WITH(load_checkpoint(flipped, *agent, nullptr, nullptr, nullptr, torch::kCPU),
+                    Catch::Contains("damaged checkpoint"));
+  std::ofstream(flipped, std::ios::binary) << bytes.substr(0, bytes.size() / 2);  // truncated
+  CHECK_THROWS_WITH(load_checkpoint(flipped, *agent, nullptr, nullptr, nullptr, torch::kCPU),
+                    Catch::Contains("damaged checkpoint"));
+  // A checkpoint of another configuration ([16] vs [32] hidden units) names the first tensor.
+  auto wide = o;
+  wide.push_back("agent.flow.hidden=[32]");
+  train("ckpt_b", wide);
+  TrainConfig cfg_b;
+  auto agent_b = load_run_agent((kDir / "ckpt_b").string(), "", cfg_b, torch::kCPU);
+  CHECK_THROWS_WITH(load_checkpoint(ckpt, *agent_b, nullptr, nullptr, nullptr, torch::kCPU),
+                    Catch::Contains("shape [16") && Catch::Contains("[32") && Catch::Contains("in this run"));
+  auto more = o;
+  more.push_back("agent.critic.num_critics=3");
+  train("ckpt_c", more);
+  TrainConfig cfg_c;
+  auto agent_c = load_run_agent((kDir / "ckpt_c").string(), "", cfg_c, torch::kCPU);
+  CHECK_THROWS_WITH(load_checkpoint(ckpt, *agent_c, nullptr, nullptr, nullptr, torch::kCPU),
+                    Catch::Contains("in this run"));
 }
 
 TEST_CASE("the online buffer survives a save and load", "[buffer]") {

@@ -68,5 +68,5 @@ TEST_CASE("every registered agent trains and evaluates on a point-maze task", "[
   TrainConfig cfg;
   const auto bc_ckpt = (dir / "flow_bc" / "checkpoints" / "step_6.pt").string();
   CHECK_THROWS_WITH(load_run_agent((dir / "otql").string(), bc_ckpt, cfg, torch::kCPU),
-                    Catch::Contains(bc_ckpt + ": cannot load checkpoint"));
+                    Catch::Contains(bc_ckpt + ": ") && Catch::Contains("missing in the checkpoint"));
 }
