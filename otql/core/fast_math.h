@@ -26,7 +26,9 @@ inline float exp(float x) {
   p = p * r + 5.0000001201e-1f;
   p = p * r * r + r + 1.0f;
   // 2^k through the exponent bits.
-  const int32_t bits = (static_cast<int32_t>(kf) + 127) << 23;
+  // Shifted as unsigned: below x = −87.3 the biased exponent is negative and a signed left shift
+  // is undefined (UBSan); the bits are the same, and the select below discards that lane anyway.
+  const int32_t bits = static_cast<int32_t>(static_cast<uint32_t>(static_cast<int32_t>(kf) + 127) << 23);
   const float e = p * __builtin_bit_cast(float, bits);
   // Written as `c ? e : 0`: GCC 12 if-converts this form, but not `e * (c ? 1 : 0)` (that
   // loop stayed scalar, "control flow in loop", on SSE2 and AVX2 alike).
