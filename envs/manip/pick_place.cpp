@@ -34,6 +34,11 @@ void servo_action(const RobotState& s, const double target[3], double yaw, doubl
   a[3] = std::clamp((yaw - s.yaw) / kMaxYawStep, -1.0, 1.0);
 }
 
+void hold_still(const RobotState& s, double grip, double a[5]) {
+  servo_action(s, s.pos, s.yaw, a);
+  a[4] = grip;
+}
+
 PickPlace::PickPlace(ManipEnv& env, int body_qpos, int object_body, double yaw_symmetry)
     : env_(env), qpos_(body_qpos), body_(object_body), symmetry_(yaw_symmetry) {}
 

@@ -38,5 +38,7 @@ class PickPlace {
 
 // The proportional action that moves the pinch toward `target` and the yaw toward `yaw`.
 void servo_action(const RobotState& s, const double target[3], double yaw, double a[5]);
+// Holds the hand where it is, the gripper commanded to `grip` (−1 open, +1 closed).
+void hold_still(const RobotState& s, double grip, double a[5]);
 
 }  // namespace otql::manip

@@ -40,8 +40,7 @@ class ArrangeBoxesExpert : public Expert {
     }
     if (active_ < 0 || skills_[size_t(active_)].done()) {
       const RobotState s = env_.robot_state();
-      servo_action(s, s.pos, s.yaw, a);
-      a[4] = -1;
+      hold_still(s, -1, a);
       return false;
     }
     skills_[size_t(active_)].act(a);

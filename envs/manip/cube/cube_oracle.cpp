@@ -92,8 +92,7 @@ bool CubeOracle::act(double a[5]) {
   }
   if (active_ < 0) {  // all placed: hold still with the gripper open
     const RobotState s = env_.robot_state();
-    servo_action(s, s.pos, s.yaw, a);
-    a[4] = -1;
+    hold_still(s, -1, a);
     return false;
   }
   skills_[size_t(active_)].act(a);

@@ -60,8 +60,7 @@ class MicrowaveExpert : public Expert {
       case 4:  // let go and rise
         tgt[0] = s.pos[0], tgt[1] = s.pos[1], tgt[2] = s.opening < 0.15 ? h[2] + 0.12 : s.pos[2];
         if (s.opening < 0.15 && s.pos[2] > h[2] + 0.08) {
-          servo_action(s, s.pos, s.yaw, a);
-          a[4] = -1;
+          hold_still(s, -1, a);
           return false;
         }
         break;

@@ -41,8 +41,7 @@ bool PuzzleOracle::act(double a[5]) {
     phase_ = 0, phase_steps_ = 0;
   }
   if (target_ < 0) {  // solved: hold still
-    servo_action(s, s.pos, s.yaw, a);
-    a[4] = 1;
+    hold_still(s, 1, a);
     return false;
   }
   double p[3];
@@ -65,8 +64,7 @@ bool PuzzleOracle::act(double a[5]) {
       if (single_ >= 0) {
         single_ = -1, target_ = -1;
         goal_ = env_.board();  // done: nothing more to press
-        servo_action(s, s.pos, s.yaw, a);
-        a[4] = 1;
+        hold_still(s, 1, a);
         return false;
       }
       target_ = -1;  // re-plan from the board as it is now

@@ -57,8 +57,7 @@ void PressSkill::act(double a[5]) {
   travel_target(s, above, tgt);
   ++phase_steps_;
   if (phase_ == Phase::Release) {
-    servo_action(s, s.pos, s.yaw, a);
-    a[4] = -1;
+    hold_still(s, -1, a);
     if (!holding(env_) && s.opening < 0.2) phase_ = Phase::Above, phase_steps_ = 0;
     return;
   }
@@ -105,8 +104,7 @@ void DragSkill::act(double a[5]) {
   ++phase_steps_;
   switch (phase_) {
     case Phase::Release:
-      servo_action(s, s.pos, s.yaw, a);
-      a[4] = -1;
+      hold_still(s, -1, a);
       if (!holding(env_) && s.opening < 0.2) next(Phase::Above);
       return;
     case Phase::Above:
