@@ -31,6 +31,11 @@ class Agent {
   virtual Metrics update(const ChunkBatch& batch) = 0;
   // obs [E, do] → action chunks [E, H·da] in [−1, 1] (no gradient).
   virtual torch::Tensor act(const torch::Tensor& obs) = 0;
+  // Pixel runs: the same with the observations' frames, uint8 [E, image_bytes] (cameras one
+  // after the other, S×S×3 each). State-only agents ignore them.
+  virtual torch::Tensor act_with_images(const torch::Tensor& obs, const torch::Tensor& /*images*/) {
+    return act(obs);
+  }
   virtual int64_t nfe_per_chunk() const = 0;
   // Everything a checkpoint holds: networks and normalization buffers, and the optimizers.
   virtual torch::nn::Module& model() = 0;

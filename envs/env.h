@@ -47,6 +47,20 @@ class Env {
   // The simulator behind a MuJoCo task (for rendering); null for tasks without one.
   virtual const mjModel_* mj_model() const { return nullptr; }
   virtual const mjData_* mj_data() const { return nullptr; }
+  // Pixel observations (tasks with cameras; obs_mode: pixels): after enable_pixels every reset,
+  // step and set_state renders each listed camera at size×size RGB; write_image copies the
+  // current frames, camera after camera, as image_bytes() uint8 values. Tasks without cameras
+  // refuse with std::invalid_argument.
+  virtual void enable_pixels(int size, const std::vector<std::string>& cameras, int samples = 0);
+  virtual int64_t image_bytes() const { return 0; }
+  virtual void write_image(uint8_t* /*out*/) const {}
+};
+
+// Which frames a pixel run renders (obs_mode: pixels): size 0 = state observations only.
+struct PixelSpec {
+  int size = 0;
+  std::vector<std::string> cameras{"front"};
+  bool enabled() const { return size > 0; }
 };
 
 // An action chunk a_{t:t+H} executed open loop; stops early when the episode ends.
@@ -60,6 +74,7 @@ struct ChunkResult {
 struct Trace {
   std::vector<float> obs, act, next_obs, reward;
   std::vector<uint8_t> terminal, end;  // terminal: success/unrecoverable; end: last step of an episode
+  std::vector<uint8_t> images, next_images;  // the frames of obs / next_obs (pixel envs only)
   int64_t size() const { return int64_t(reward.size()); }
   void clear();
   void append(const Trace& other);

@@ -43,6 +43,19 @@ std::vector<pointmaze::MazeSpec> all_mazes() {
 
 }  // namespace
 
+void validate_observation(const ObservationConfig& cfg, const std::string& task, const std::string& file) {
+  if (!cfg.pixels()) return;
+  if (task.rfind("pointmaze-", 0) == 0)
+    throw ConfigError(file + ": obs_mode: pixels needs a manipulation task (" + task + " has none)");
+  if (cfg.cameras.empty()) throw ConfigError(file + ": cameras: list at least one camera (front, wrist)");
+  for (size_t i = 0; i < cfg.cameras.size(); ++i) {
+    const auto& c = cfg.cameras[i];
+    if (c != "front" && c != "wrist") throw ConfigError(file + ": cameras: unknown camera '" + c + "' (front, wrist)");
+    for (size_t j = 0; j < i; ++j)
+      if (cfg.cameras[j] == c) throw ConfigError(file + ": cameras: '" + c + "' listed twice");
+  }
+}
+
 void register_custom_maze(const MazeConfig& cfg, const std::string& where) {
   if (cfg.name.empty() && cfg.rows.empty() && cfg.tasks.empty()) return;
   const auto fail = [&](const std::string& key, const std::string& what) {

@@ -29,6 +29,27 @@ struct MazeConfig {
 // `where` (the config file) and the key for a bad grid or task.
 void register_custom_maze(const MazeConfig& cfg, const std::string& where);
 
+// The observation keys of train and collect configs (top level):
+//   obs_mode: state | pixels, image_size: 64, cameras: [front]   (cameras: front, wrist)
+// pixels renders the listed cameras offscreen next to the state (manipulation tasks only).
+struct ObservationConfig {
+  std::string obs_mode = "state";
+  int64_t image_size = 64;
+  std::vector<std::string> cameras = {"front"};
+  template <class V>
+  void visit(V& v) {
+    v("obs_mode", obs_mode, one_of({"state", "pixels"}));
+    v("image_size", image_size, in_range(8, 512));
+    v("cameras", cameras);
+  }
+  bool pixels() const { return obs_mode == "pixels"; }
+  PixelSpec spec() const { return pixels() ? PixelSpec{int(image_size), cameras} : PixelSpec{}; }
+  int64_t image_bytes() const { return pixels() ? int64_t(cameras.size()) * image_size * image_size * 3 : 0; }
+};
+// Throws ConfigError naming `file` and the key when pixels do not apply to `task` (a task
+// without cameras, no or an unknown camera).
+void validate_observation(const ObservationConfig& cfg, const std::string& task, const std::string& file);
+
 struct TaskInfo {
   std::string name;         // e.g. pointmaze-medium-task1
   std::string description;

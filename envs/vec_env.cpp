@@ -6,9 +6,13 @@
 
 namespace otql {
 
-VecEnv::VecEnv(const std::string& task, int64_t num_envs, int threads) : threads_(std::max(1, threads)) {
+VecEnv::VecEnv(const std::string& task, int64_t num_envs, int threads, const PixelSpec& pixels)
+    : threads_(std::max(1, threads)) {
   if (num_envs < 1) throw std::invalid_argument("vectorized env: need at least one env");
-  for (int64_t e = 0; e < num_envs; ++e) envs_.push_back(make_task(task));
+  for (int64_t e = 0; e < num_envs; ++e) {
+    envs_.push_back(make_task(task));
+    if (pixels.enabled()) envs_.back()->enable_pixels(pixels.size, pixels.cameras);
+  }
 }
 
 void VecEnv::run_chunks(const float* actions, int horizon, double gamma, const std::vector<char>& active, float* obs,

@@ -14,12 +14,14 @@ namespace otql {
 
 class VecEnv {
  public:
-  VecEnv(const std::string& task, int64_t num_envs, int threads);
+  // `pixels` (enabled): every env renders its cameras after each reset and step.
+  VecEnv(const std::string& task, int64_t num_envs, int threads, const PixelSpec& pixels = {});
 
   int64_t size() const { return int64_t(envs_.size()); }
   Env& env(int64_t e) { return *envs_[size_t(e)]; }
   int obs_dim() const { return envs_.front()->observation_space().dim; }
   int act_dim() const { return envs_.front()->action_space().dim; }
+  int64_t image_bytes() const { return envs_.front()->image_bytes(); }
   void set_threads(int threads) { threads_ = threads; }
 
   // For every env e with active[e]: runs the chunk actions[e·H·da ...] from obs[e·do ...],

@@ -62,6 +62,10 @@ void ManipEnv::sync_render_data(mjData* dst) const {
   mj_camlight(m, dst);
 }
 
+void ManipEnv::write_image(uint8_t* out) const {
+  for (const auto& frame : images_) out = std::copy(frame.begin(), frame.end(), out);
+}
+
 void ManipEnv::render_images() {
   if (image_size_ == 0) return;
   sync_render_data(render_data_.get());
@@ -163,17 +167,21 @@ bool ManipEnv::success_from_obs(const float* obs) const { return solved_from_obs
 double ManipEnv::reward_from_obs(const float* obs) const { return double(solved_from_obs(obs) - num_subtasks()); }
 
 // Everything that decides the future: positions, velocities, the solver's warm start, the
-// servo targets and applied forces, time, the step counter, and the family's own state.
+// servo targets and applied forces, mocap poses (goal markers, the microwave's cabinet: a
+// reset of mjData would put them back at the model's defaults), time, the step counter, and
+// the family's own state.
 std::vector<double> ManipEnv::get_state() const {
   const mjModel* m = model_.get();
   const mjData* d = data_.get();
   std::vector<double> s;
-  s.reserve(size_t(m->nq + 3 * m->nv + m->nu + 2) + 16);
+  s.reserve(size_t(m->nq + 3 * m->nv + m->nu + 7 * m->nmocap + 2) + 16);
   s.insert(s.end(), d->qpos, d->qpos + m->nq);
   s.insert(s.end(), d->qvel, d->qvel + m->nv);
   s.insert(s.end(), d->qacc_warmstart, d->qacc_warmstart + m->nv);
   s.insert(s.end(), d->qfrc_applied, d->qfrc_applied + m->nv);
   s.insert(s.end(), d->ctrl, d->ctrl + m->nu);
+  s.insert(s.end(), d->mocap_pos, d->mocap_pos + 3 * m->nmocap);
+  s.insert(s.end(), d->mocap_quat, d->mocap_quat + 4 * m->nmocap);
   s.push_back(d->time);
   s.push_back(double(t_));
   const auto extra = extra_state();
@@ -184,7 +192,7 @@ std::vector<double> ManipEnv::get_state() const {
 void ManipEnv::set_state(const std::vector<double>& s) {
   const mjModel* m = model_.get();
   mjData* d = data_.get();
-  const size_t base = size_t(m->nq + 3 * m->nv + m->nu + 2), extra = extra_state().size();
+  const size_t base = size_t(m->nq + 3 * m->nv + m->nu + 7 * m->nmocap + 2), extra = extra_state().size();
   if (s.size() != base + extra)
     throw std::invalid_argument(name_ + ": env state has " + std::to_string(s.size()) + " values, expected " +
                                 std::to_string(base + extra));
@@ -196,6 +204,8 @@ void ManipEnv::set_state(const std::vector<double>& s) {
   p += m->nv;
   std::copy(p, p + m->nv, d->qfrc_applied), p += m->nv;
   std::copy(p, p + m->nu, d->ctrl), p += m->nu;
+  std::copy(p, p + 3 * m->nmocap, d->mocap_pos), p += 3 * m->nmocap;
+  std::copy(p, p + 4 * m->nmocap, d->mocap_quat), p += 4 * m->nmocap;
   set_extra_state(p + 2, extra);
   mj_forward(m, d);
   std::copy(warm, warm + m->nv, d->qacc_warmstart);

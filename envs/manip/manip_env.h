@@ -84,7 +84,9 @@ class ManipEnv : public Env {
   // Pixel observations (obs_mode: pixels): every listed camera ("front", "wrist") is rendered
   // at size×size RGB uint8 after each reset and step, next to the state observation, from a
   // copy of the state (rendering never changes the dynamics). `samples`: anti-aliasing.
-  void enable_pixels(int size, const std::vector<std::string>& cameras, int samples = 0);
+  void enable_pixels(int size, const std::vector<std::string>& cameras, int samples = 0) override;
+  int64_t image_bytes() const override { return int64_t(images_.size()) * image_size_ * image_size_ * 3; }
+  void write_image(uint8_t* out) const override;
   int image_size() const { return image_size_; }
   const std::vector<std::string>& cameras() const { return cameras_; }
   const uint8_t* image(int camera) const { return images_[size_t(camera)].data(); }

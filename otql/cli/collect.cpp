@@ -28,9 +28,7 @@ struct CollectConfig {
   double max_noise = 0.1;         // play: ξ ~ U(0, max_noise) per episode
   double random_action_prob = -1; // play: < 0 = the family's default (0.1 cubes, 0.2 puzzle)
   double demo_noise = 0.02;       // demos: ξ of the action noise
-  std::string obs_mode = "state";  // manipulation: state, or pixels (frames stored next to the states)
-  int64_t image_size = 64;
-  std::vector<std::string> cameras = {"front"};
+  ObservationConfig observation;  // manipulation: state, or pixels (frames stored next to the states)
   std::string path;  // default: datasets/<task>-<mode>-seed<seed>.h5
   MazeConfig maze;   // optional custom grid
 
@@ -46,9 +44,7 @@ struct CollectConfig {
     v("max_noise", max_noise, in_range(0, 1));
     v("random_action_prob", random_action_prob, in_range(-1, 1));
     v("demo_noise", demo_noise, in_range(0, 1));
-    v("obs_mode", obs_mode, one_of({"state", "pixels"}));
-    v("image_size", image_size, in_range(8, 512));
-    v("cameras", cameras);
+    observation.visit(v);
     v("path", path);
   }
 };
@@ -65,16 +61,9 @@ int run_collect() {
   if (maze != (cfg.mode == "navigate"))
     throw ConfigError(g_args.config + ": mode: '" + cfg.mode + "' does not apply to " + cfg.task +
                       (maze ? " (point mazes collect 'navigate' data)" : " (manipulation tasks collect 'play' or 'demos')"));
-  if (maze && cfg.obs_mode == "pixels")
-    throw ConfigError(g_args.config + ": obs_mode: pixels needs a manipulation task (" + cfg.task + " has none)");
-  if (cfg.obs_mode == "pixels") {
-    if (cfg.cameras.empty()) throw ConfigError(g_args.config + ": cameras: list at least one camera (front, wrist)");
-    for (const auto& c : cfg.cameras)
-      if (c != "front" && c != "wrist")
-        throw ConfigError(g_args.config + ": cameras: unknown camera '" + c + "' (front, wrist)");
-  }
+  validate_observation(cfg.observation, cfg.task, g_args.config);
   if (cfg.path.empty())
-    cfg.path = "datasets/" + cfg.task + "-" + cfg.mode + (cfg.obs_mode == "pixels" ? "-pixels" : "") + "-seed" +
+    cfg.path = "datasets/" + cfg.task + "-" + cfg.mode + (cfg.observation.pixels() ? "-pixels" : "") + "-seed" +
                std::to_string(cfg.runtime.seed) + ".h5";
   RunDir run_dir({g_args.out, "collect", g_args.overwrite}, dump_config(cfg));
   const uint64_t seed = uint64_t(cfg.runtime.seed);
@@ -83,7 +72,7 @@ int run_collect() {
     data = pointmaze::collect_navigate(cfg.task, {int(cfg.episodes), int(cfg.episode_steps), cfg.noise, seed});
   } else {
     manip::PixelOptions pixels;
-    if (cfg.obs_mode == "pixels") pixels = {int(cfg.image_size), cfg.cameras};
+    if (cfg.observation.pixels()) pixels = {int(cfg.observation.image_size), cfg.observation.cameras};
     if (cfg.mode == "play")
       data = manip::collect_play(cfg.task, {int(cfg.episodes), int(cfg.episode_steps), cfg.max_noise,
                                             cfg.random_action_prob, seed, pixels});

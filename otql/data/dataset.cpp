@@ -11,14 +11,12 @@ namespace otql {
 
 namespace {
 constexpr const char* kVersion = "otql-dataset-1";
+}  // namespace
 
-// The memory a dataset may take when loaded: half of this machine's RAM (checked against the
-// declared sizes before anything is allocated).
 int64_t memory_budget() {
   const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
   return pages > 0 && page > 0 ? int64_t(pages) * int64_t(page) / 2 : (int64_t(8) << 30);
 }
-}  // namespace
 
 void write_dataset(const std::string& path, const TransitionData& d) {
   H5Writer w(path);

@@ -29,6 +29,10 @@ struct TransitionData {
 
 void write_dataset(const std::string& path, const TransitionData& d);
 
+// The memory a dataset (or a replay buffer) may take: half of this machine's RAM, checked
+// against declared sizes before anything is allocated.
+int64_t memory_budget();
+
 // Reads and validates; `expect_obs_dim`/`expect_act_dim` (if > 0) must match the task's.
 // `with_images` false skips the frames of a pixel dataset (state-only training).
 TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim = 0, int64_t expect_act_dim = 0,

@@ -10,6 +10,9 @@ namespace otql {
 ReplayBuffer::ReplayBuffer(int64_t obs_dim, int64_t act_dim, ReplayBufferOptions opt)
     : do_(obs_dim), da_(act_dim), opt_(opt) {
   if (opt_.horizon < 1) throw std::invalid_argument("replay buffer: horizon must be >= 1");
+  if (opt_.image_bytes < 0) throw std::invalid_argument("replay buffer: image_bytes must be >= 0");
+  on_.img.resize(size_t(opt_.online_capacity * opt_.image_bytes));
+  on_.next_img.resize(size_t(opt_.online_capacity * opt_.image_bytes));
   on_.obs.resize(size_t(opt_.online_capacity * do_));
   on_.next_obs.resize(size_t(opt_.online_capacity * do_));
   on_.act.resize(size_t(opt_.online_capacity * da_));
@@ -23,6 +26,24 @@ void ReplayBuffer::add_offline(const TransitionData& d) {
     throw std::invalid_argument("replay buffer: dataset dims " + std::to_string(d.obs_dim) + "/" +
                                 std::to_string(d.act_dim) + " do not match " + std::to_string(do_) + "/" +
                                 std::to_string(da_));
+  const int64_t ib = opt_.image_bytes;
+  if (ib > 0) {
+    const int64_t frame = d.image_size * d.image_size * 3;
+    if (d.cameras.empty() || int64_t(d.cameras.size()) * frame != ib || d.images.size() != d.cameras.size() ||
+        d.next_images.size() != d.cameras.size())
+      throw std::invalid_argument("replay buffer: the dataset's frames (" + std::to_string(d.cameras.size()) +
+                                  " cameras of " + std::to_string(d.image_size) + "x" + std::to_string(d.image_size) +
+                                  ") do not match this run's " + std::to_string(ib) + " bytes per observation");
+    // Transition-major, cameras one after the other (the layout of Env::write_image).
+    const size_t at = off_.img.size();
+    off_.img.resize(at + size_t(d.n * ib)), off_.next_img.resize(at + size_t(d.n * ib));
+    for (size_t c = 0; c < d.cameras.size(); ++c)
+      for (int64_t t = 0; t < d.n; ++t) {
+        const size_t from = size_t(t * frame), to = at + size_t(t * ib) + c * size_t(frame);
+        std::copy_n(d.images[c].begin() + long(from), frame, off_.img.begin() + long(to));
+        std::copy_n(d.next_images[c].begin() + long(from), frame, off_.next_img.begin() + long(to));
+      }
+  }
   off_.obs.insert(off_.obs.end(), d.observations.begin(), d.observations.end());
   off_.act.insert(off_.act.end(), d.actions.begin(), d.actions.end());
   off_.rew.insert(off_.rew.end(), d.rewards.begin(), d.rewards.end());
@@ -34,9 +55,14 @@ void ReplayBuffer::add_offline(const TransitionData& d) {
 }
 
 void ReplayBuffer::add_online(const float* obs, const float* act, float reward, const float* next_obs, bool terminal,
-                              bool end) {
+                              bool end, const uint8_t* image, const uint8_t* next_image) {
   if (opt_.online_capacity <= 0) throw std::logic_error("replay buffer: no online capacity");
-  const int64_t i = head_;
+  const int64_t i = head_, ib = opt_.image_bytes;
+  if (ib > 0) {
+    if (!image || !next_image) throw std::logic_error("replay buffer: a pixel run's transition without its frames");
+    std::copy(image, image + ib, on_.img.begin() + i * ib);
+    std::copy(next_image, next_image + ib, on_.next_img.begin() + i * ib);
+  }
   std::copy(obs, obs + do_, on_.obs.begin() + i * do_);
   std::copy(next_obs, next_obs + do_, on_.next_obs.begin() + i * do_);
   std::copy(act, act + da_, on_.act.begin() + i * da_);
@@ -48,11 +74,11 @@ void ReplayBuffer::add_online(const float* obs, const float* act, float reward, 
 }
 
 int64_t ReplayBuffer::bytes_per_transition() const {
-  return int64_t(sizeof(float)) * (2 * do_ + da_ + 1) + 2;
+  return int64_t(sizeof(float)) * (2 * do_ + da_ + 1) + 2 + 2 * opt_.image_bytes;
 }
 
 void ReplayBuffer::gather(int64_t index, float* obs, float* actions, float& reward, float* next_obs, float& discount,
-                          float& bootstrap, float* valid) const {
+                          float& bootstrap, float* valid, uint8_t* image, uint8_t* next_image) const {
   const bool online = index >= n_off_;
   const Part& p = online ? on_ : off_;
   const int64_t size = online ? n_on_ : n_off_;
@@ -83,6 +109,10 @@ void ReplayBuffer::gather(int64_t index, float* obs, float* actions, float& rewa
     valid[i] = 0;
   }
   std::copy(p.next_obs.begin() + last * do_, p.next_obs.begin() + (last + 1) * do_, next_obs);
+  if (const int64_t ib = opt_.image_bytes; ib > 0 && image && next_image) {
+    std::copy(p.img.begin() + t * ib, p.img.begin() + (t + 1) * ib, image);
+    std::copy(p.next_img.begin() + last * ib, p.next_img.begin() + (last + 1) * ib, next_image);
+  }
   reward = float(R);
   discount = float(g);
   bootstrap = terminal ? 0.f : 1.f;
@@ -107,14 +137,22 @@ ChunkBatch ReplayBuffer::sample(int64_t batch, const torch::Device& device) cons
   b.bootstrap = torch::empty({batch});
   b.valid = torch::empty({batch, H});
   b.is_online = idx >= n_off_;
+  const int64_t ib = opt_.image_bytes;
+  if (ib > 0) {
+    b.images = torch::empty({batch, ib}, torch::kUInt8);
+    b.next_images = torch::empty({batch, ib}, torch::kUInt8);
+  }
   const int64_t* ip = idx.data_ptr<int64_t>();
   for (int64_t r = 0; r < batch; ++r)
     gather(ip[r], b.obs.data_ptr<float>() + r * do_, b.actions.data_ptr<float>() + r * H * da_,
            b.reward.data_ptr<float>()[r], b.next_obs.data_ptr<float>() + r * do_, b.discount.data_ptr<float>()[r],
-           b.bootstrap.data_ptr<float>()[r], b.valid.data_ptr<float>() + r * H);
+           b.bootstrap.data_ptr<float>()[r], b.valid.data_ptr<float>() + r * H,
+           ib > 0 ? b.images.data_ptr<uint8_t>() + r * ib : nullptr,
+           ib > 0 ? b.next_images.data_ptr<uint8_t>() + r * ib : nullptr);
   if (!device.is_cpu())
-    for (auto* t : {&b.obs, &b.actions, &b.reward, &b.next_obs, &b.discount, &b.bootstrap, &b.valid, &b.is_online})
-      *t = t->to(device);
+    for (auto* t : {&b.obs, &b.actions, &b.reward, &b.next_obs, &b.discount, &b.bootstrap, &b.valid, &b.is_online,
+                    &b.images, &b.next_images})
+      if (t->defined()) *t = t->to(device);
   return b;
 }
 
@@ -129,20 +167,29 @@ void from_tensor(torch::serialize::InputArchive& in, const char* key, std::vecto
 
 // Only the filled prefix of the ring is written (slots ≥ n_on_ are unused until it wraps).
 void ReplayBuffer::save_online(torch::serialize::OutputArchive& out) const {
-  out.write("counters", torch::tensor({n_on_, head_, opt_.online_capacity, do_, da_}, torch::kLong));
+  out.write("counters", torch::tensor({n_on_, head_, opt_.online_capacity, do_, da_, opt_.image_bytes}, torch::kLong));
   out.write("obs", vector_tensor(on_.obs, torch::kFloat, n_on_ * do_));
   out.write("next_obs", vector_tensor(on_.next_obs, torch::kFloat, n_on_ * do_));
   out.write("act", vector_tensor(on_.act, torch::kFloat, n_on_ * da_));
   out.write("rew", vector_tensor(on_.rew, torch::kFloat, n_on_));
   out.write("terminal", vector_tensor(on_.terminal, torch::kUInt8, n_on_));
   out.write("end", vector_tensor(on_.end, torch::kUInt8, n_on_));
+  if (opt_.image_bytes > 0) {
+    out.write("img", vector_tensor(on_.img, torch::kUInt8, n_on_ * opt_.image_bytes));
+    out.write("next_img", vector_tensor(on_.next_img, torch::kUInt8, n_on_ * opt_.image_bytes));
+  }
 }
 
 void ReplayBuffer::load_online(torch::serialize::InputArchive& in) {
   const auto c = read_tensor(in, "counters");
   const auto* cp = c.data_ptr<int64_t>();
-  if (c.numel() != 5 || cp[2] != opt_.online_capacity || cp[3] != do_ || cp[4] != da_)
+  // Checkpoints before pixel runs hold 5 counters (no image_bytes: 0).
+  const int64_t image_bytes = c.numel() == 6 ? cp[5] : 0;
+  if ((c.numel() != 5 && c.numel() != 6) || cp[2] != opt_.online_capacity || cp[3] != do_ || cp[4] != da_ ||
+      image_bytes != opt_.image_bytes)
     throw std::invalid_argument("online buffer: capacity or dimensions differ from this run's");
+  if (cp[0] < 0 || cp[0] > opt_.online_capacity || cp[1] < 0 || cp[1] >= std::max<int64_t>(1, opt_.online_capacity))
+    throw std::invalid_argument("online buffer: counters out of range");
   n_on_ = cp[0], head_ = cp[1];
   from_tensor(in, "obs", on_.obs, n_on_ * do_);
   from_tensor(in, "next_obs", on_.next_obs, n_on_ * do_);
@@ -150,6 +197,10 @@ void ReplayBuffer::load_online(torch::serialize::InputArchive& in) {
   from_tensor(in, "rew", on_.rew, n_on_);
   from_tensor(in, "terminal", on_.terminal, n_on_);
   from_tensor(in, "end", on_.end, n_on_);
+  if (opt_.image_bytes > 0) {
+    from_tensor(in, "img", on_.img, n_on_ * opt_.image_bytes);
+    from_tensor(in, "next_img", on_.next_img, n_on_ * opt_.image_bytes);
+  }
 }
 
 void ReplayBuffer::offline_stats(std::vector<float>& obs_mean, std::vector<float>& obs_std,

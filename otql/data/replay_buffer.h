@@ -31,6 +31,9 @@ struct ChunkBatch {
   torch::Tensor bootstrap;  // [B]
   torch::Tensor valid;      // [B, H]
   torch::Tensor is_online;  // [B] bool
+  // Pixel runs only (undefined otherwise): uint8 [B, image_bytes], the frames of obs and of
+  // next_obs (cameras one after the other, each S×S×3 row-major), never converted to float here.
+  torch::Tensor images, next_images;
 };
 
 struct ReplayBufferOptions {
@@ -38,16 +41,20 @@ struct ReplayBufferOptions {
   double gamma = 0.99;
   int64_t online_capacity = 1000000;
   double offline_ratio = 0.5;     // share of each batch from the offline part (when both exist)
+  int64_t image_bytes = 0;        // uint8 frames per observation (pixel runs); 0: state only
 };
 
 class ReplayBuffer {
  public:
   ReplayBuffer(int64_t obs_dim, int64_t act_dim, ReplayBufferOptions opt);
 
-  void add_offline(const TransitionData& d);  // appends to the fixed offline part
+  // Appends to the fixed offline part (with image_bytes > 0 the dataset's frames too: its
+  // cameras × S×S×3 must equal image_bytes).
+  void add_offline(const TransitionData& d);
   // Online transitions go to a ring of `online_capacity`; `end` marks the last step of an
-  // episode (terminal or time limit).
-  void add_online(const float* obs, const float* act, float reward, const float* next_obs, bool terminal, bool end);
+  // episode (terminal or time limit). `image`/`next_image`: image_bytes each (pixel runs).
+  void add_online(const float* obs, const float* act, float reward, const float* next_obs, bool terminal, bool end,
+                  const uint8_t* image = nullptr, const uint8_t* next_image = nullptr);
 
   int64_t offline_size() const { return n_off_; }
   int64_t online_size() const { return n_on_; }
@@ -57,8 +64,10 @@ class ReplayBuffer {
   // torch's generator (seeded by the runtime) so runs are reproducible.
   ChunkBatch sample(int64_t batch, const torch::Device& device = torch::kCPU) const;
   // The chunk starting at a given flat index (offline: [0, offline_size), online after it).
+  // `image`/`next_image` (pixel runs): image_bytes each, the frames of obs and next_obs.
   void gather(int64_t index, float* obs, float* actions, float& reward, float* next_obs, float& discount,
-              float& bootstrap, float* valid) const;
+              float& bootstrap, float* valid, uint8_t* image = nullptr, uint8_t* next_image = nullptr) const;
+  int64_t image_bytes() const { return opt_.image_bytes; }
 
   // The online part and its ring position, for checkpoints (a resumed run continues with
   // the same buffer). load_online throws std::invalid_argument if the archive does not fit.
@@ -73,6 +82,7 @@ class ReplayBuffer {
   struct Part {
     std::vector<float> obs, act, rew, next_obs;
     std::vector<uint8_t> terminal, end;
+    std::vector<uint8_t> img, next_img;  // image_bytes per transition (pixel runs)
   };
   int64_t do_, da_;
   ReplayBufferOptions opt_;

@@ -14,14 +14,19 @@ std::vector<c10::Device> random_devices(const torch::Device& device) {
 
 namespace {
 
-// Policy chunks for the rows of `obs` listed in `rows` ([rows, H·da] on the CPU).
-torch::Tensor act_rows(Agent& agent, const std::vector<float>& obs, const std::vector<int64_t>& rows, int64_t od,
-                       const torch::Device& device) {
+// Policy chunks for the rows of `obs` listed in `rows` ([rows, H·da] on the CPU); pixel envs
+// hand their current frames to the agent as uint8 [rows, image_bytes].
+torch::Tensor act_rows(Agent& agent, VecEnv& vec, const std::vector<float>& obs, const std::vector<int64_t>& rows,
+                       int64_t od, const torch::Device& device) {
   auto batch = torch::empty({int64_t(rows.size()), od});
   float* bp = batch.data_ptr<float>();
   for (size_t k = 0; k < rows.size(); ++k)
     std::copy(obs.begin() + rows[k] * od, obs.begin() + (rows[k] + 1) * od, bp + int64_t(k) * od);
-  return agent.act(batch.to(device)).to(torch::kCPU).contiguous();
+  const int64_t ib = vec.image_bytes();
+  if (ib == 0) return agent.act(batch.to(device)).to(torch::kCPU).contiguous();
+  auto images = torch::empty({int64_t(rows.size()), ib}, torch::kUInt8);
+  for (size_t k = 0; k < rows.size(); ++k) vec.env(rows[k]).write_image(images.data_ptr<uint8_t>() + int64_t(k) * ib);
+  return agent.act_with_images(batch.to(device), images.to(device)).to(torch::kCPU).contiguous();
 }
 
 // Scatters compact chunk rows back to env-indexed positions.
@@ -57,15 +62,19 @@ void add_episode(ReplayBuffer& buffer, const Trace& ep) {
   const int64_t n = ep.size();
   if (n == 0) return;
   const int64_t od = int64_t(ep.obs.size()) / n, ad = int64_t(ep.act.size()) / n;
+  const int64_t ib = int64_t(ep.images.size()) / n;
+  if (ib != buffer.image_bytes() || int64_t(ep.next_images.size()) != n * ib)
+    throw std::logic_error("replay buffer: an episode's frames do not match the buffer's image_bytes");
   for (int64_t t = 0; t < n; ++t)
     buffer.add_online(ep.obs.data() + t * od, ep.act.data() + t * ad, ep.reward[size_t(t)],
-                      ep.next_obs.data() + t * od, ep.terminal[size_t(t)], ep.end[size_t(t)] || t == n - 1);
+                      ep.next_obs.data() + t * od, ep.terminal[size_t(t)], ep.end[size_t(t)] || t == n - 1,
+                      ib > 0 ? ep.images.data() + t * ib : nullptr, ib > 0 ? ep.next_images.data() + t * ib : nullptr);
 }
 
 EvalResult rollout_episodes(Agent& agent, const std::string& task, const RolloutOptions& opt,
                             const torch::Device& device, ReplayBuffer* record) {
   const int64_t E = opt.num_envs > 0 ? std::min(opt.num_envs, opt.episodes) : opt.episodes;
-  VecEnv vec(task, E, opt.threads);
+  VecEnv vec(task, E, opt.threads, opt.pixels);
   const int64_t od = vec.obs_dim(), width = opt.horizon * vec.act_dim();
   std::vector<float> obs(size_t(E * od)), actions(size_t(E * width));
   std::vector<ChunkResult> results;
@@ -89,7 +98,7 @@ EvalResult rollout_episodes(Agent& agent, const std::string& task, const Rollout
         if (active[size_t(e)]) rows.push_back(e);
       if (rows.empty()) break;
       const auto t0 = std::chrono::steady_clock::now();
-      const auto chunk = act_rows(agent, obs, rows, od, device);
+      const auto chunk = act_rows(agent, vec, obs, rows, od, device);
       act_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       ++chunks;
       scatter_rows(chunk, rows, width, actions);
@@ -128,8 +137,8 @@ EvalResult evaluate(Agent& agent, const std::string& task, const RolloutOptions&
 
 // ---- Collector -------------------------------------------------------------------------------
 
-Collector::Collector(const std::string& task, int64_t num_envs, int threads, uint64_t seed)
-    : vec_(task, num_envs, threads), seed_(seed) {
+Collector::Collector(const std::string& task, int64_t num_envs, int threads, uint64_t seed, const PixelSpec& pixels)
+    : vec_(task, num_envs, threads, pixels), seed_(seed) {
   obs_.resize(size_t(num_envs * vec_.obs_dim()));
   success_.assign(size_t(num_envs), 0);
   episode_.resize(size_t(num_envs));
@@ -148,7 +157,7 @@ Collector::Stats Collector::collect_chunk(Agent& agent, int64_t horizon, ReplayB
   const int64_t E = vec_.size(), od = vec_.obs_dim(), width = horizon * vec_.act_dim();
   std::vector<int64_t> rows(static_cast<size_t>(E));
   for (int64_t e = 0; e < E; ++e) rows[size_t(e)] = e;
-  const auto chunk = act_rows(agent, obs_, rows, od, device);
+  const auto chunk = act_rows(agent, vec_, obs_, rows, od, device);
   std::vector<float> actions(size_t(E * width));
   scatter_rows(chunk, rows, width, actions);
   for (auto& t : chunk_) t.clear();
@@ -187,6 +196,10 @@ void Collector::save(torch::serialize::OutputArchive& out) const {
     out.write(k + "reward", vector_tensor(ep.reward, torch::kFloat));
     out.write(k + "terminal", vector_tensor(ep.terminal, torch::kUInt8));
     out.write(k + "end", vector_tensor(ep.end, torch::kUInt8));
+    if (vec_.image_bytes() > 0) {
+      out.write(k + "images", vector_tensor(ep.images, torch::kUInt8));
+      out.write(k + "next_images", vector_tensor(ep.next_images, torch::kUInt8));
+    }
   }
 }
 
@@ -209,6 +222,16 @@ void Collector::load(torch::serialize::InputArchive& in) {
     ep.reward = tensor_vector<float>(read_tensor(in, k + "reward"));
     ep.terminal = tensor_vector<uint8_t>(read_tensor(in, k + "terminal"));
     ep.end = tensor_vector<uint8_t>(read_tensor(in, k + "end"));
+    if (const int64_t ib = vec_.image_bytes(); ib > 0) {
+      ep.images = tensor_vector<uint8_t>(read_tensor(in, k + "images"));
+      ep.next_images = tensor_vector<uint8_t>(read_tensor(in, k + "next_images"));
+    }
+    // The unfinished episode must be self-consistent (a checkpoint is input like any other).
+    const size_t n = ep.reward.size(), od = size_t(vec_.obs_dim()), ad = size_t(vec_.act_dim()),
+                 ib = size_t(vec_.image_bytes());
+    if (ep.obs.size() != n * od || ep.next_obs.size() != n * od || ep.act.size() != n * ad ||
+        ep.terminal.size() != n || ep.end.size() != n || ep.images.size() != n * ib || ep.next_images.size() != n * ib)
+      throw std::invalid_argument("collector: env " + std::to_string(e) + "'s unfinished episode has inconsistent sizes");
   }
 }
 

@@ -29,6 +29,7 @@ struct RolloutOptions {
   int64_t horizon = 1;    // H
   uint64_t seed = 0;      // episode e starts from seed·100003 + e
   int threads = 1;        // env worker threads
+  PixelSpec pixels;       // pixel runs: frames go to the agent (Agent::act_with_images) and the buffer
 };
 
 // Runs `episodes` full episodes (return undiscounted). With `record`, their transitions are
@@ -45,7 +46,7 @@ EvalResult evaluate(Agent& agent, const std::string& task, const RolloutOptions&
 // in every env. Its whole state (env states, unfinished episodes) goes into checkpoints.
 class Collector {
  public:
-  Collector(const std::string& task, int64_t num_envs, int threads, uint64_t seed);
+  Collector(const std::string& task, int64_t num_envs, int threads, uint64_t seed, const PixelSpec& pixels = {});
 
   struct Stats {
     int64_t steps = 0, chunks = 0, episodes = 0, successes = 0;

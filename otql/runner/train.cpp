@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "otql/data/dataset.h"
+#include "otql/data/h5.h"
 #include "otql/core/files.h"
 #include "otql/core/machine.h"
 #include "otql/core/run_dir.h"
@@ -33,6 +34,7 @@ RolloutOptions eval_options(const TrainConfig& cfg, uint64_t seed) {
   o.horizon = cfg.runner.horizon;
   o.seed = seed;
   o.threads = torch::get_num_threads();
+  o.pixels = cfg.observation.spec();
   return o;
 }
 
@@ -43,7 +45,17 @@ void validate_train_config(const TrainConfig& cfg, const std::string& file) {
   } catch (const std::invalid_argument& e) {
     throw ConfigError(file + ": task: " + e.what());
   }
+  validate_observation(cfg.observation, cfg.task, file);
   const auto& r = cfg.runner;
+  // The online ring is allocated up front: with frames it can outgrow the machine.
+  if (r.mode != "offline" && cfg.observation.pixels()) {
+    const int64_t per = 2 * cfg.observation.image_bytes() + 4096;
+    if (r.online.capacity > memory_budget() / per)
+      throw ConfigError(file + ": runner.online.capacity: " + std::to_string(r.online.capacity) + " transitions of " +
+                        std::to_string(per / 1024) + " KiB (two frames each) exceed the memory budget of " +
+                        std::to_string(memory_budget() >> 20) + " MiB (half the RAM); at most " +
+                        std::to_string(memory_budget() / per));
+  }
   if (cfg.dataset.path.empty() && (r.mode == "offline" || r.mode == "offline_to_online"))
     throw ConfigError(file + ": dataset.path: a dataset file is needed for runner.mode=" + r.mode);
   if (cfg.dataset.path.empty() && r.mode == "rounds" && r.steps > 0)
@@ -98,13 +110,16 @@ class Trainer {
     ReplayBufferOptions bo;
     bo.horizon = rc_.horizon, bo.gamma = rc_.gamma, bo.offline_ratio = rc_.offline_ratio;
     bo.online_capacity = online ? rc_.online.capacity : 0;
+    bo.image_bytes = cfg_.observation.image_bytes();
     buffer_ = std::make_unique<ReplayBuffer>(od, ad, bo);
 
     AgentContext ctx;
     ctx.obs_dim = od, ctx.act_dim = ad, ctx.horizon = rc_.horizon, ctx.gamma = rc_.gamma, ctx.device = device_;
     std::vector<float> am, as;
     if (!cfg_.dataset.path.empty()) {
-      auto data = read_dataset(cfg_.dataset.path, od, ad);
+      const bool pixels = cfg_.observation.pixels() && rc_.mode != "online";
+      auto data = read_dataset(cfg_.dataset.path, od, ad, pixels);
+      if (pixels) check_dataset_frames(data);
       relabel_single_task(
           data, [&](const float* o) { return env_->reward_from_obs(o); },
           [&](const float* o) { return env_->success_from_obs(o); });
@@ -132,8 +147,23 @@ class Trainer {
     agent_ = find_agent(cfg_.agent.name).make(*cfg_.agent.params, ctx);
     if (rc_.mode == "online" || rc_.mode == "offline_to_online")
       collector_ = std::make_unique<Collector>(cfg_.task, rc_.online.num_envs, torch::get_num_threads(),
-                                               uint64_t(cfg_.runtime.seed));
+                                               uint64_t(cfg_.runtime.seed), cfg_.observation.spec());
     fs::create_directories(run_dir_.file("checkpoints"));
+  }
+
+  // A pixel run trains on a dataset's frames: the same cameras at the same size.
+  void check_dataset_frames(const TransitionData& d) const {
+    const auto& ob = cfg_.observation;
+    if (d.image_size == 0)
+      throw H5Error(cfg_.dataset.path + ": images: the dataset has no frames (obs_mode: pixels needs a dataset "
+                      "collected with obs_mode=pixels)");
+    if (d.image_size != ob.image_size || d.cameras != ob.cameras) {
+      std::string have;
+      for (const auto& c : d.cameras) have += (have.empty() ? "" : ",") + c;
+      throw H5Error(cfg_.dataset.path + ": images: frames of " + have + " at " + std::to_string(d.image_size) +
+                      "x" + std::to_string(d.image_size) + ", the config asks for image_size " +
+                      std::to_string(ob.image_size) + " and cameras as listed");
+    }
   }
 
   void restore() {

@@ -97,6 +97,7 @@ struct TrainConfig {
   RuntimeConfig runtime;
   std::string task = "pointmaze-medium-task1";
   MazeConfig maze;  // optional custom grid (envs/registry.h)
+  ObservationConfig observation;  // obs_mode / image_size / cameras (pixel runs)
   DatasetConfig dataset;
   AgentSection agent;
   RunnerConfig runner;
@@ -105,6 +106,7 @@ struct TrainConfig {
   void visit(V& v) {
     runtime.visit(v);
     v("task", task);
+    observation.visit(v);
     v.section("maze", maze);
     v.section("dataset", dataset);
     v.section("agent", agent);

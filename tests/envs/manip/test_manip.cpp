@@ -164,9 +164,14 @@ TEST_CASE("Lights Out: a press flips the button and its 4-neighbours; every boar
 }
 
 TEST_CASE("manipulation envs are deterministic per seed and resume exactly from get_state", "[manip]") {
-  for (const char* name : {"cube-double-task3", "puzzle-3x3-task2"}) {
+  // One task per family (the microwave's cabinet and the cube goals are mocap bodies, which a
+  // state must carry); with pixels on, the frames after set_state are the frames of the copy.
+  for (const char* name : {"cube-double-task3", "puzzle-3x3-task2", "scene-task2", "arrange-boxes", "open-microwave"}) {
     INFO(name);
     auto a = make_task(name), b = make_task(name);
+    a->enable_pixels(12, {"front", "wrist"});
+    b->enable_pixels(12, {"front", "wrist"});
+    std::vector<uint8_t> fa(static_cast<size_t>(a->image_bytes())), fb(fa.size());
     const int od = a->observation_space().dim, ad = a->action_space().dim;
     std::vector<float> oa(static_cast<size_t>(od)), ob(static_cast<size_t>(od)), act(static_cast<size_t>(ad));
     a->reset(11, oa.data());
@@ -182,6 +187,8 @@ TEST_CASE("manipulation envs are deterministic per seed and resume exactly from 
     }
     // Copy the state mid-episode into the other env; both continue bit for bit.
     b->set_state(a->get_state());
+    a->write_image(fa.data()), b->write_image(fb.data());
+    CHECK(fa == fb);
     for (int k = 0; k < 20; ++k) {
       for (auto& v : act) v = u(rng);
       const auto ra = a->step(act.data(), oa.data());
@@ -189,6 +196,8 @@ TEST_CASE("manipulation envs are deterministic per seed and resume exactly from 
       REQUIRE(oa == ob);
       REQUIRE(ra.reward == rb.reward);
     }
+    a->write_image(fa.data()), b->write_image(fb.data());
+    CHECK(fa == fb);
     CHECK(a->get_state() == b->get_state());
     auto bad = a->get_state();
     bad.pop_back();
