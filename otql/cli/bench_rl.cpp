@@ -220,6 +220,7 @@ int run_act() {
 struct EnvBenchConfig {
   RuntimeConfig runtime;
   std::string task = "pointmaze-medium-task1";
+  ObservationConfig observation;  // obs_mode=pixels: every env renders its cameras after each step
   AgentSection agent;  // the policy for "with inference"
   int64_t horizon = 5;
   int64_t num_envs = 50;
@@ -230,6 +231,7 @@ struct EnvBenchConfig {
   void visit(V& v) {
     runtime.visit(v);
     v("task", task);
+    observation.visit(v);
     v.section("agent", agent);
     v("horizon", horizon, at_least(1));
     v("num_envs", num_envs, at_least(1));
@@ -247,8 +249,10 @@ struct EnvArgs {
 int run_env() {
   auto overrides = g_env.run.overrides;
   if (!g_env.task.empty()) overrides.insert(overrides.begin(), "task=" + g_env.task);
-  Bench<EnvBenchConfig> bench(g_env.run, "bench-env", overrides,
-                              [](const EnvBenchConfig& c) { make_task(c.task); });  // unknown task: no run dir
+  Bench<EnvBenchConfig> bench(g_env.run, "bench-env", overrides, [](const EnvBenchConfig& c) {
+    make_task(c.task);  // unknown task: no run dir
+    validate_observation(c.observation, c.task, g_env.run.config);
+  });
   const auto& cfg = bench.cfg;
   const auto& dev = bench.device;
   auto& table = bench.report.table();
@@ -258,6 +262,7 @@ int run_env() {
   // Single env, random actions.
   {
     auto env = make_task(cfg.task);
+    if (cfg.observation.pixels()) env->enable_pixels(int(cfg.observation.image_size), cfg.observation.cameras);
     std::vector<float> obs(size_t(env->observation_space().dim)), act(size_t(env->action_space().dim));
     env->reset(0, obs.data());
     uint64_t episode = 0;
@@ -270,6 +275,7 @@ int run_env() {
     const double sps = double(cfg.single_steps) / seconds_since(t0);
     Json row = Json::object();
     row.set("setting", "single env, random actions");
+    row.set("obs_mode", cfg.observation.obs_mode);
     row.set("envs", int64_t(1));
     row.set("threads", int64_t(1));
     row.set("env_steps_per_s", sps);
@@ -280,7 +286,7 @@ int run_env() {
   const int64_t E = cfg.num_envs, H = cfg.horizon;
   for (int64_t T : cfg.thread_counts) {
     configure_threads(int(T), int(cfg.runtime.blas_threads));
-    VecEnv vec(cfg.task, E, int(T));
+    VecEnv vec(cfg.task, E, int(T), cfg.observation.spec());
     const int64_t od = vec.obs_dim(), width = H * vec.act_dim();
     torch::manual_seed(uint64_t(cfg.runtime.seed));
     auto agent = find_agent(cfg.agent.name).make(*cfg.agent.params, context(od, vec.act_dim(), H, dev));
@@ -323,6 +329,7 @@ int run_env() {
              {"vectorized, random actions", env_only}, {"inference alone", infer_only}, {"vectorized + inference", both}}) {
       Json row = Json::object();
       row.set("setting", name);
+      row.set("obs_mode", cfg.observation.obs_mode);
       row.set("envs", E);
       row.set("threads", T);
       row.set("env_steps_per_s", v);

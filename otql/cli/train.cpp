@@ -36,9 +36,9 @@ int run_train() {
   }
   const auto cfg = load_config<TrainConfig>(g_train_args.config, g_train_args.overrides);
   const torch::Device device(apply_runtime(cfg.runtime, g_train_args.config));
-  // Bad inputs stop before a run directory exists: the task, the mode's needs, the dataset.
+  // Bad inputs stop before a run directory exists: the task, the agent, the mode's needs, the
+  // dataset's header.
   validate_train_config(cfg, g_train_args.config.empty() ? "<defaults>" : g_train_args.config);
-  if (!cfg.dataset.path.empty()) H5Reader probe(cfg.dataset.path);
   RunDir run_dir({g_train_args.out, "train-" + cfg.agent.name, g_train_args.overwrite}, dump_config(cfg));
   spdlog::info("machine: {}", machine_line());
   run_training(cfg, device, run_dir);

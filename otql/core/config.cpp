@@ -210,6 +210,13 @@ Check at_least(double lo) {
           },
           {}};
 }
+Check even_at_least(double lo) {
+  return {[=](double x) -> std::optional<std::string> {
+            if (std::isfinite(x) && x >= lo && std::fmod(x, 2.0) == 0) return std::nullopt;
+            return "value " + num(x) + " must be an even number >= " + num(lo);
+          },
+          {}};
+}
 Check one_of(std::vector<std::string> choices) {
   return {{}, [=](const std::string& s) -> std::optional<std::string> {
             for (const auto& c : choices)

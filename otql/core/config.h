@@ -68,6 +68,7 @@ struct Check {
 Check in_range(double lo, double hi);      // lo <= x <= hi
 Check positive();                          // x > 0
 Check at_least(double lo);                 // x >= lo
+Check even_at_least(double lo);            // an even integer >= lo
 Check one_of(std::vector<std::string> choices);
 Check readable_file_or_empty();            // a path that opens for reading (empty: unset)
 

@@ -54,8 +54,11 @@ void write_dataset(const std::string& path, const TransitionData& d) {
   w.close();
 }
 
-TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim, int64_t expect_act_dim, bool with_images) {
-  H5Reader r(path);
+namespace {
+// Everything that can be checked without reading the data: keys, ranks, lengths, widths,
+// types, declared sizes against the memory budget and the file, attributes, frame shapes.
+TransitionData read_header(H5Reader& r, const std::string& path, int64_t expect_obs_dim, int64_t expect_act_dim,
+                           bool with_images) {
   TransitionData d;
   const auto require = [&](const std::string& key, size_t rank) {
     if (!r.has(key)) throw H5Error(path + ": missing dataset '" + key + "'");
@@ -105,6 +108,48 @@ TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim, int
   if (expect_act_dim > 0 && d.act_dim != expect_act_dim)
     throw H5Error(path + ": dataset 'actions' has width " + std::to_string(d.act_dim) + ", the task's is " +
                   std::to_string(expect_act_dim));
+  d.task = r.attr_string("task");
+  d.generator = r.attr_string("generator");
+  d.instruction = r.attr_string("instruction");
+  const std::string cams = r.attr_string("cameras");
+  if (with_images && !cams.empty()) {
+    for (size_t a = 0; a <= cams.size();) {
+      const size_t b = std::min(cams.find(',', a), cams.size());
+      d.cameras.push_back(cams.substr(a, b - a));
+      a = b + 1;
+    }
+    for (const auto& c : d.cameras)
+      for (const std::string prefix : {"images/", "next_images/"}) {
+        const std::string key = prefix + c;
+        const auto dims = require(key, 4);
+        if (dims[0] != d.n || dims[1] != dims[2] || dims[3] != 3 || dims[1] < 1 || dims[1] > 1024)
+          throw H5Error(path + ": dataset '" + key + "' has shape [" + std::to_string(dims[0]) + "," +
+                        std::to_string(dims[1]) + "," + std::to_string(dims[2]) + "," + std::to_string(dims[3]) +
+                        "], expected [" + std::to_string(d.n) + ",S,S,3]");
+        if (d.image_size == 0) d.image_size = dims[1];
+        if (dims[1] != d.image_size)
+          throw H5Error(path + ": dataset '" + key + "' has frames of " + std::to_string(dims[1]) + " px, the others " +
+                        std::to_string(d.image_size));
+        r.check_size(key, 1, budget);
+      }
+  }
+  return d;
+}
+}  // namespace
+
+TransitionData probe_dataset(const std::string& path, int64_t expect_obs_dim, int64_t expect_act_dim,
+                             bool with_images) {
+  H5Reader r(path);
+  return read_header(r, path, expect_obs_dim, expect_act_dim, with_images);
+}
+
+TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim, int64_t expect_act_dim, bool with_images) {
+  H5Reader r(path);
+  TransitionData d = read_header(r, path, expect_obs_dim, expect_act_dim, with_images);
+  for (const auto& c : d.cameras) {
+    d.images.push_back(r.read_u8("images/" + c));
+    d.next_images.push_back(r.read_u8("next_images/" + c));
+  }
   const auto finite = [&](const std::string& key, const std::vector<float>& v) {
     for (size_t k = 0; k < v.size(); ++k)
       if (!std::isfinite(v[k]))
@@ -145,31 +190,6 @@ TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim, int
       throw H5Error(path + ": row " + std::to_string(t) +
                     ": 'next_observations' differs from the next row's 'observations' inside an episode (no "
                     "timeout or terminal at that row): damaged data or missing episode flags");
-  }
-  d.task = r.attr_string("task");
-  d.generator = r.attr_string("generator");
-  d.instruction = r.attr_string("instruction");
-  const std::string cams = r.attr_string("cameras");
-  if (with_images && !cams.empty()) {
-    for (size_t a = 0; a <= cams.size();) {
-      const size_t b = std::min(cams.find(',', a), cams.size());
-      d.cameras.push_back(cams.substr(a, b - a));
-      a = b + 1;
-    }
-    for (const auto& c : d.cameras)
-      for (const std::string prefix : {"images/", "next_images/"}) {
-        const std::string key = prefix + c;
-        const auto dims = require(key, 4);
-        if (dims[0] != d.n || dims[1] != dims[2] || dims[3] != 3 || dims[1] < 1 || dims[1] > 1024)
-          throw H5Error(path + ": dataset '" + key + "' has shape [" + std::to_string(dims[0]) + "," +
-                        std::to_string(dims[1]) + "," + std::to_string(dims[2]) + "," + std::to_string(dims[3]) +
-                        "], expected [" + std::to_string(d.n) + ",S,S,3]");
-        if (d.image_size == 0) d.image_size = dims[1];
-        if (dims[1] != d.image_size)
-          throw H5Error(path + ": dataset '" + key + "' has frames of " + std::to_string(dims[1]) + " px, the others " +
-                        std::to_string(d.image_size));
-        (prefix == std::string("images/") ? d.images : d.next_images).push_back(r.read_u8(key));
-      }
   }
   return d;
 }

@@ -38,6 +38,12 @@ int64_t memory_budget();
 TransitionData read_dataset(const std::string& path, int64_t expect_obs_dim = 0, int64_t expect_act_dim = 0,
                             bool with_images = false);
 
+// The checks of read_dataset that need no data (keys, shapes, types, declared sizes, attributes,
+// frame shapes): `n`, the widths, cameras and attributes filled, no values read. For
+// validating a config before a run directory exists.
+TransitionData probe_dataset(const std::string& path, int64_t expect_obs_dim = 0, int64_t expect_act_dim = 0,
+                             bool with_images = false);
+
 // Single-task relabelling from stored states ("pre" timing, as OGBench): rewards[t] is the
 // task's reward of observations[t] (success − 1 for binary tasks, #solved − #subtasks for the
 // manipulation families), terminals[t] its success test.

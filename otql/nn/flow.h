@@ -62,11 +62,11 @@ template <class V>
 void FlowConfig::visit(V& v) {
   v("architecture", architecture, one_of({"mlp", "action_head"}));
   v.section("head", head);
-  v("hidden", hidden);
+  v("hidden", hidden, at_least(1));
   v("activation", activation, one_of({"gelu", "relu", "silu", "tanh"}));
   v("layer_norm", layer_norm);
   v("time_features", time_features, one_of({"raw", "fourier"}));
-  v("fourier_dim", fourier_dim, at_least(2));
+  v("fourier_dim", fourier_dim, even_at_least(2));
   v("nfe", nfe, at_least(1));
   v("clip", clip);
   v("clip_value", clip_value, positive());

@@ -38,14 +38,80 @@ RolloutOptions eval_options(const TrainConfig& cfg, uint64_t seed) {
   return o;
 }
 
+namespace {
+
+std::string error_text(const std::exception& e) {
+  if (const auto* c = dynamic_cast<const c10::Error*>(&e)) return c->what_without_backtrace();
+  return e.what();
+}
+
+// The agent as configured, built once on the CPU so that every constructor check (layer
+// sizes, feature widths, a base checkpoint's shapes) fires before a run directory exists; the
+// CPU random stream is left as it was, so the run itself draws the same numbers.
+void dry_run_agent(const TrainConfig& cfg, const Env& env, const std::string& file) {
+  AgentContext ctx;
+  ctx.obs_dim = env.observation_space().dim, ctx.act_dim = env.action_space().dim;
+  ctx.horizon = cfg.runner.horizon, ctx.gamma = cfg.runner.gamma, ctx.device = torch::kCPU;
+  ctx.obs_mean.assign(size_t(ctx.obs_dim), 0.f), ctx.obs_std.assign(size_t(ctx.obs_dim), 1.f);
+  auto gen = at::globalContext().defaultGenerator(torch::kCPU);
+  torch::Tensor state;
+  {
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    state = gen.get_state();
+  }
+  const auto restore = [&] {
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    gen.set_state(state);
+  };
+  try {
+    find_agent(cfg.agent.name).make(*cfg.agent.params, ctx);
+  } catch (const ConfigError&) {
+    restore();
+    throw;
+  } catch (const std::exception& e) {
+    restore();
+    throw ConfigError(file + ": agent: " + error_text(e));
+  }
+  restore();
+}
+
+// The dataset's header against the task, the mode and the observation keys (no data read).
+void probe_train_dataset(const TrainConfig& cfg, const Env& env) {
+  const auto& path = cfg.dataset.path;
+  const bool pixels = cfg.observation.pixels() && cfg.runner.mode != "online";
+  const auto h = probe_dataset(path, env.observation_space().dim, env.action_space().dim, pixels);
+  // A dataset must hold at least one full action chunk (and two rows): fewer trains on nothing.
+  const int64_t need = std::max<int64_t>(2, cfg.runner.horizon);
+  if (cfg.runner.mode != "online" && h.n < need)
+    throw H5Error(path + ": dataset 'observations' has " + std::to_string(h.n) + " rows; training needs at least " +
+                  std::to_string(need) + " (two, and one action chunk of runner.horizon)");
+  if (!pixels) return;
+  const auto& ob = cfg.observation;
+  if (h.image_size == 0)
+    throw H5Error(path + ": images: the dataset has no frames (obs_mode: pixels needs a dataset collected with "
+                  "obs_mode=pixels)");
+  if (h.image_size != ob.image_size || h.cameras != ob.cameras) {
+    std::string have, want;
+    for (const auto& c : h.cameras) have += (have.empty() ? "" : ",") + c;
+    for (const auto& c : ob.cameras) want += (want.empty() ? "" : ",") + c;
+    throw H5Error(path + ": images: frames of " + have + " at " + std::to_string(h.image_size) + "x" +
+                  std::to_string(h.image_size) + "; the config asks for " + want + " at image_size " +
+                  std::to_string(ob.image_size));
+  }
+}
+
+}  // namespace
+
 void validate_train_config(const TrainConfig& cfg, const std::string& file) {
   register_custom_maze(cfg.maze, file);
+  std::unique_ptr<Env> env;
   try {
-    make_task(cfg.task);
+    env = make_task(cfg.task);
   } catch (const std::invalid_argument& e) {
     throw ConfigError(file + ": task: " + e.what());
   }
   validate_observation(cfg.observation, cfg.task, file);
+  dry_run_agent(cfg, *env, file);
   const auto& r = cfg.runner;
   // The online ring is allocated up front: with frames it can outgrow the machine.
   if (r.mode != "offline" && cfg.observation.pixels()) {
@@ -60,6 +126,7 @@ void validate_train_config(const TrainConfig& cfg, const std::string& file) {
     throw ConfigError(file + ": dataset.path: a dataset file is needed for runner.mode=" + r.mode);
   if (cfg.dataset.path.empty() && r.mode == "rounds" && r.steps > 0)
     throw ConfigError(file + ": dataset.path: runner.steps > 0 trains on a dataset before the first round");
+  if (!cfg.dataset.path.empty()) probe_train_dataset(cfg, *env);
 }
 
 std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::string& checkpoint, TrainConfig& cfg,
@@ -118,8 +185,7 @@ class Trainer {
     std::vector<float> am, as;
     if (!cfg_.dataset.path.empty()) {
       const bool pixels = cfg_.observation.pixels() && rc_.mode != "online";
-      auto data = read_dataset(cfg_.dataset.path, od, ad, pixels);
-      if (pixels) check_dataset_frames(data);
+      auto data = read_dataset(cfg_.dataset.path, od, ad, pixels);  // validate_train_config probed it
       relabel_single_task(
           data, [&](const float* o) { return env_->reward_from_obs(o); },
           [&](const float* o) { return env_->success_from_obs(o); });
@@ -149,21 +215,6 @@ class Trainer {
       collector_ = std::make_unique<Collector>(cfg_.task, rc_.online.num_envs, torch::get_num_threads(),
                                                uint64_t(cfg_.runtime.seed), cfg_.observation.spec());
     fs::create_directories(run_dir_.file("checkpoints"));
-  }
-
-  // A pixel run trains on a dataset's frames: the same cameras at the same size.
-  void check_dataset_frames(const TransitionData& d) const {
-    const auto& ob = cfg_.observation;
-    if (d.image_size == 0)
-      throw H5Error(cfg_.dataset.path + ": images: the dataset has no frames (obs_mode: pixels needs a dataset "
-                      "collected with obs_mode=pixels)");
-    if (d.image_size != ob.image_size || d.cameras != ob.cameras) {
-      std::string have;
-      for (const auto& c : d.cameras) have += (have.empty() ? "" : ",") + c;
-      throw H5Error(cfg_.dataset.path + ": images: frames of " + have + " at " + std::to_string(d.image_size) +
-                      "x" + std::to_string(d.image_size) + ", the config asks for image_size " +
-                      std::to_string(ob.image_size) + " and cameras as listed");
-    }
   }
 
   void restore() {

@@ -114,8 +114,9 @@ struct TrainConfig {
   }
 };
 
-// Checks what can be checked before a run directory exists (task, mode vs dataset);
-// throws ConfigError naming `config_file` and the key.
+// Checks what can be checked before a run directory exists: the task, the observation keys,
+// the agent (built once: every constructor check), the mode's needs and the dataset's header
+// (H5Error naming the file and the key); throws ConfigError naming `config_file` and the key.
 void validate_train_config(const TrainConfig& cfg, const std::string& config_file);
 
 // Runs (or, with `resume`, continues from checkpoints/last) the configured training.

@@ -37,8 +37,19 @@ expect 2 "agent.base_checkpoint: cannot open '$tmp/none.pt' for reading" -- "$ot
   agent.base_checkpoint="$tmp/none.pt" task=pointmaze-medium-task1 dataset.path="$tmp/bad.h5" --out "$tmp/r8"
 expect 2 "agent.flow.head.backbone: cannot open '$tmp/none.pt' for reading" -- "$otql" train agent.name=flow_bc \
   agent.flow.architecture=action_head agent.flow.head.backbone="$tmp/none.pt" --out "$tmp/r9"
+# Network shapes, the dataset's header and the agent's constructor are checked before a run
+# directory exists too.
+expect 2 "agent.flow.hidden: value 0 must be >= 1" -- "$otql" train agent.flow.hidden=[0] --out "$tmp/r10"
+expect 2 "obs_mode: pixels needs a manipulation task" -- "$otql" train obs_mode=pixels dataset.path=x.h5 --out "$tmp/r11"
+"$otql" collect task=pointmaze-medium-task1 episodes=1 episode_steps=3 path="$tmp/tiny.h5" --out "$tmp/c1" >/dev/null 2>&1
+expect 2 "$tmp/tiny.h5: dataset 'observations' has 3 rows; training needs at least 5" -- "$otql" train \
+  dataset.path="$tmp/tiny.h5" runner.horizon=5 --out "$tmp/r12"
+"$otql" train agent.name=flow_bc agent.flow.hidden=[8] dataset.path="$tmp/tiny.h5" runner.horizon=1 runner.steps=2 \
+  runner.eval_every=100 runner.checkpoint_every=2 --out "$tmp/small" >/dev/null 2>&1
+expect 2 "agent: agent.base_checkpoint" -- "$otql" train agent.name=otql agent.base_checkpoint="$tmp/small/checkpoints/step_2.pt" \
+  dataset.path="$tmp/tiny.h5" runner.horizon=1 --out "$tmp/r13"
 # Nothing was started for the rejected runs: no run directory was created.
-for r in r1 r2 r3 r4 r5 r6 r7 r8 r9; do
+for r in r1 r2 r3 r4 r5 r6 r7 r8 r9 r10 r11 r12 r13; do
   if [ -e "$tmp/$r" ]; then echo "FAIL: run directory $r created for a rejected config"; fail=1; fi
 done
 expect 0 "Usage" -- "$otql" toy moons --help
