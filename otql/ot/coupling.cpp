@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "otql/core/errors.h"
 #include "otql/ot/exact_ot.h"
 
 namespace otql {
@@ -30,8 +31,26 @@ torch::Tensor squared_distances(const torch::Tensor& x, const torch::Tensor& y) 
 
 namespace {
 
+// NaN/Inf in what the coupling reads (advantages, costs, plans) stops the run with the
+// numeric-error message (exit 3) instead of reaching torch::multinomial, which would throw a
+// generic error or, for some inputs, draw from garbage.
+void require_finite(const torch::Tensor& t, const char* what) {
+  if (!torch::isfinite(t).all().item<bool>())
+    throw NumericalError(std::string("coupling: ") + what + " has NaN/Inf values");
+}
+
+// Weights for torch::multinomial: finite, non-negative, positive mass (each row for 2-D).
+void require_distribution(const torch::Tensor& w, const char* what) {
+  require_finite(w, what);
+  const auto mass = w.dim() == 2 ? w.sum(1) : w.sum().reshape({1});
+  if ((w < 0).any().item<bool>() || !(mass > 0).all().item<bool>())
+    throw NumericalError(std::string("coupling: ") + what + " is not a distribution (negative or zero mass)");
+}
+
 torch::Tensor draw_pairs_flat(const torch::Tensor& plan, int64_t m) {
-  return torch::multinomial(plan.reshape({-1}), m, /*replacement=*/true);
+  const auto flat = plan.reshape({-1});
+  require_distribution(flat, "the transport plan");
+  return torch::multinomial(flat, m, /*replacement=*/true);
 }
 
 void fill_diagnostics(CouplingResult& r, int64_t n) {
@@ -53,6 +72,7 @@ CouplingResult couple(const CouplingConfig& cfg, const CouplingBatch& batch) {
   CouplingResult r;
 
   const bool tilted = cfg.kind == "wcot" && batch.advantage.defined();
+  if (tilted) require_finite(batch.advantage, "the advantages A_j");
   r.log_p = tilted ? tilted_log_weights(batch.advantage.to(torch::kFloat), cfg.lambda, cfg.w_max)
                    : torch::full({n}, -std::log(double(n)), z.options().dtype(torch::kFloat));
 
@@ -66,10 +86,13 @@ CouplingResult couple(const CouplingConfig& cfg, const CouplingBatch& batch) {
   // Eqs. 3–4: augmented cost with source conditions drawn from Categorical(p).
   auto cost = squared_distances(z, a);
   if (has_c && cfg.alpha > 0) {
-    auto cidx = torch::multinomial(r.log_p.exp(), m, /*replacement=*/true);
+    const auto p = r.log_p.exp();
+    require_distribution(p, "the target weights p");
+    auto cidx = torch::multinomial(p, m, /*replacement=*/true);
     r.cbar = batch.c.index_select(0, cidx);
     cost = cost + (cfg.alpha * cfg.alpha) * squared_distances(r.cbar, batch.c);
   }
+  require_finite(cost, "the cost matrix");
 
   if (cfg.kind == "exact") {
     if (m != n) throw std::invalid_argument("coupling.kind=exact needs as many noise samples as targets");
@@ -86,10 +109,19 @@ CouplingResult couple(const CouplingConfig& cfg, const CouplingBatch& batch) {
   r.sinkhorn_iters = sk.iters.item<int64_t>();
   r.sinkhorn_err = sk.marginal_err.item<double>();
   r.converged = sk.converged.item<bool>();
+  // A plan that missed the tolerance by a little is still a good coupling (the warning in
+  // sinkhorn counts those); one whose marginals are far off is not.
+  if (!r.converged && !(r.sinkhorn_err <= cfg.max_marginal_error))
+    throw NumericalError("coupling: entropic OT did not converge: L1 marginal error " + std::to_string(r.sinkhorn_err) +
+                         " after " + std::to_string(r.sinkhorn_iters) + " iterations is above coupling.max_marginal_error " +
+                         std::to_string(cfg.max_marginal_error) + "; the plan is unusable (coupling.eps " +
+                         std::to_string(cfg.eps) + " is probably far too small: raise it, or coupling.max_iter)");
+  require_finite(plan, "the transport plan");
 
   // Eq. 7: draw m pairs from Γ*.
   if (cfg.pair_sampling == "row") {
     r.z_idx = torch::arange(m, lopt);
+    require_distribution(plan, "the transport plan");
     r.a_idx = torch::multinomial(plan, 1, /*replacement=*/true).squeeze(1);
   } else {
     auto flat = draw_pairs_flat(plan, m);

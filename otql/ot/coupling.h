@@ -32,6 +32,9 @@ struct CouplingConfig {
   int64_t max_iter = 500;
   int64_t check_every = 10;
   std::string pair_sampling = "flat";  // flat: m draws from the flattened plan; row: one j per noise row i
+  // A plan whose L1 marginal error stays above this after max_iter is unusable (e.g. eps far
+  // too small: the plan collapses onto a few targets): couple() stops with NumericalError.
+  double max_marginal_error = 0.1;
 
   template <class V>
   void visit(V& v) {
@@ -45,6 +48,7 @@ struct CouplingConfig {
     v("max_iter", max_iter, at_least(1));
     v("check_every", check_every, at_least(1));
     v("pair_sampling", pair_sampling, one_of({"flat", "row"}));
+    v("max_marginal_error", max_marginal_error, positive());
   }
   SinkhornOptions sinkhorn_options() const;
 };

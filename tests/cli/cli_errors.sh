@@ -48,6 +48,9 @@ expect 2 "$tmp/tiny.h5: dataset 'observations' has 3 rows; training needs at lea
   runner.eval_every=100 runner.checkpoint_every=2 --out "$tmp/small" >/dev/null 2>&1
 expect 2 "agent: agent.base_checkpoint" -- "$otql" train agent.name=otql agent.base_checkpoint="$tmp/small/checkpoints/step_2.pt" \
   dataset.path="$tmp/tiny.h5" runner.horizon=1 --out "$tmp/r13"
+# Numerics: an entropic plan that cannot converge stops the run with exit 3.
+expect 3 "entropic OT did not converge" -- "$otql" train agent.coupling.eps=1e-12 dataset.path="$tmp/tiny.h5" \
+  runner.horizon=1 runner.steps=3 runner.batch=2 --out "$tmp/n1"
 # Nothing was started for the rejected runs: no run directory was created.
 for r in r1 r2 r3 r4 r5 r6 r7 r8 r9 r10 r11 r12 r13; do
   if [ -e "$tmp/$r" ]; then echo "FAIL: run directory $r created for a rejected config"; fail=1; fi

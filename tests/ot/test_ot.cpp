@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
+#include "otql/core/errors.h"
 #include "otql/ot/coupling.h"
 #include "otql/ot/exact_ot.h"
 #include "otql/core/fast_math.h"
@@ -273,4 +275,29 @@ TEST_CASE("exact coupling is a permutation and OT-CFM pairs shorten paths", "[co
   CHECK(exact < indep);
   CHECK(ot < indep);
   CHECK(ot < exact * 1.3);
+}
+
+TEST_CASE("unusable couplings stop with a numerical error instead of drawing from garbage", "[coupling]") {
+  torch::manual_seed(4);
+  const int64_t n = 16;
+  auto z = torch::randn({n, 2}), a = torch::randn({n, 2}), c = torch::randn({n, 3});
+  CouplingConfig cc;
+  cc.kind = "wcot", cc.lambda = 1.0, cc.w_max = 10.0;
+  CHECK_NOTHROW(couple(cc, {z, a, c, torch::randn({n})}));
+  // eps far too small: Sinkhorn cannot reach usable marginals (the plan once collapsed onto
+  // one target in 16 and trained on).
+  auto tiny = cc;
+  tiny.eps = 1e-12;
+  CHECK_THROWS_AS(couple(tiny, {z, a, c, torch::randn({n})}), NumericalError);
+  CHECK_THROWS_WITH(couple(tiny, {z, a, c, torch::randn({n})}), Catch::Contains("coupling.eps"));
+  // NaN advantages, NaN samples: named, never passed to torch::multinomial.
+  auto adv = torch::randn({n});
+  adv[3] = std::nan("");
+  CHECK_THROWS_WITH(couple(cc, {z, a, c, adv}), Catch::Contains("advantages"));
+  auto zn = z.clone();
+  zn[0][1] = std::numeric_limits<float>::infinity();
+  CHECK_THROWS_AS(couple(cc, {zn, a, c, torch::randn({n})}), NumericalError);
+  auto row = cc;
+  row.pair_sampling = "row";
+  CHECK_THROWS_AS(couple(row, {zn, a, c, torch::randn({n})}), NumericalError);
 }
