@@ -35,7 +35,11 @@ void check_tree(const YAML::Node& n, const std::string& path, int depth, int64_t
   if (n.IsMap()) {
     std::set<std::string> keys;
     for (const auto& kv : n) {
-      if (kv.first.IsScalar() && !keys.insert(kv.first.Scalar()).second)
+      // A key must be a plain word ("? [a, b]: 1" makes a sequence or map a key).
+      if (!kv.first.IsScalar())
+        throw ConfigError(path + ":" + std::to_string(kv.first.Mark().line + 1) +
+                          ": a key must be a plain name, not a list or a mapping");
+      if (!keys.insert(kv.first.Scalar()).second)
         throw ConfigError(path + ":" + std::to_string(kv.first.Mark().line + 1) + ": duplicate key '" +
                           kv.first.Scalar() + "'");
       check_tree(kv.second, path, depth + 1, visited);
@@ -83,7 +87,11 @@ void load_recursive(ConfigTree& tree, const std::string& path, int depth,
     if (base.IsScalar()) {
       bases.push_back(base.as<std::string>());
     } else if (base.IsSequence()) {
-      for (const auto& b : base) bases.push_back(b.as<std::string>());
+      for (const auto& b : base) {
+        if (!b.IsScalar())
+          throw ConfigError(path + ":" + std::to_string(b.Mark().line + 1) + ": base: list entries must be file names");
+        bases.push_back(b.as<std::string>());
+      }
     } else {
       throw ConfigError(path + ":" + std::to_string(base.Mark().line + 1) +
                         ": base: expected a file name or a list of file names");
@@ -106,8 +114,12 @@ ConfigTree ConfigTree::load_file(const std::string& path) {
   ConfigTree tree;
   tree.source_ = path;
   std::vector<std::string> chain;
-  load_recursive(tree, path, 0, chain,
-                 [&](const YAML::Node& n, const std::string& file) { tree.merge_node(n, "", file); });
+  try {
+    load_recursive(tree, path, 0, chain,
+                   [&](const YAML::Node& n, const std::string& file) { tree.merge_node(n, "", file); });
+  } catch (const YAML::Exception& e) {  // whatever the checks above missed: still a config error
+    throw ConfigError(path + ": cannot read config: " + e.what());
+  }
   return tree;
 }
 

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <set>
 
 namespace otql {
 
@@ -19,7 +20,13 @@ void silence_hdf5() {
 
 H5Writer::H5Writer(const std::string& path) : path_(path), tmp_(path + ".tmp." + std::to_string(::getpid())) {
   silence_hdf5();
-  file_ = H5Fcreate(tmp_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  // The 1.10 file format: superblock v3, object headers v2 and the chunk indexes carry
+  // checksums, so damaged metadata (a flipped datatype, layout or chunk-index entry) is refused
+  // too, not only damaged chunks (Fletcher-32). h5py (HDF5 >= 1.10) reads these files.
+  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_libver_bounds(fapl, H5F_LIBVER_V110, H5F_LIBVER_LATEST);
+  file_ = H5Fcreate(tmp_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  H5Pclose(fapl);
   if (file_ < 0) throw H5Error(path + ": cannot create HDF5 file");
 }
 
@@ -137,10 +144,71 @@ std::vector<int64_t> H5Reader::dims(const std::string& key) const {
 }
 
 namespace {
+// HDF5 returns the fill value (zeros) for storage that was never written, without an error: a
+// damaged layout or chunk index would read as a dataset of zeros. Every byte must be stored:
+// all chunks of a chunked dataset, the full size of a contiguous one.
+void require_stored(hid_t ds, const std::string& path, const std::string& key) {
+  const auto fail = [&](const std::string& why) {
+    H5Dclose(ds);
+    throw H5Error(path + ": dataset '" + key + "' " + why + ": damaged file");
+  };
+  hid_t space = H5Dget_space(ds);
+  const int rank = space < 0 ? -1 : H5Sget_simple_extent_ndims(space);
+  std::vector<hsize_t> dims(size_t(std::max(rank, 0)));
+  if (rank < 0 || H5Sget_simple_extent_dims(space, dims.data(), nullptr) < 0) {
+    if (space >= 0) H5Sclose(space);
+    fail("has an unreadable shape");
+  }
+  H5Sclose(space);
+  hid_t dcpl = H5Dget_create_plist(ds);
+  const H5D_layout_t layout = dcpl < 0 ? H5D_LAYOUT_ERROR : H5Pget_layout(dcpl);
+  if (layout == H5D_CHUNKED) {
+    std::vector<hsize_t> chunk(dims.size());
+    const int crank = H5Pget_chunk(dcpl, int(chunk.size()), chunk.data());
+    H5Pclose(dcpl);
+    if (crank != rank) fail("has a chunk shape that does not match its rank");
+    hsize_t expected = 1, stored = 0;
+    for (size_t k = 0; k < dims.size(); ++k) {
+      if (chunk[k] == 0) fail("has a zero chunk size");
+      expected *= (dims[k] + chunk[k] - 1) / chunk[k];
+    }
+    hid_t fspace = H5Dget_space(ds);  // (H5S_ALL counts nothing in HDF5 1.10)
+    herr_t st = fspace < 0 ? -1 : H5Dget_num_chunks(ds, fspace, &stored);
+    // As many chunks as the shape needs, each at a distinct, aligned offset inside it (a
+    // damaged index entry can point a chunk elsewhere and leave a hole of zeros).
+    std::set<std::vector<hsize_t>> seen;
+    for (hsize_t i = 0; st >= 0 && stored == expected && i < stored; ++i) {
+      std::vector<hsize_t> off(dims.size());
+      unsigned mask = 0;
+      haddr_t addr = 0;
+      hsize_t size = 0;
+      st = H5Dget_chunk_info(ds, fspace, i, off.data(), &mask, &addr, &size);
+      for (size_t k = 0; st >= 0 && k < dims.size(); ++k)
+        if (off[k] >= dims[k] || off[k] % chunk[k] != 0) st = -1;
+      if (st >= 0 && (mask != 0 || !seen.insert(off).second)) st = -1;
+    }
+    if (fspace >= 0) H5Sclose(fspace);
+    if (st < 0 || stored != expected)
+      fail("has " + std::to_string(stored) + " stored chunks of " + std::to_string(expected) +
+           " or a chunk outside its shape");
+  } else if (layout == H5D_CONTIGUOUS) {
+    H5Pclose(dcpl);
+    hid_t type = H5Dget_type(ds);
+    hsize_t bytes = type < 0 ? 0 : H5Tget_size(type);
+    if (type >= 0) H5Tclose(type);
+    for (auto d : dims) bytes *= d;
+    if (H5Dget_storage_size(ds) != bytes) fail("has less stored data than its shape declares");
+  } else {
+    if (dcpl >= 0) H5Pclose(dcpl);
+    if (layout != H5D_COMPACT) fail("has an unknown storage layout");
+  }
+}
+
 template <class T>
 std::vector<T> read_as(hid_t file, const std::string& path, const std::string& key, hid_t mem_type, int64_t count) {
   hid_t ds = H5Dopen2(file, key.c_str(), H5P_DEFAULT);
   if (ds < 0) throw H5Error(path + ": cannot open dataset '" + key + "'");
+  if (count > 0) require_stored(ds, path, key);
   std::vector<T> out(size_t(std::max<int64_t>(count, 0)));
   herr_t st = H5Dread(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data());
   H5Dclose(ds);
@@ -173,6 +241,8 @@ std::vector<uint8_t> H5Reader::read_u8(const std::string& key) const {
   if (!u8) throw H5Error(path_ + ": dataset '" + key + "' must be stored as uint8 (images are never converted)");
   std::vector<uint8_t> out(size_t(count_of(d)));
   ds = H5Dopen2(hid_t(file_), key.c_str(), H5P_DEFAULT);
+  if (ds < 0) throw H5Error(path_ + ": cannot open dataset '" + key + "'");
+  if (!out.empty()) require_stored(ds, path_, key);
   const herr_t st = H5Dread(ds, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data());
   H5Dclose(ds);
   if (st < 0) throw H5Error(path_ + ": cannot read dataset '" + key + "' (damaged data or checksum mismatch)");

@@ -64,7 +64,8 @@ void dry_run_agent(const TrainConfig& cfg, const Env& env, const std::string& fi
     gen.set_state(state);
   };
   try {
-    find_agent(cfg.agent.name).make(*cfg.agent.params, ctx);
+    const auto params = cfg.agent.params ? cfg.agent.params : find_agent(cfg.agent.name).make_params();
+    find_agent(cfg.agent.name).make(*params, ctx);
   } catch (const ConfigError&) {
     restore();
     throw;

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <iterator>
 #include <sstream>
 
@@ -157,6 +158,25 @@ TEST_CASE("damaged or foreign checkpoints are refused before LibTorch parses the
   std::ofstream(flipped, std::ios::binary) << bytes.substr(0, bytes.size() / 2);  // truncated
   CHECK_THROWS_WITH(load_checkpoint(flipped, *agent, nullptr, nullptr, nullptr, torch::kCPU),
                     Catch::Contains("damaged checkpoint"));
+  // Fuzz: 200 random mutations (bit flips, byte overwrites, truncations, insertions), each
+  // refused by the checksum before LibTorch's parser sees it (that parser crashed on flips).
+  std::mt19937_64 rng(77);
+  for (int c = 0; c < 200; ++c) {
+    std::string m = bytes;
+    std::uniform_int_distribution<size_t> at(0, m.size() - 1);
+    switch (c % 4) {
+      case 0: m[at(rng)] ^= char(1 << (rng() % 8)); break;
+      case 1: for (int k = 0; k < 8; ++k) m[at(rng)] = char(rng()); break;
+      case 2: m.resize(at(rng)); break;
+      default: m.insert(at(rng), std::string(1 + rng() % 64, char(rng())));
+    }
+    std::ofstream(flipped, std::ios::binary | std::ios::trunc) << m;
+    INFO("mutation " << c);
+    CHECK_THROWS_WITH(load_checkpoint(flipped, *agent, nullptr, nullptr, nullptr, torch::kCPU),
+                      Catch::Contains("damaged checkpoint"));
+  }
+  std::ofstream(flipped, std::ios::binary | std::ios::trunc) << bytes;  // intact again: loads
+  CHECK_NOTHROW(load_checkpoint(flipped, *agent, nullptr, nullptr, nullptr, torch::kCPU));
   // A checkpoint of another configuration ([16] vs [32] hidden units) names the first tensor.
   auto wide = o;
   wide.push_back("agent.flow.hidden=[32]");
