@@ -13,6 +13,14 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/third_party/cmake)
 include(otql_deps)
 include(otql_warnings)
 
+# AddressSanitizer + UndefinedBehaviorSanitizer on everything we compile (scripts/test.sh
+# --sanitize builds this in build-asan/): UB stops the test that hits it.
+option(OTQL_SANITIZE "build with ASan + UBSan" OFF)
+if(OTQL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # ---- core library: config, logging, OT, couplings, networks -------------------------------
 # The lower layers (docs/design.md): core/, ot/, nn/, data/. runner/ and cli/ have targets of their own.
 file(GLOB OTQL_CORE_SOURCES CONFIGURE_DEPENDS

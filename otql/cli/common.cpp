@@ -29,6 +29,9 @@ int guarded(const std::function<int()>& body) {
   } catch (const std::invalid_argument& e) {
     std::cerr << "otql: invalid input: " << e.what() << "\n";
     return 2;
+  } catch (const IoError& e) {
+    std::cerr << "otql: I/O error: " << e.what() << "\n";
+    return 4;
   } catch (const NumericalError& e) {
     std::cerr << "otql: numerical error: " << e.what() << "\n";
     return 3;

@@ -10,4 +10,10 @@ struct NumericalError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A file could not be written (disk full, quota, permissions): the run stops (exit 4); what was
+// written before (the last complete checkpoint, earlier CSV rows) is intact.
+struct IoError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 }  // namespace otql

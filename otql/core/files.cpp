@@ -1,5 +1,7 @@
 #include "otql/core/files.h"
 
+#include "otql/core/errors.h"
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -15,28 +17,55 @@
 
 namespace otql {
 
+namespace {
+const std::array<uint32_t, 256>& crc32_table() {
+  static const auto table = [] {
+    std::array<uint32_t, 256> t{};
+    for (uint32_t i = 0; i < 256; ++i) {
+      uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = c & 1 ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  return table;
+}
+}  // namespace
+
 void write_file_atomic(const std::string& path, const std::string& content) {
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) throw std::runtime_error(path + ": cannot write: " + std::strerror(errno));
+  if (fd < 0) throw IoError(path + ": cannot write: " + std::strerror(errno));
+  // Any failure (ENOSPC may also surface only at fsync or close) removes the temporary file,
+  // and the file under `path` stays what it was.
+  const auto fail = [&](const char* what, int err) {
+    ::unlink(tmp.c_str());
+    throw IoError(path + ": " + what + " failed: " + std::strerror(err) + " (nothing was replaced)");
+  };
   size_t done = 0;
   while (done < content.size()) {
     const ssize_t w = ::write(fd, content.data() + done, content.size() - done);
     if (w < 0) {
+      if (errno == EINTR) continue;
       const int err = errno;
       ::close(fd);
-      ::unlink(tmp.c_str());
-      throw std::runtime_error(path + ": write failed: " + std::strerror(err));
+      fail("write", err);
     }
     done += static_cast<size_t>(w);
   }
-  ::fsync(fd);
-  ::close(fd);
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+  if (::fsync(fd) != 0) {
     const int err = errno;
-    ::unlink(tmp.c_str());
-    throw std::runtime_error(path + ": rename failed: " + std::strerror(err));
+    ::close(fd);
+    fail("fsync", err);
   }
+  if (::close(fd) != 0) fail("close", errno);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) fail("rename", errno);
+}
+
+uint32_t crc32_of_bytes(const std::string& bytes) {
+  uint32_t crc = 0xFFFFFFFFu;
+  for (unsigned char c : bytes) crc = crc32_table()[(crc ^ c) & 0xFF] ^ (crc >> 8);
+  return crc ^ 0xFFFFFFFFu;
 }
 
 void require_regular_file(const std::string& path, const std::string& what) {
@@ -48,15 +77,7 @@ void require_regular_file(const std::string& path, const std::string& what) {
 }
 
 uint32_t crc32_of_file(const std::string& path, int64_t& size) {
-  static const auto table = [] {
-    std::array<uint32_t, 256> t{};
-    for (uint32_t i = 0; i < 256; ++i) {
-      uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = c & 1 ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
-    }
-    return t;
-  }();
+  const auto& table = crc32_table();
   require_regular_file(path, "checksum");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path + ": cannot open");

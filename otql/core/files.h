@@ -14,5 +14,6 @@ std::string read_file(const std::string& path);  // throws std::runtime_error na
 void require_regular_file(const std::string& path, const std::string& what);
 // CRC-32 (IEEE 802.3, as zlib) of a file's bytes, and its size; throws naming the file.
 uint32_t crc32_of_file(const std::string& path, int64_t& size);
+uint32_t crc32_of_bytes(const std::string& bytes);  // the same CRC-32 (zlib's) of a buffer
 
 }  // namespace otql

@@ -1,5 +1,7 @@
 #include "otql/core/run_dir.h"
 
+#include "otql/core/errors.h"
+
 #include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -130,6 +132,8 @@ void RunDir::log_metrics(int64_t step, const std::vector<std::pair<std::string, 
   }
   metrics_ << "\n";
   metrics_.flush();
+  if (!metrics_) throw IoError(file("metrics.csv") + ": the row of step " + std::to_string(step) +
+                               " could not be written (disk full?); earlier rows are intact");
 }
 
 void RunDir::write_summary(const Json& summary) const { write_file_atomic(file("summary.json"), summary.dump() + "\n"); }

@@ -12,6 +12,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "otql/core/errors.h"
+
 #include "otql/core/archive.h"
 
 namespace fs = std::filesystem;
@@ -102,16 +104,22 @@ void save_checkpoint(const std::string& path, Agent& agent, const TrainState* st
     collector->save(o);
     out.write("collector", o);
   }
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  out.save_to(tmp);
+  // Serialized in memory, then written by us: LibTorch's file writer throws from a destructor
+  // on a full disk (std::terminate, a stray .tmp), ours reports and cleans up.
+  std::ostringstream bytes_out;
+  out.save_to(bytes_out);
+  const std::string bytes = bytes_out.str();
   // The checksum goes next to the file before the file takes its name, so that a named
   // checkpoint always has its checksum (a kill in between leaves only an orphan .crc32).
-  int64_t size = 0;
-  const uint32_t crc = crc32_of_file(tmp, size);
   char line[64];
-  std::snprintf(line, sizeof line, "%08x %lld\n", crc, static_cast<long long>(size));
+  std::snprintf(line, sizeof line, "%08x %lld\n", crc32_of_bytes(bytes), static_cast<long long>(bytes.size()));
   write_file_atomic(path + ".crc32", line);
-  fs::rename(tmp, path);
+  try {
+    write_file_atomic(path, bytes);
+  } catch (const IoError&) {
+    std::remove((path + ".crc32").c_str());
+    throw;
+  }
 }
 
 namespace {

@@ -318,6 +318,9 @@ class Trainer {
     csv << st_.step << "," << st_.env_steps << "," << st_.episodes << "," << run_dir_.elapsed_s() << ","
         << r.success_rate << "," << r.mean_return << "," << r.mean_length << "," << r.nfe_per_action << ","
         << r.ms_per_chunk << "," << r.unstable << "\n";
+    csv.flush();
+    if (!csv) throw IoError(run_dir_.file("eval.csv") + ": the evaluation of step " + std::to_string(st_.step) +
+                            " could not be written (disk full?); earlier rows are intact");
     spdlog::info("eval step {}: success {:.2f}, return {:.1f}, length {:.0f}, {:.2f} ms/chunk", st_.step,
                  r.success_rate, r.mean_return, r.mean_length, r.ms_per_chunk);
     st_.last = EvalRow{st_.step, st_.env_steps, st_.episodes, r};
