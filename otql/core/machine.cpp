@@ -6,6 +6,8 @@
 #include <spdlog/spdlog.h>
 
 #include <dlfcn.h>
+
+#include <cstdlib>
 #include <malloc.h>
 
 #include <algorithm>
@@ -93,9 +95,23 @@ std::string blas_threading() {
   return std::string(kind) + ", " + std::to_string(threads()) + " thread" + (threads() == 1 ? "" : "s");
 }
 
+// The kernel OpenBLAS picked (openblas_get_corename: "Haswell", "SkylakeX", or "Prescott",
+// its SSE3 fallback on CPUs it does not know), and OPENBLAS_CORETYPE when the environment sets
+// it (the user's or the machine's choice, never changed here).
+std::string blas_kernel() {
+  using GetName = char* (*)();
+  auto* corename = reinterpret_cast<GetName>(dlsym(RTLD_DEFAULT, "openblas_get_corename"));
+  if (!corename) return "";
+  std::string s = std::string("kernel ") + corename();
+  if (const char* forced = std::getenv("OPENBLAS_CORETYPE")) s += std::string(", OPENBLAS_CORETYPE=") + forced;
+  return s;
+}
+
 std::string blas_description() {
-  const auto threading = blas_threading();
-  return blas_in_use() + (threading.empty() ? "" : " [" + threading + "]");
+  const auto threading = blas_threading(), kernel = blas_kernel();
+  std::string extra = kernel;
+  if (!threading.empty()) extra += (extra.empty() ? "" : ", ") + threading;
+  return blas_in_use() + (extra.empty() ? "" : " [" + extra + "]");
 }
 }  // namespace
 
