@@ -203,6 +203,12 @@ void ReplayBuffer::load_online(torch::serialize::InputArchive& in) {
   }
 }
 
+// A dimension (nearly) constant in the data — a box's quaternion x/y in upright demonstrations,
+// sin(yaw) of a 4-D task — must not be divided by ~0: online, or in evaluation, a tilted box would
+// reach the networks as 10^5 and the actor loss ran at 10^7-10^9 (arrange-boxes, 10 demos).
+// Observations here are O(1) by construction (OGBench's scalings), so 0.01 loses nothing real.
+constexpr double kMinStd = 1e-2;
+
 void ReplayBuffer::offline_stats(std::vector<float>& obs_mean, std::vector<float>& obs_std,
                                  std::vector<float>& act_mean, std::vector<float>& act_std) const {
   const auto stats = [&](const std::vector<float>& v, int64_t dim, std::vector<float>& mean, std::vector<float>& sd) {
@@ -217,7 +223,7 @@ void ReplayBuffer::offline_stats(std::vector<float>& obs_mean, std::vector<float
     for (int64_t k = 0; k < dim; ++k) {
       const double m = s[size_t(k)] / double(n_off_);
       mean[size_t(k)] = float(m);
-      sd[size_t(k)] = float(std::max(1e-6, std::sqrt(std::max(0.0, s2[size_t(k)] / double(n_off_) - m * m))));
+      sd[size_t(k)] = float(std::max(kMinStd, std::sqrt(std::max(0.0, s2[size_t(k)] / double(n_off_) - m * m))));
     }
   };
   stats(off_.obs, do_, obs_mean, obs_std);

@@ -74,7 +74,7 @@ class ReplayBuffer {
   void save_online(torch::serialize::OutputArchive& out) const;
   void load_online(torch::serialize::InputArchive& in);
 
-  // Mean and std (floored at 1e-6) of observations and actions over the offline data.
+  // Mean and std (floored at 0.01: see kMinStd) of observations and actions over the offline data.
   void offline_stats(std::vector<float>& obs_mean, std::vector<float>& obs_std, std::vector<float>& act_mean,
                      std::vector<float>& act_std) const;
 

@@ -120,7 +120,7 @@ TEST_CASE("the replay buffer keeps each transition's frames and the chunk's last
   std::istringstream is(bytes.str());
   in.load_from(is);
   back.load_online(in);
-  const auto g = frames_at(back, back.offline_size(), 1);
+  const auto g = frames_at(back, back.offline_size(), 3);
   CHECK(g.image[5] == 7);
   CHECK(g.next_image[5] == 7);  // the chunk (H = 3) ends with the second transition, whose successor frame is 7
   // …and a state-only run cannot load them.
