@@ -42,7 +42,11 @@ RunDir::RunDir(const RunDirOptions& opt, const std::string& resolved_config_yaml
   const bool clean = !opt.resume && fs::exists(path_) && !fs::is_empty(path_);
   if (clean && !opt.overwrite)
     throw std::invalid_argument(path_ + ": run directory exists and is not empty (use --overwrite)");
-  fs::create_directories(path_);
+  std::error_code ec;
+  fs::create_directories(path_, ec);
+  if (ec || !fs::is_directory(path_))
+    throw IoError(path_ + ": cannot create the run directory (" + (ec ? ec.message() : "not a directory") +
+                  "); choose another --out");
   lock();  // before anything in the directory changes: another run may be writing it
   if (clean) {
     for (const char* f : {"config.yaml", "log.txt", "metrics.csv", "eval.csv", "summary.json"}) fs::remove(path_ + "/" + f);

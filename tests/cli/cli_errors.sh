@@ -48,6 +48,9 @@ expect 2 "$tmp/tiny.h5: dataset 'observations' has 3 rows; training needs at lea
   runner.eval_every=100 runner.checkpoint_every=2 --out "$tmp/small" >/dev/null 2>&1
 expect 2 "agent: agent.base_checkpoint" -- "$otql" train agent.name=otql agent.base_checkpoint="$tmp/small/checkpoints/step_2.pt" \
   dataset.path="$tmp/tiny.h5" runner.horizon=1 --out "$tmp/r13"
+# An --out that cannot be a directory: exit 4 (I/O) with the reason, not a raw filesystem error.
+: >"$tmp/plainfile"
+expect 4 "cannot create the run directory" -- "$otql" toy moons train.steps=1 --out "$tmp/plainfile/run"
 # Numerics: an entropic plan that cannot converge stops the run with exit 3.
 expect 3 "entropic OT did not converge" -- "$otql" train agent.coupling.eps=1e-12 dataset.path="$tmp/tiny.h5" \
   runner.horizon=1 runner.steps=3 runner.batch=2 --out "$tmp/n1"
