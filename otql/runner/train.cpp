@@ -40,6 +40,9 @@ RolloutOptions eval_options(const TrainConfig& cfg, uint64_t seed) {
 
 namespace {
 
+// A pixel run reads the dataset's frames unless the dataset only gives statistics (online).
+bool reads_dataset_frames(const TrainConfig& cfg) { return cfg.observation.pixels() && cfg.runner.mode != "online"; }
+
 std::string error_text(const std::exception& e) {
   if (const auto* c = dynamic_cast<const c10::Error*>(&e)) return c->what_without_backtrace();
   return e.what();
@@ -79,7 +82,7 @@ void dry_run_agent(const TrainConfig& cfg, const Env& env, const std::string& fi
 // The dataset's header against the task, the mode and the observation keys (no data read).
 void probe_train_dataset(const TrainConfig& cfg, const Env& env) {
   const auto& path = cfg.dataset.path;
-  const bool pixels = cfg.observation.pixels() && cfg.runner.mode != "online";
+  const bool pixels = reads_dataset_frames(cfg);
   const auto h = probe_dataset(path, env.observation_space().dim, env.action_space().dim, pixels);
   // A dataset must hold at least one full action chunk (and two rows): fewer trains on nothing.
   const int64_t need = std::max<int64_t>(2, cfg.runner.horizon);
@@ -185,7 +188,7 @@ class Trainer {
     ctx.obs_dim = od, ctx.act_dim = ad, ctx.horizon = rc_.horizon, ctx.gamma = rc_.gamma, ctx.device = device_;
     std::vector<float> am, as;
     if (!cfg_.dataset.path.empty()) {
-      const bool pixels = cfg_.observation.pixels() && rc_.mode != "online";
+      const bool pixels = reads_dataset_frames(cfg_);
       auto data = read_dataset(cfg_.dataset.path, od, ad, pixels);  // validate_train_config probed it
       relabel_single_task(
           data, [&](const float* o) { return env_->reward_from_obs(o); },

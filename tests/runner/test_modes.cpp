@@ -177,21 +177,19 @@ TEST_CASE("damaged or foreign checkpoints are refused before LibTorch parses the
   }
   std::ofstream(flipped, std::ios::binary | std::ios::trunc) << bytes;  // intact again: loads
   CHECK_NOTHROW(load_checkpoint(flipped, *agent, nullptr, nullptr, nullptr, torch::kCPU));
-  // A checkpoint of another configuration ([16] vs [32] hidden units) names the first tensor.
-  auto wide = o;
-  wide.push_back("agent.flow.hidden=[32]");
-  train("ckpt_b", wide);
-  TrainConfig cfg_b;
-  auto agent_b = load_run_agent((kDir / "ckpt_b").string(), "", cfg_b, torch::kCPU);
-  CHECK_THROWS_WITH(load_checkpoint(ckpt, *agent_b, nullptr, nullptr, nullptr, torch::kCPU),
+  // A checkpoint of another configuration names the first mismatching tensor: run_a's
+  // checkpoint loaded into the agent of a run trained with `change`.
+  const auto load_into = [&](const std::string& name, const std::string& change) {
+    auto other = o;
+    other.push_back(change);
+    train(name, other);
+    TrainConfig cfg_other;
+    auto agent_other = load_run_agent((kDir / name).string(), "", cfg_other, torch::kCPU);
+    load_checkpoint(ckpt, *agent_other, nullptr, nullptr, nullptr, torch::kCPU);
+  };
+  CHECK_THROWS_WITH(load_into("ckpt_b", "agent.flow.hidden=[32]"),  // [16] vs [32] hidden units
                     Catch::Contains("shape [16") && Catch::Contains("[32") && Catch::Contains("in this run"));
-  auto more = o;
-  more.push_back("agent.critic.num_critics=3");
-  train("ckpt_c", more);
-  TrainConfig cfg_c;
-  auto agent_c = load_run_agent((kDir / "ckpt_c").string(), "", cfg_c, torch::kCPU);
-  CHECK_THROWS_WITH(load_checkpoint(ckpt, *agent_c, nullptr, nullptr, nullptr, torch::kCPU),
-                    Catch::Contains("in this run"));
+  CHECK_THROWS_WITH(load_into("ckpt_c", "agent.critic.num_critics=3"), Catch::Contains("in this run"));
 }
 
 TEST_CASE("the online buffer survives a save and load", "[buffer]") {
