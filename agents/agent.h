@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "otql/core/config.h"
+#include "otql/core/config_describe.h"
 #include "otql/data/replay_buffer.h"
 
 namespace otql {
@@ -50,12 +51,14 @@ struct AgentParams {
   virtual ~AgentParams() = default;
   virtual void read(ConfigReader& r) = 0;
   virtual void write(ConfigWriter& w) = 0;
+  virtual void describe(ConfigDescriber& d) = 0;
 };
 template <class C>
 struct AgentParamsOf : AgentParams {
   C cfg;
   void read(ConfigReader& r) override { cfg.visit(r); }
   void write(ConfigWriter& w) override { cfg.visit(w); }
+  void describe(ConfigDescriber& d) override { cfg.visit(d); }
 };
 
 struct AgentEntry {
@@ -82,6 +85,13 @@ struct AgentSection {
     v("name", name);
     if (!params) params = find_agent(name).make_params();
     params->write(v);
+  }
+  void visit(ConfigDescriber& v) {
+    v("name", name, one_of(agent_names()));
+    // The pass over the defaults lists the chosen agent's keys with that agent's defaults.
+    const std::string agent = v.follow("name", name);
+    const auto p = params && agent == name ? params : find_agent(agent).make_params();
+    v.scoped(agent, [&] { p->describe(v); });
   }
 };
 

@@ -13,6 +13,7 @@
 #include "agents/agent.h"
 #include "envs/registry.h"
 #include "envs/vec_env.h"
+#include "otql/cli/bench_configs.h"
 #include "otql/cli/bench_report.h"
 #include "otql/core/profile.h"
 
@@ -62,28 +63,6 @@ void sync(const torch::Device& dev, const torch::Tensor& t) {
 }
 
 // ---- bench update ------------------------------------------------------------------------
-struct UpdateBenchConfig {
-  RuntimeConfig runtime;
-  AgentSection agent;
-  int64_t obs_dim = 2, act_dim = 2, horizon = 5, batch = 256;
-  int64_t warmup = 5, steps = 30;
-  std::vector<int64_t> thread_counts{1, 2};
-  int64_t gemm_width = 256;  // k = n of the reference GEMM (the hidden width)
-  template <class V>
-  void visit(V& v) {
-    runtime.visit(v);
-    v.section("agent", agent);
-    v("obs_dim", obs_dim, at_least(1));
-    v("act_dim", act_dim, at_least(1));
-    v("horizon", horizon, at_least(1));
-    v("batch", batch, at_least(2));
-    v("warmup", warmup, at_least(0));
-    v("steps", steps, at_least(1));
-    v("thread_counts", thread_counts, at_least(1));
-    v("gemm_width", gemm_width, at_least(1));
-  }
-};
-
 struct UpdateArgs {
   RunArgs run;
   std::string agent;
@@ -153,31 +132,6 @@ int run_update() {
 }
 
 // ---- bench act ---------------------------------------------------------------------------
-struct ActBenchConfig {
-  RuntimeConfig runtime;
-  AgentSection agent;  // otql: flow.nfe and num_samples are swept
-  int64_t obs_dim = 2, act_dim = 2, horizon = 5;
-  std::vector<int64_t> nfes{1, 2, 3, 5, 10};
-  std::vector<int64_t> samples{1, 5, 32};
-  std::vector<int64_t> batches{1, 50};
-  double seconds_per_setting = 0.5;
-  int64_t min_repeats = 5, max_repeats = 2000;
-  template <class V>
-  void visit(V& v) {
-    runtime.visit(v);
-    v.section("agent", agent);
-    v("obs_dim", obs_dim, at_least(1));
-    v("act_dim", act_dim, at_least(1));
-    v("horizon", horizon, at_least(1));
-    v("nfes", nfes, at_least(1));
-    v("samples", samples, at_least(1));
-    v("batches", batches, at_least(1));
-    v("seconds_per_setting", seconds_per_setting, positive());
-    v("min_repeats", min_repeats, at_least(1));
-    v("max_repeats", max_repeats, at_least(1));
-  }
-};
-
 RunArgs g_act;
 
 int run_act() {
@@ -217,30 +171,6 @@ int run_act() {
 }
 
 // ---- bench env ---------------------------------------------------------------------------
-struct EnvBenchConfig {
-  RuntimeConfig runtime;
-  std::string task = "pointmaze-medium-task1";
-  ObservationConfig observation;  // obs_mode=pixels: every env renders its cameras after each step
-  AgentSection agent;  // the policy for "with inference"
-  int64_t horizon = 5;
-  int64_t num_envs = 50;
-  int64_t chunks = 200;          // chunks per vectorized measurement
-  int64_t single_steps = 20000;  // steps of the single-env measurement
-  std::vector<int64_t> thread_counts{1, 2};
-  template <class V>
-  void visit(V& v) {
-    runtime.visit(v);
-    v("task", task);
-    observation.visit(v);
-    v.section("agent", agent);
-    v("horizon", horizon, at_least(1));
-    v("num_envs", num_envs, at_least(1));
-    v("chunks", chunks, at_least(1));
-    v("single_steps", single_steps, at_least(1));
-    v("thread_counts", thread_counts, at_least(1));
-  }
-};
-
 struct EnvArgs {
   RunArgs run;
   std::string task;
@@ -346,14 +276,14 @@ int run_env() {
 
 void register_bench_rl(CLI::App* bench, std::function<int()>& action) {
   auto* up = bench->add_subcommand("update", "gradient steps/s with a per-phase breakdown and FLOP counts vs GEMM");
-  add_run_options(up, g_update.run);
+  add_run_options(up, g_update.run, "bench-update");
   up->add_option("--agent", g_update.agent, "agent name (sets agent.name)");
   up->callback([&action] { action = run_update; });
   auto* act = bench->add_subcommand("act", "action-chunk latency and throughput over NFE x N x batch");
-  add_run_options(act, g_act);
+  add_run_options(act, g_act, "bench-act");
   act->callback([&action] { action = run_act; });
   auto* env = bench->add_subcommand("env", "env steps/s: single, vectorized, with and without inference");
-  add_run_options(env, g_env.run);
+  add_run_options(env, g_env.run, "bench-env");
   env->add_option("--task", g_env.task, "task name (sets task)");
   env->callback([&action] { action = run_env; });
 }

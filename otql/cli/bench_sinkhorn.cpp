@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "otql/cli/bench_configs.h"
 #include "otql/cli/bench_report.h"
 #include "otql/data/h5.h"
 #include "otql/ot/coupling.h"
@@ -17,37 +18,6 @@
 namespace otql::cli {
 
 namespace {
-
-struct SinkhornBenchConfig {
-  RuntimeConfig runtime;
-  std::vector<int64_t> sizes{64, 256, 1024};
-  std::vector<int64_t> dims{4, 32};
-  std::vector<double> eps{0.05, 0.01};
-  std::vector<int64_t> batches{1, 8};
-  std::string eps_mode = "mean";
-  double tol = 1e-4;
-  int64_t max_iter = 5000;
-  int64_t check_every = 10;
-  int64_t repeats = 7;
-  bool pot = true;
-  std::string python = "/usr/bin/python3";  // Debian's python3 has python3-pot and python3-h5py
-
-  template <class V>
-  void visit(V& v) {
-    runtime.visit(v);
-    v("sizes", sizes, at_least(2));
-    v("dims", dims, at_least(1));
-    v("eps", eps, positive());
-    v("batches", batches, at_least(1));
-    v("eps_mode", eps_mode, one_of({"absolute", "mean", "max"}));
-    v("tol", tol, positive());
-    v("max_iter", max_iter, at_least(1));
-    v("check_every", check_every, at_least(1));
-    v("repeats", repeats, at_least(1));
-    v("pot", pot);
-    v("python", python);
-  }
-};
 
 struct Row {
   int64_t n, d, batch;
@@ -183,7 +153,7 @@ void register_bench(CLI::App& app, std::function<int()>& action) {
   bench->require_subcommand(1);
   static RunArgs args;  // CLI11 binds options to storage that outlives parsing
   auto* sk = bench->add_subcommand("sinkhorn", "batched Sinkhorn vs POT on the same problems");
-  add_run_options(sk, args);
+  add_run_options(sk, args, "bench-sinkhorn");
   sk->callback([&action] { action = [] { return run(args); }; });
   register_bench_rl(bench, action);
 }

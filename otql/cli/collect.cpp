@@ -8,6 +8,7 @@
 #include "envs/manip/collect.h"
 #include "envs/pointmaze/collect.h"
 #include "envs/registry.h"
+#include "otql/cli/collect_config.h"
 #include "otql/cli/common.h"
 #include "otql/core/config.h"
 #include "otql/core/machine.h"
@@ -17,37 +18,6 @@
 namespace otql::cli {
 
 namespace {
-
-struct CollectConfig {
-  RuntimeConfig runtime;
-  std::string task = "pointmaze-medium-task1";
-  int64_t episodes = 1000;
-  int64_t episode_steps = 1000;
-  std::string mode;  // navigate (point mazes), play or demos (manipulation); "" = the family's first
-  double noise = 0.5;             // navigate: Gaussian action noise σ
-  double max_noise = 0.1;         // play: ξ ~ U(0, max_noise) per episode
-  double random_action_prob = -1; // play: < 0 = the family's default (0.1 cubes, 0.2 puzzle)
-  double demo_noise = 0.02;       // demos: ξ of the action noise
-  ObservationConfig observation;  // manipulation: state, or pixels (frames stored next to the states)
-  std::string path;  // default: datasets/<task>-<mode>-seed<seed>.h5
-  MazeConfig maze;   // optional custom grid
-
-  template <class V>
-  void visit(V& v) {
-    runtime.visit(v);
-    v("task", task);
-    v.section("maze", maze);
-    v("episodes", episodes, at_least(1));
-    v("episode_steps", episode_steps, at_least(2));
-    v("mode", mode, one_of({"", "navigate", "play", "demos"}));
-    v("noise", noise, at_least(0));
-    v("max_noise", max_noise, in_range(0, 1));
-    v("random_action_prob", random_action_prob, in_range(-1, 1));
-    v("demo_noise", demo_noise, in_range(0, 1));
-    observation.visit(v);
-    v("path", path);
-  }
-};
 
 RunArgs g_args;
 
@@ -99,7 +69,7 @@ int run_collect() {
 
 void register_collect(CLI::App& app, std::function<int()>& action) {
   auto* c = app.add_subcommand("collect", "write an HDF5 dataset: navigate (point mazes), play or demos (manipulation)");
-  add_run_options(c, g_args);
+  add_run_options(c, g_args, "collect");
   c->callback([&action] { action = run_collect; });
 }
 

@@ -9,12 +9,13 @@
 
 namespace otql::cli {
 
-void add_run_options(CLI::App* app, RunArgs& args) {
+void add_run_options(CLI::App* app, RunArgs& args, const std::string& config_name) {
   app->add_option("--config", args.config, "YAML config file (default: built-in defaults)")->check(CLI::ExistingFile);
   app->add_option("--out", args.out, "run directory (default: runs/<command>-<time>)");
   app->add_option("--json", args.json, "also write the figures as JSON to this file");
   app->add_flag("--overwrite", args.overwrite, "reuse an existing non-empty run directory");
   app->add_option("overrides", args.overrides, "config overrides section.key=value");
+  app->footer("all config keys: otql config show --for " + config_name);
 }
 
 int guarded(const std::function<int()>& body) {

@@ -20,7 +20,8 @@ struct RunArgs {
   bool overwrite = false;
 };
 
-void add_run_options(CLI::App* app, RunArgs& args);
+// `config_name`: the subcommand's `otql config show --for` name, which its --help points to.
+void add_run_options(CLI::App* app, RunArgs& args, const std::string& config_name);
 
 // Runs `body`, mapping errors to exit codes: bad input (config, file, argument) → 2,
 // numerical failure (NaN/Inf) → 3, anything else → 1. Prints one clear line.
@@ -33,6 +34,7 @@ void register_list(CLI::App& app, std::function<int()>& action);
 void register_collect(CLI::App& app, std::function<int()>& action);
 void register_train(CLI::App& app, std::function<int()>& action);
 void register_render(CLI::App& app, std::function<int()>& action);
+void register_config(CLI::App& app, std::function<int()>& action);  // config show
 void register_bench_rl(CLI::App* bench, std::function<int()>& action);  // update, act, env
 
 }  // namespace otql::cli

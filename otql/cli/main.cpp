@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   otql::cli::register_collect(app, action);
   otql::cli::register_train(app, action);
   otql::cli::register_render(app, action);
+  otql::cli::register_config(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -28,7 +28,7 @@ void register_toy(CLI::App& app, std::function<int()>& action) {
   auto* toy = app.add_subcommand("toy", "toy studies");
   toy->require_subcommand(1);
   auto* moons = toy->add_subcommand("moons", "tilted two moons: I-CFM, OT-CFM, EWFM, wCOT-CFM at NFE 1/2/4/100");
-  add_run_options(moons, g_moons_args);
+  add_run_options(moons, g_moons_args, "toy-moons");
   moons->add_flag("--quick", g_quick, "small run (< 1 minute)");
   moons->callback([&action] { action = run_moons; });
 }

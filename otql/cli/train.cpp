@@ -82,7 +82,7 @@ int run_eval() {
 
 void register_train(CLI::App& app, std::function<int()>& action) {
   auto* t = app.add_subcommand("train", "train an agent (offline, online, offline_to_online, rounds)");
-  add_run_options(t, g_train_args);
+  add_run_options(t, g_train_args, "train");
   t->add_flag("--resume", g_resume, "continue the killed run in --out from checkpoints/last");
   t->callback([&action] { action = run_train; });
   auto* e = app.add_subcommand("eval", "re-evaluate a saved policy of a run directory");

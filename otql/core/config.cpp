@@ -206,37 +206,45 @@ Check in_range(double lo, double hi) {
             if (std::isfinite(x) && x >= lo && x <= hi) return std::nullopt;
             return "value " + num(x) + " out of range [" + num(lo) + ", " + num(hi) + "]";
           },
-          {}};
+          {},
+          "in [" + num(lo) + ", " + num(hi) + "]"};
 }
 Check positive() {
   return {[](double x) -> std::optional<std::string> {
             if (std::isfinite(x) && x > 0) return std::nullopt;
             return "value " + num(x) + " must be > 0";
           },
-          {}};
+          {},
+          "> 0"};
 }
 Check at_least(double lo) {
   return {[=](double x) -> std::optional<std::string> {
             if (std::isfinite(x) && x >= lo) return std::nullopt;
             return "value " + num(x) + " must be >= " + num(lo);
           },
-          {}};
+          {},
+          ">= " + num(lo)};
 }
 Check even_at_least(double lo) {
   return {[=](double x) -> std::optional<std::string> {
             if (std::isfinite(x) && x >= lo && std::fmod(x, 2.0) == 0) return std::nullopt;
             return "value " + num(x) + " must be an even number >= " + num(lo);
           },
-          {}};
+          {},
+          "even, >= " + num(lo)};
 }
 Check one_of(std::vector<std::string> choices) {
-  return {{}, [=](const std::string& s) -> std::optional<std::string> {
+  std::string what;  // "one of a|b|c"; the empty choice shown as ""
+  for (const auto& c : choices) what += (what.empty() ? "one of " : "|") + (c.empty() ? std::string("\"\"") : c);
+  return {{},
+          [=](const std::string& s) -> std::optional<std::string> {
             for (const auto& c : choices)
               if (c == s) return std::nullopt;
             std::string list;
             for (const auto& c : choices) list += (list.empty() ? "" : ", ") + c;
             return "'" + s + "' is not one of: " + list;
-          }};
+          },
+          what};
 }
 
 Check readable_file_or_empty() {
@@ -249,7 +257,8 @@ Check readable_file_or_empty() {
               return "'" + s + "' is not a regular file (a FIFO, device or directory would block or fail)";
             if (std::ifstream(s).good()) return std::nullopt;
             return "cannot open '" + s + "' for reading";
-          }};
+          },
+          "a readable file, or empty"};
 }
 
 // ---- reader --------------------------------------------------------------------------------

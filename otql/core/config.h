@@ -1,5 +1,6 @@
 // Typed YAML configuration: structs describe their keys once through `visit`, and the same
-// description loads (with validation), dumps (the resolved config.yaml) and lists known keys.
+// description loads (with validation), dumps (the resolved config.yaml), lists known keys and
+// documents them (`otql config show`: otql/core/config_describe.h).
 //
 //   struct TrainConfig {
 //     int64_t steps = 1000;
@@ -64,6 +65,7 @@ class ConfigTree {
 struct Check {
   std::function<std::optional<std::string>(double)> number;              // error text or none
   std::function<std::optional<std::string>(const std::string&)> text;
+  std::string what;  // the rule in words ("in [0, 1]", ">= 1"), shown by `otql config show`
 };
 Check in_range(double lo, double hi);      // lo <= x <= hi
 Check positive();                          // x > 0

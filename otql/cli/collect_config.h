@@ -1,0 +1,44 @@
+// The config of `otql collect` (its own header so that `otql config show` and the tests can
+// describe it).
+#pragma once
+
+#include <string>
+
+#include "envs/registry.h"
+#include "otql/core/config.h"
+#include "otql/core/runtime.h"
+
+namespace otql::cli {
+
+struct CollectConfig {
+  RuntimeConfig runtime;
+  std::string task = "pointmaze-medium-task1";
+  int64_t episodes = 1000;
+  int64_t episode_steps = 1000;
+  std::string mode;  // navigate (point mazes), play or demos (manipulation); "" = the family's first
+  double noise = 0.5;             // navigate: Gaussian action noise σ
+  double max_noise = 0.1;         // play: ξ ~ U(0, max_noise) per episode
+  double random_action_prob = -1; // play: < 0 = the family's default (0.1 cubes, 0.2 puzzle)
+  double demo_noise = 0.02;       // demos: ξ of the action noise
+  ObservationConfig observation;  // manipulation: state, or pixels (frames stored next to the states)
+  std::string path;  // default: datasets/<task>-<mode>-seed<seed>.h5
+  MazeConfig maze;   // optional custom grid
+
+  template <class V>
+  void visit(V& v) {
+    runtime.visit(v);
+    v("task", task);
+    v.section("maze", maze);
+    v("episodes", episodes, at_least(1));
+    v("episode_steps", episode_steps, at_least(2));
+    v("mode", mode, one_of({"", "navigate", "play", "demos"}));
+    v("noise", noise, at_least(0));
+    v("max_noise", max_noise, in_range(0, 1));
+    v("random_action_prob", random_action_prob, in_range(-1, 1));
+    v("demo_noise", demo_noise, in_range(0, 1));
+    observation.visit(v);
+    v("path", path);
+  }
+};
+
+}  // namespace otql::cli
