@@ -26,7 +26,9 @@ options:
   --seeds "S ..."      seeds (default "0 1 2")
   --jobs J             runs in parallel (default: the number of cores)
   --threads T          threads per run (default: cores / J, at least 1)
-  --set "k=v ..."      overrides passed to every run (e.g. "runner.steps=20000")
+  --set "k=v ..."      overrides passed to every run (e.g. "runner.steps=20000"); {seed} and
+                       {task} in a value become the run's (a base checkpoint per seed:
+                       "agent.base_checkpoint=runs/S/T/flow_bc/seed{seed}/checkpoints/last")
   --vary k=v1,v2       one variant per value, in a folder k=v1, ... (repeatable: the cartesian
                        product, folders k=v1_k2=w1)
   --configs PATTERN    config file per run (default 'configs/pointmaze/{maze}_{agent}.yaml');
@@ -170,6 +172,7 @@ for task in $tasks; do
       for seed in $seeds; do
         out=$dir/$task/$agent${vdir:+/$vdir}/seed$seed
         line="$out $config $threads task=$task seed=$seed $set_args $variant"
+        line=${line//\{seed\}/$seed}; line=${line//\{task\}/$task}  # per-run values in --set/--vary
         echo "$line" | tr -s ' ' | sed 's/ $//' >>"$dir/jobs.txt"  # xargs -L joins lines ending in a blank
       done
     done

@@ -18,6 +18,7 @@
 #include "envs/registry.h"
 #include "envs/vec_env.h"
 #include "otql/cli/bench_peer.h"
+#include "otql/cli/bench_configs.h"
 #include "otql/cli/bench_report.h"
 #include "otql/core/files.h"
 #include "otql/core/machine.h"
@@ -91,30 +92,6 @@ Json peer_entry(const Json& peer, double peer_time, double otql_time) {
 }
 
 // ---- bench update ------------------------------------------------------------------------
-struct UpdateBenchConfig {
-  RuntimeConfig runtime;
-  AgentSection agent;
-  int64_t obs_dim = 2, act_dim = 2, horizon = 5, batch = 256;
-  int64_t warmup = 5, steps = 30;
-  std::vector<int64_t> thread_counts{1, 2};
-  int64_t gemm_width = 256;  // k = n of the reference GEMM (the hidden width)
-  PeerConfig peers;          // PyTorch eager of the same update (scripts/peers/torch_update.py)
-  template <class V>
-  void visit(V& v) {
-    runtime.visit(v);
-    v.section("agent", agent);
-    v.section("peers", peers);
-    v("obs_dim", obs_dim, at_least(1));
-    v("act_dim", act_dim, at_least(1));
-    v("horizon", horizon, at_least(1));
-    v("batch", batch, at_least(2));
-    v("warmup", warmup, at_least(0));
-    v("steps", steps, at_least(1));
-    v("thread_counts", thread_counts, at_least(1));
-    v("gemm_width", gemm_width, at_least(1));
-  }
-};
-
 struct UpdateArgs {
   RunArgs run;
   std::string agent;
@@ -251,37 +228,6 @@ int run_update() {
 }
 
 // ---- bench act ---------------------------------------------------------------------------
-struct ActBenchConfig {
-  RuntimeConfig runtime;
-  AgentSection agent;  // otql: flow.nfe and num_samples are swept
-  int64_t obs_dim = 2, act_dim = 2, horizon = 5;
-  std::vector<int64_t> nfes{1, 2, 3, 5, 10};
-  std::vector<int64_t> samples{1, 5, 32};
-  std::vector<int64_t> batches{1, 50};
-  std::vector<int64_t> thread_counts;  // each setting at each count; empty: `threads` alone
-  // Timed calls per setting: at least min_repeats and seconds_per_setting, at most max_repeats
-  // (1000 calls make the p99 the 10th-slowest call, not a single outlier).
-  double seconds_per_setting = 0.5;
-  int64_t min_repeats = 1000, max_repeats = 1000000;
-  PeerConfig peers;  // PyTorch eager and frozen TorchScript of the same sampler (scripts/peers/torch_act.py)
-  template <class V>
-  void visit(V& v) {
-    runtime.visit(v);
-    v.section("agent", agent);
-    v("obs_dim", obs_dim, at_least(1));
-    v("act_dim", act_dim, at_least(1));
-    v("horizon", horizon, at_least(1));
-    v("nfes", nfes, at_least(1));
-    v("samples", samples, at_least(1));
-    v("batches", batches, at_least(1));
-    v("thread_counts", thread_counts, at_least(1));
-    v("seconds_per_setting", seconds_per_setting, positive());
-    v("min_repeats", min_repeats, at_least(1));
-    v("max_repeats", max_repeats, at_least(1));
-    v.section("peers", peers);
-  }
-};
-
 RunArgs g_act;
 constexpr int64_t kActWarmup = 3;  // untimed calls before each timing (both sides)
 
@@ -414,35 +360,6 @@ int run_act() {
 }
 
 // ---- bench env ---------------------------------------------------------------------------
-struct EnvBenchConfig {
-  RuntimeConfig runtime;
-  std::string task = "pointmaze-medium-task1";
-  ObservationConfig observation;  // obs_mode=pixels: every env renders its cameras after each step
-  AgentSection agent;  // the policy for "with inference"
-  int64_t horizon = 5;
-  int64_t num_envs = 50;
-  int64_t chunks = 200;          // chunks per vectorized measurement
-  int64_t single_steps = 20000;  // steps of the single-env measurement
-  std::vector<int64_t> thread_counts{1, 2};
-  // The point maze's exact contact-free shortcut (envs/pointmaze/pointmaze_env.h: no mj_step
-  // while the point is clear of every wall); false times raw MuJoCo stepping. Other tasks have
-  // no such shortcut and ignore it.
-  bool contact_free_shortcut = true;
-  template <class V>
-  void visit(V& v) {
-    runtime.visit(v);
-    v("task", task);
-    v("contact_free_shortcut", contact_free_shortcut);
-    observation.visit(v);
-    v.section("agent", agent);
-    v("horizon", horizon, at_least(1));
-    v("num_envs", num_envs, at_least(1));
-    v("chunks", chunks, at_least(1));
-    v("single_steps", single_steps, at_least(1));
-    v("thread_counts", thread_counts, at_least(1));
-  }
-};
-
 struct EnvArgs {
   RunArgs run;
   std::string task;
@@ -578,14 +495,14 @@ int run_env() {
 
 void register_bench_rl(CLI::App* bench, std::function<int()>& action) {
   auto* up = bench->add_subcommand("update", "gradient steps/s with a per-phase breakdown and FLOP counts vs GEMM");
-  add_run_options(up, g_update.run);
+  add_run_options(up, g_update.run, "bench-update");
   up->add_option("--agent", g_update.agent, "agent name (sets agent.name)");
   up->callback([&action] { action = run_update; });
   auto* act = bench->add_subcommand("act", "action-chunk latency and throughput over NFE x N x batch");
-  add_run_options(act, g_act);
+  add_run_options(act, g_act, "bench-act");
   act->callback([&action] { action = run_act; });
   auto* env = bench->add_subcommand("env", "env steps/s: single, vectorized, with and without inference");
-  add_run_options(env, g_env.run);
+  add_run_options(env, g_env.run, "bench-env");
   env->add_option("--task", g_env.task, "task name (sets task)");
   env->callback([&action] { action = run_env; });
 }

@@ -20,7 +20,8 @@ struct RunArgs {
   bool overwrite = false;
 };
 
-void add_run_options(CLI::App* app, RunArgs& args);
+// `config_name`: the subcommand's `otql config show --for` name, which its --help points to.
+void add_run_options(CLI::App* app, RunArgs& args, const std::string& config_name);
 
 // --json FILE of a command whose figures are its summary.json: {"machine", "rows": [summary]}.
 void write_summary_json(const std::string& path, const Json& summary);
@@ -37,6 +38,7 @@ void register_collect(CLI::App& app, std::function<int()>& action);
 void register_train(CLI::App& app, std::function<int()>& action);
 void register_render(CLI::App& app, std::function<int()>& action);
 void register_export(CLI::App& app, std::function<int()>& action);
+void register_config(CLI::App& app, std::function<int()>& action);  // config show
 void register_bench_rl(CLI::App* bench, std::function<int()>& action);  // update, act, env
 
 }  // namespace otql::cli
