@@ -56,6 +56,12 @@ grep -q "^aggregate: t1/a: seed 1 has 2 runs" "$tmp/err" || { echo "FAIL: no war
 out=$(/usr/bin/python3 "$src/scripts/aggregate" "$tmp" "$tmp/sweep" 2>"$tmp/err")
 grep -q '| t1 | a | 2 (+1 unfinished) | 0.50 ± 0.28 |' <<<"$out" || { echo "$out"; echo "FAIL: parent root"; exit 1; }
 ! grep -q "has 2 runs.*sweep/t1/a/seed0" "$tmp/err" || { echo "FAIL: a run counted twice"; exit 1; }
+# A variant (sweep --vary) stays apart from the plain runs when the root is inside <task>/<agent>.
+mk t1/a/k=v/seed0 0 0.2 0.2 0.2 0.2 0.2
+out=$(/usr/bin/python3 "$src/scripts/aggregate" "$tmp/sweep/t1/a" 2>"$tmp/err")
+grep -q '| t1 | a (k=v) | 1 | 0.20 ± 0.00 |' <<<"$out" || { echo "$out"; echo "FAIL: variant under an agent root"; exit 1; }
+! grep -q "has 2 runs" "$tmp/err" || { cat "$tmp/err"; echo "FAIL: a variant merged with the plain run"; exit 1; }
+rm -r "$tmp/sweep/t1/a/k=v"
 # A plain `otql train --out DIR` folder with a variant-free identity from its summary.json.
 mk "$tmp/plain" 5 0.5 0.5 0.5
 out=$(/usr/bin/python3 "$src/scripts/aggregate" "$tmp/plain")
