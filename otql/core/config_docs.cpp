@@ -12,7 +12,7 @@ const std::map<std::string, std::string>& config_docs() {
   static const std::map<std::string, std::string> docs{
       // ---- runtime (every subcommand, top level) ----
       {"seed", "seed of every random stream (same seed, machine and threads: same results on CPU)"},
-      {"threads", "LibTorch intra-op threads; 0 = all cores"},
+      {"threads", "LibTorch intra-op threads; 0 = the usable cores (CPU affinity and cgroup quota)"},
       {"blas_threads", "OpenBLAS threads; 0 = auto (threads for an OpenMP OpenBLAS, else 1)"},
       {"device", "cpu | cuda | cuda:N; tensors follow it"},
       // ---- task and observations (train, collect, bench env) ----
