@@ -54,6 +54,7 @@ struct EvalArgs {
   std::string run, checkpoint, json, device = "cpu";
   int64_t episodes = 0;  // 0: the run's runner.eval_episodes
   int64_t seed = -1;  // -1: the run's own evaluation seed (runtime.seed + 1)
+  int64_t nfe = 0, num_samples = 0;  // 0: the run's agent.flow.nfe / agent.num_samples
 } g_eval;
 
 int run_eval() {
@@ -69,7 +70,11 @@ int run_eval() {
   if (!checkpoint.empty() && !std::filesystem::exists(checkpoint) &&
       std::filesystem::exists(g_eval.run + "/checkpoints/" + checkpoint))
     checkpoint = g_eval.run + "/checkpoints/" + checkpoint;
-  auto agent = load_run_agent(g_eval.run, checkpoint, cfg, device);
+  // Inference-time settings (the NFE ablation evaluates one trained policy at several NFE).
+  std::vector<std::string> overrides;
+  if (g_eval.nfe > 0) overrides.push_back("agent.flow.nfe=" + std::to_string(g_eval.nfe));
+  if (g_eval.num_samples > 0) overrides.push_back("agent.num_samples=" + std::to_string(g_eval.num_samples));
+  auto agent = load_run_agent(g_eval.run, checkpoint, cfg, device, overrides);
   const int64_t episodes = g_eval.episodes > 0 ? g_eval.episodes : cfg.runner.eval_episodes;
   auto opt = eval_options(cfg, uint64_t(g_eval.seed >= 0 ? g_eval.seed : cfg.runtime.seed + 1));
   opt.episodes = episodes;
@@ -82,6 +87,8 @@ int run_eval() {
   row.set("task", cfg.task);
   row.set("agent", cfg.agent.name);
   row.set("episodes", episodes);
+  if (g_eval.nfe > 0) row.set("nfe", g_eval.nfe);
+  if (g_eval.num_samples > 0) row.set("num_samples", g_eval.num_samples);
   add_eval_fields(row, r);
   Json rows = Json::array();
   rows.push(row);
@@ -101,6 +108,10 @@ void register_train(CLI::App& app, std::function<int()>& action) {
                 "checkpoint file, or its name in the run's checkpoints/ (default: checkpoints/last)");
   e->add_option("--episodes", g_eval.episodes, "episodes (default: the run's runner.eval_episodes)");
   e->add_option("--seed", g_eval.seed, "seed of the evaluation episodes (default: the one training used)");
+  e->add_option("--nfe", g_eval.nfe, "Euler steps per action at inference (default: the run's agent.flow.nfe)")
+      ->check(CLI::Range(int64_t(1), int64_t(1000)));
+  e->add_option("--num-samples", g_eval.num_samples, "best-of-N candidates (default: the run's agent.num_samples)")
+      ->check(CLI::Range(int64_t(1), int64_t(4096)));
   e->add_option("--device", g_eval.device, "cpu | cuda");
   e->add_option("--json", g_eval.json, "write the figures as JSON");
   e->callback([&action] { action = run_eval; });

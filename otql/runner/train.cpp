@@ -157,9 +157,9 @@ void validate_train_config(const TrainConfig& cfg, const std::string& file) {
 }
 
 std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::string& checkpoint, TrainConfig& cfg,
-                                      const torch::Device& device) {
+                                      const torch::Device& device, const std::vector<std::string>& overrides) {
   const std::string file = run_dir + "/config.yaml";
-  cfg = load_config<TrainConfig>(file, {});
+  cfg = load_config<TrainConfig>(file, overrides);
   register_custom_maze(cfg.maze, file);
   auto env = make_task(cfg.task);
   AgentContext ctx;

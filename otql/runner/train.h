@@ -128,10 +128,11 @@ Json run_training(const TrainConfig& cfg, const torch::Device& device, RunDir& r
 // The result's figures as JSON fields appended to `j` (summary.json, `otql eval --json`).
 void add_eval_fields(Json& j, const EvalResult& r);
 
-// Re-creates the agent of a run directory (its config.yaml) and loads `checkpoint`
-// (default: the one named by checkpoints/last).
+// Re-creates the agent of a run directory (its config.yaml, then `overrides` "key=value" on
+// top: inference settings such as agent.flow.nfe; a key that changes a network's shape fails
+// at the checkpoint load) and loads `checkpoint` (default: the one named by checkpoints/last).
 std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::string& checkpoint, TrainConfig& cfg,
-                                      const torch::Device& device);
+                                      const torch::Device& device, const std::vector<std::string>& overrides = {});
 
 // The evaluation settings of a run config.
 RolloutOptions eval_options(const TrainConfig& cfg, uint64_t seed);

@@ -35,6 +35,22 @@ check "eval --checkpoint takes a name in checkpoints/" "$otql" eval --run "$tmp/
 out=$("$otql" eval --run "$tmp/t" --checkpoint step_99.pt --episodes 1 2>&1)
 check "... and a missing one is an error" test $? -ne 0
 
+# Inference-time NFE (the NFE ablation of issue 12): eval --nfe, and scripts/nfe_eval.sh's CSV.
+"$otql" eval --run "$tmp/t" --nfe 1 --episodes 1 --json "$tmp/e1.json" >/dev/null 2>&1
+"$otql" eval --run "$tmp/t" --nfe 4 --episodes 1 --json "$tmp/e4.json" >/dev/null 2>&1
+check "eval --nfe sets the Euler steps (4x the NFE per action)" /usr/bin/python3 -c '
+import json, sys
+a, b = (json.load(open(f))["rows"][0] for f in sys.argv[1:])
+assert a["nfe"] == 1 and b["nfe"] == 4 and abs(b["nfe_per_action"] - 4 * a["nfe_per_action"]) < 1e-9, (a, b)' \
+  "$tmp/e1.json" "$tmp/e4.json"
+out=$("$otql" eval --run "$tmp/t" --nfe 0 --episodes 1 2>&1)
+check "eval --nfe 0 is refused (exit 2)" test $? = 2
+src=$(cd "$(dirname "$0")/../.." && pwd)
+OTQL=$otql "$src/scripts/nfe_eval.sh" --out "$tmp/nfe.csv" --nfes "1 2" --episodes 1 "$tmp/t" >"$tmp/nfe.log" 2>&1
+check "nfe_eval.sh writes one row per NFE" test "$(grep -c "^$tmp/t,pointmaze-medium-task1,otql,[12],1," "$tmp/nfe.csv")" = 2
+OTQL=$otql "$src/scripts/nfe_eval.sh" --out "$tmp/bad.csv" --nfes "1 x" "$tmp/t" >/dev/null 2>&1
+check "nfe_eval.sh refuses a bad NFE (exit 2)" test $? = 2
+
 out=$("$otql" train --config configs/pointmaze/medium_otql.yaml dataset.path="$tmp/none.h5" --out "$tmp/m" 2>&1)
 rc=$?
 check "a missing dataset is bad input (exit 2)" test "$rc" = 2
