@@ -38,6 +38,9 @@ set_tests_properties(layers PROPERTIES TIMEOUT 60)
 # scripts/aggregate: last-3-evaluation headline, mean ± std over seeds, unfinished runs counted.
 add_test(NAME aggregate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/aggregate.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(aggregate PROPERTIES TIMEOUT 60)
+# scripts/family_table.py: the paper's Table 1 layout per task family from aggregate's CSV.
+add_test(NAME family_table COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/family_table.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(family_table PROPERTIES TIMEOUT 60)
 # scripts/to_ogbench_npz.py: tiny collected datasets converted; trajectory ends match the episodes.
 add_test(NAME to_ogbench_npz COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/to_ogbench_npz.sh
          $<TARGET_FILE:otql_cli> ${PROJECT_SOURCE_DIR})
