@@ -48,6 +48,7 @@ CFMPairs cfm_pairs(FlowPolicy& policy, const CouplingConfig& coupling, const Chu
   p.mask = mask.index_select(0, pairs.a_idx);
   p.diagnostics = {{"ess", pairs.ess}, {"distinct_frac", pairs.distinct_frac},
                    {"sinkhorn_iters", double(pairs.sinkhorn_iters)}};
+  if (pairs.cond_match >= 0) p.diagnostics.push_back({"cond_match", pairs.cond_match});
   return p;
 }
 

@@ -10,7 +10,9 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <limits>
 #include <cstring>
 #include <ctime>
 #include <sstream>
@@ -116,6 +118,7 @@ void RunDir::log_metrics(int64_t step, const std::vector<std::pair<std::string, 
     for (std::string c; std::getline(cols, c, ',');) columns_.push_back(c);
     columns_.erase(columns_.begin(), columns_.begin() + std::min<size_t>(2, columns_.size()));  // step, wall_time_s
     metrics_.open(file("metrics.csv"), std::ios::out | std::ios::app);
+    columns_from_file_ = true;
   }
   if (!metrics_.is_open()) {
     metrics_.open(file("metrics.csv"), std::ios::out | std::ios::trunc);
@@ -126,14 +129,33 @@ void RunDir::log_metrics(int64_t step, const std::vector<std::pair<std::string, 
     }
     metrics_ << "\n";
   }
-  if (scalars.size() != columns_.size())
-    throw std::logic_error("metrics.csv: row has " + std::to_string(scalars.size()) + " columns, header has " +
-                           std::to_string(columns_.size()));
-  metrics_ << step << "," << elapsed_s();
-  for (size_t i = 0; i < scalars.size(); ++i) {
-    if (scalars[i].first != columns_[i]) throw std::logic_error("metrics.csv: column order changed: " + scalars[i].first);
-    metrics_ << "," << scalars[i].second;
+  std::vector<double> values;
+  if (columns_from_file_) {
+    // A run resumed by another binary may log a metric its file's header lacks (not logged,
+    // said once) or miss one it has (nan): the file keeps its one header and the run goes on.
+    std::string dropped;
+    for (const auto& c : columns_) {
+      auto it = std::find_if(scalars.begin(), scalars.end(), [&](const auto& kv) { return kv.first == c; });
+      values.push_back(it == scalars.end() ? std::numeric_limits<double>::quiet_NaN() : it->second);
+    }
+    for (const auto& kv : scalars)
+      if (std::find(columns_.begin(), columns_.end(), kv.first) == columns_.end())
+        dropped += (dropped.empty() ? "" : ", ") + kv.first;
+    if (!dropped.empty() && !warned_columns_) {
+      spdlog::warn("{}: metrics that the resumed file's header lacks are not logged: {}", file("metrics.csv"), dropped);
+      warned_columns_ = true;
+    }
+  } else {
+    if (scalars.size() != columns_.size())
+      throw std::logic_error("metrics.csv: row has " + std::to_string(scalars.size()) + " columns, header has " +
+                             std::to_string(columns_.size()));
+    for (size_t i = 0; i < scalars.size(); ++i) {
+      if (scalars[i].first != columns_[i]) throw std::logic_error("metrics.csv: column order changed: " + scalars[i].first);
+      values.push_back(scalars[i].second);
+    }
   }
+  metrics_ << step << "," << elapsed_s();
+  for (double v : values) metrics_ << "," << v;
   metrics_ << "\n";
   metrics_.flush();
   if (!metrics_) throw IoError(file("metrics.csv") + ": the row of step " + std::to_string(step) +

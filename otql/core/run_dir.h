@@ -43,6 +43,8 @@ class RunDir {
   std::string path_;
   std::ofstream metrics_;
   std::vector<std::string> columns_;
+  bool columns_from_file_ = false;  // a resumed run's header: rows are matched to it by name
+  bool warned_columns_ = false;
   std::chrono::steady_clock::time_point start_;
   double offset_s_ = 0;
 };

@@ -56,7 +56,8 @@ torch::Tensor draw_pairs_flat(const torch::Tensor& plan, int64_t m) {
 
 // Also the pairs' record point for side-by-side checks (otql/core/tensor_trace.h): every
 // coupling kind ends here.
-void fill_diagnostics(CouplingResult& r, int64_t n) {
+void fill_diagnostics(CouplingResult& r, int64_t n, const torch::Tensor& cidx = {}) {
+  if (cidx.defined()) r.cond_match = cidx.index_select(0, r.z_idx).eq(r.a_idx).to(torch::kFloat).mean().item<double>();
   TensorTrace::record("coupling.z_idx", r.z_idx);
   TensorTrace::record("coupling.a_idx", r.a_idx);
   auto p = r.log_p.exp();
@@ -90,11 +91,13 @@ CouplingResult couple(const CouplingConfig& cfg, const CouplingBatch& batch) {
 
   // Eqs. 3–4: augmented cost with source conditions drawn from Categorical(p).
   auto cost = squared_distances(z, a);
+  torch::Tensor cidx;  // source row i's condition is c[cidx_i]
   if (has_c && cfg.alpha > 0) {
     const auto p = r.log_p.exp();
     require_distribution(p, "the target weights p");
-    auto cidx = torch::multinomial(p, m, /*replacement=*/true);
+    cidx = torch::multinomial(p, m, /*replacement=*/true);
     TensorTrace::record("coupling.cbar_idx", cidx);
+    r.cbar_idx = cidx;
     r.cbar = batch.c.index_select(0, cidx);
     cost = cost + (cfg.alpha * cfg.alpha) * squared_distances(r.cbar, batch.c);
   }
@@ -104,7 +107,7 @@ CouplingResult couple(const CouplingConfig& cfg, const CouplingBatch& batch) {
     if (m != n) throw std::invalid_argument("coupling.kind=exact needs as many noise samples as targets");
     r.z_idx = torch::arange(m, lopt);
     r.a_idx = exact_assignment(cost.unsqueeze(0)).squeeze(0).to(z.device());
-    fill_diagnostics(r, n);
+    fill_diagnostics(r, n, cidx);
     return r;
   }
 
@@ -135,7 +138,7 @@ CouplingResult couple(const CouplingConfig& cfg, const CouplingBatch& batch) {
     r.z_idx = torch::div(flat, n, "floor");
     r.a_idx = torch::remainder(flat, n);
   }
-  fill_diagnostics(r, n);
+  fill_diagnostics(r, n, cidx);
   return r;
 }
 

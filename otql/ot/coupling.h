@@ -63,9 +63,16 @@ struct CouplingBatch {
 struct CouplingResult {
   torch::Tensor z_idx, a_idx;  // [m] int64 pair indices
   torch::Tensor cbar;          // [m, dc] drawn source conditions (wcot/ot with conditions), else undefined
+  torch::Tensor cbar_idx;      // [m] the rows they were drawn from (c̄_i = c[cbar_idx_i])
   torch::Tensor log_p;         // [n] normalized target log-weights
   double ess = 0;              // effective sample size of p, 1 / Σ p²
   double distinct_frac = 0;    // distinct targets drawn / n
+  // Share of pairs whose source condition c̄_i was drawn from the target's own row (c̄_i = c_j
+  // by index): how far the augmented cost keeps pairs within a state. -1 without conditions.
+  // Even at α → ∞ it is at most Σ_j min(#{i: c̄_i = c_j}/m, p_j): c̄ is drawn with replacement,
+  // so a state's share of sources and its target weight differ, and the plan's marginals
+  // force the excess onto other states.
+  double cond_match = -1;
   int64_t sinkhorn_iters = 0;
   double sinkhorn_err = 0;
   bool converged = true;

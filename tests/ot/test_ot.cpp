@@ -225,6 +225,36 @@ TEST_CASE("wCOT with growing alpha pairs equal conditions", "[coupling]") {
   CHECK(prev > 0.97);
 }
 
+TEST_CASE("cond_match reports the share of pairs kept within their own state", "[coupling]") {
+  torch::manual_seed(9);
+  const int64_t n = 128;
+  auto c = torch::randn({n, 6});  // distinct states: c̄_i = c_j only for j = the drawn row
+  auto a = torch::randn({n, 4});
+  auto z = torch::randn({n, 4});
+  CouplingConfig cc;
+  cc.kind = "wcot";
+  cc.lambda = 0.5;
+  cc.alpha = 0;
+  CHECK(couple(cc, {z, a, c, torch::randn({n})}).cond_match == -1);  // no conditions in the cost
+  double prev = -1;
+  for (double alpha : {0.3, 1.0, 10.0}) {
+    cc.alpha = alpha;
+    auto r = couple(cc, {z, a, c, torch::randn({n})});
+    // By index: row i's c̄ equals c[a_idx] exactly when it was drawn from the paired target.
+    const double by_value =
+        (r.cbar.index_select(0, r.z_idx) == c.index_select(0, r.a_idx)).all(1).to(torch::kFloat).mean().item<double>();
+    INFO("alpha " << alpha << " cond_match " << r.cond_match);
+    CHECK(r.cond_match == Approx(by_value));
+    CHECK(r.cond_match > prev);
+    prev = r.cond_match;
+    // The most any plan with these marginals can keep within states.
+    const auto share = torch::bincount(r.cbar_idx, {}, n).to(torch::kFloat) / double(n);
+    const double bound = torch::minimum(share, r.log_p.exp()).sum().item<double>();
+    CHECK(r.cond_match <= bound + 0.15);  // the pairs are m draws from the plan: ±0.05 of noise
+    if (alpha == 10.0) CHECK(r.cond_match > 0.8 * bound);  // near the bound (entropic blur, draw noise)
+  }
+}
+
 TEST_CASE("targets drawn from the wCOT plan follow p", "[coupling]") {
   torch::manual_seed(9);
   const int64_t n = 32;

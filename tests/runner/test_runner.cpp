@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "envs/pointmaze/collect.h"
 #include "otql/data/dataset.h"
@@ -69,4 +70,36 @@ TEST_CASE("every registered agent trains and evaluates on a point-maze task", "[
   const auto bc_ckpt = (dir / "flow_bc" / "checkpoints" / "step_6.pt").string();
   CHECK_THROWS_WITH(load_run_agent((dir / "otql").string(), bc_ckpt, cfg, torch::kCPU),
                     Catch::Contains(bc_ckpt + ": ") && Catch::Contains("missing in the checkpoint"));
+}
+
+TEST_CASE("a resumed run's metrics follow its file's header when the new binary logs other metrics", "[runner]") {
+  const auto dir = (fs::temp_directory_path() / "otql_metrics_resume").string();
+  fs::remove_all(dir);
+  {
+    RunDir rd({dir, "m", false}, "seed: 0\n");
+    rd.log_metrics(1, {{"loss", 1.5}, {"ess", 10}});
+  }
+  {
+    RunDir rd({dir, "m", false, /*resume=*/true}, "seed: 0\n");
+    // "ess" gone, "cond_match" new (a metric added after the run started): nan and dropped.
+    rd.log_metrics(2, {{"cond_match", 0.5}, {"loss", 2.5}});
+    rd.log_metrics(3, {{"cond_match", 0.6}, {"loss", 3.5}});
+  }
+  std::ifstream in(dir + "/metrics.csv");
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  REQUIRE(lines.size() == 4);
+  CHECK(lines[0] == "step,wall_time_s,loss,ess");
+  auto fields = [](const std::string& l) {
+    std::vector<std::string> f;
+    std::stringstream ss(l);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    return f;
+  };
+  for (int k = 1; k < 4; ++k) REQUIRE(fields(lines[k]).size() == 4);
+  CHECK(fields(lines[2])[2] == "2.5");
+  CHECK(fields(lines[2])[3] == "nan");
+  CHECK(fields(lines[3])[0] == "3");
+  CHECK(fields(lines[3])[2] == "3.5");
+  fs::remove_all(dir);
 }
