@@ -92,5 +92,14 @@ if /usr/bin/python3 -c 'import torch' 2>/dev/null; then
 else
   echo "skip: /usr/bin/python3 cannot import torch (Debian: python3-torch): the PyTorch peer checks did not run"
 fi
-[ $fail = 0 ] && echo "ok: bench update, act, env reports"
+# The other two subcommands with --json: bench sinkhorn (without POT: the POT side needs its own
+# Python) and toy moons, both on tiny settings.
+"$otql" bench sinkhorn --config "$src/configs/bench/sinkhorn.yaml" --out "$tmp/s" --json "$tmp/s.json" sizes=[8] dims=[2] \
+  eps=[0.1] batches=[1,2] thread_counts=[1] repeats=1 pot=false >"$tmp/s.log" 2>&1 || { cat "$tmp/s.log"; echo "FAIL: bench sinkhorn"; fail=1; }
+check "$tmp/s.json" machine rows n batch iters marginal_err
+"$otql" toy moons --out "$tmp/m" --json "$tmp/m.json" train.steps=2 train.batch=16 train.log_every=1 eval.conditions=1 \
+  eval.samples=10 eval.ref_samples=100 eval.projections=4 "eval.nfe=[1]" >"$tmp/m.log" 2>&1 ||
+  { cat "$tmp/m.log"; echo "FAIL: toy moons"; fail=1; }
+check "$tmp/m.json" machine rows
+[ $fail = 0 ] && echo "ok: bench update, act, env, sinkhorn and toy moons reports"
 exit $fail
