@@ -91,11 +91,55 @@ target_precompile_headers(otql_runner REUSE_FROM otql_core)
 set_target_properties(otql_runner PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
 otql_set_warnings(otql_runner)
 
+# ---- serve (otql/serve/): the gRPC policy server; C++ stubs generated from proto/ at build time ---
+# Debian's libgrpc++-dev / protobuf-compiler-grpc (scripts/setup.sh); nothing generated is checked in.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OTQL_GRPC REQUIRED grpc++ protobuf)
+find_program(OTQL_PROTOC protoc REQUIRED)
+find_program(OTQL_GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
+set(OTQL_PROTO ${CMAKE_CURRENT_SOURCE_DIR}/proto/otql_policy.proto)
+set(OTQL_PROTO_OUT ${CMAKE_BINARY_DIR}/proto_gen)
+set(OTQL_PROTO_SRCS ${OTQL_PROTO_OUT}/otql_policy.pb.cc ${OTQL_PROTO_OUT}/otql_policy.grpc.pb.cc)
+add_custom_command(
+  OUTPUT ${OTQL_PROTO_SRCS} ${OTQL_PROTO_OUT}/otql_policy.pb.h ${OTQL_PROTO_OUT}/otql_policy.grpc.pb.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${OTQL_PROTO_OUT}
+  COMMAND ${OTQL_PROTOC} -I ${CMAKE_CURRENT_SOURCE_DIR}/proto --cpp_out=${OTQL_PROTO_OUT} --grpc_out=${OTQL_PROTO_OUT}
+          --plugin=protoc-gen-grpc=${OTQL_GRPC_CPP_PLUGIN} ${OTQL_PROTO}
+  DEPENDS ${OTQL_PROTO}
+  COMMENT "protoc: C++ stubs of proto/otql_policy.proto")
+add_library(otql_proto STATIC ${OTQL_PROTO_SRCS})
+target_include_directories(otql_proto SYSTEM PUBLIC ${OTQL_PROTO_OUT})
+# Include folders and libraries only: pkg-config's -DNOMINMAX (a Windows macro) would make every
+# TU that links this compile without the torch PCH (a PCH needs the same macros).
+target_include_directories(otql_proto SYSTEM PUBLIC ${OTQL_GRPC_INCLUDE_DIRS})
+target_link_libraries(otql_proto PUBLIC ${OTQL_GRPC_LINK_LIBRARIES})
+file(GLOB OTQL_SERVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/otql/serve/*.cpp)
+add_library(otql_serve STATIC ${OTQL_SERVE_SOURCES})
+target_link_libraries(otql_serve PUBLIC otql_runner otql_proto)
+target_precompile_headers(otql_serve REUSE_FROM otql_core)
+set_target_properties(otql_serve PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
+# The Python client's stubs (clients/python/otql_client), from the same .proto, when the plugin is there.
+find_program(OTQL_GRPC_PY_PLUGIN grpc_python_plugin)
+if(OTQL_GRPC_PY_PLUGIN)
+  set(OTQL_PY_STUBS ${CMAKE_BINARY_DIR}/clients/python)
+  add_custom_command(
+    OUTPUT ${OTQL_PY_STUBS}/otql_policy_pb2.py ${OTQL_PY_STUBS}/otql_policy_pb2_grpc.py
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${OTQL_PY_STUBS}
+    COMMAND ${OTQL_PROTOC} -I ${CMAKE_CURRENT_SOURCE_DIR}/proto --python_out=${OTQL_PY_STUBS} --grpc_out=${OTQL_PY_STUBS}
+            --plugin=protoc-gen-grpc=${OTQL_GRPC_PY_PLUGIN} ${OTQL_PROTO}
+    DEPENDS ${OTQL_PROTO}
+    COMMENT "protoc: Python stubs of proto/otql_policy.proto")
+  add_custom_target(otql_py_stubs ALL DEPENDS ${OTQL_PY_STUBS}/otql_policy_pb2.py)
+endif()
+# The request checks are torch-free (the fuzz test's subject).
+set_source_files_properties(otql/serve/decode.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
+otql_set_warnings(otql_serve)
+
 # ---- the CLI: build/otql ----------------------------------------------------------------------
 file(GLOB OTQL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/otql/cli/*.cpp)
 add_executable(otql_cli ${OTQL_CLI_SOURCES})
 set_target_properties(otql_cli PROPERTIES OUTPUT_NAME otql RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
-target_link_libraries(otql_cli PRIVATE otql_runner CLI11::CLI11)
+target_link_libraries(otql_cli PRIVATE otql_serve CLI11::CLI11)
 target_precompile_headers(otql_cli REUSE_FROM otql_core)
 set_target_properties(otql_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
 otql_set_warnings(otql_cli)

@@ -2,7 +2,7 @@
 # sub-folders mirror the folders under test (core/, ot/, nn/, data/, envs/, agents/, runner/, cli/).
 file(GLOB_RECURSE OTQL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(otql_tests ${OTQL_TEST_SOURCES})
-target_link_libraries(otql_tests PRIVATE otql_runner Catch2::Catch2)
+target_link_libraries(otql_tests PRIVATE otql_serve Catch2::Catch2)
 target_precompile_headers(otql_tests REUSE_FROM otql_core)
 otql_set_warnings(otql_tests)
 
@@ -70,3 +70,11 @@ set_tests_properties(usability PROPERTIES TIMEOUT 300)
 add_test(NAME export_python COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/export_python.sh $<TARGET_FILE:otql_cli>
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(export_python PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+# `otql serve` with the real binary: refusals, token, Python client vs the exported module,
+# sim-client, bench serve, SIGKILL during SendEpisode, SIGTERM, a full disk (tests/serve/serve_cli.sh).
+add_test(NAME serve_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/serve/serve_cli.sh $<TARGET_FILE:otql_cli> ${PROJECT_SOURCE_DIR})
+set_tests_properties(serve_cli PROPERTIES TIMEOUT 600)
+# runner.mode: rounds, rounds.source: external through otql train + otql sim-client, with a
+# trainer SIGKILLed mid-round and resumed (tests/serve/serve_rounds.sh).
+add_test(NAME serve_rounds COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/serve/serve_rounds.sh $<TARGET_FILE:otql_cli>)
+set_tests_properties(serve_rounds PROPERTIES TIMEOUT 600)

@@ -197,6 +197,7 @@ void register_bench(CLI::App& app, std::function<int()>& action) {
   add_run_options(sk, args, "bench-sinkhorn");
   sk->callback([&action] { action = [] { return run(args); }; });
   register_bench_rl(bench, action);
+  register_bench_serve(bench, action);
 }
 
 }  // namespace otql::cli

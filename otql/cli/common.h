@@ -40,5 +40,7 @@ void register_render(CLI::App& app, std::function<int()>& action);
 void register_export(CLI::App& app, std::function<int()>& action);
 void register_config(CLI::App& app, std::function<int()>& action);  // config show
 void register_bench_rl(CLI::App* bench, std::function<int()>& action);  // update, act, env
+void register_serve(CLI::App& app, std::function<int()>& action);        // serve, sim-client
+void register_bench_serve(CLI::App* bench, std::function<int()>& action);
 
 }  // namespace otql::cli

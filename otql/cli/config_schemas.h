@@ -37,6 +37,7 @@ inline const std::vector<ConfigSchema>& config_schemas() {
       config_schema<EnvBenchConfig>("bench-env", "otql bench env"),
       config_schema<SinkhornBenchConfig>("bench-sinkhorn", "otql bench sinkhorn"),
       config_schema<moons::MoonsStudyConfig>("toy-moons", "otql toy moons"),
+      config_schema<ServeCommandConfig>("serve", "otql serve"),
   };
   return schemas;
 }

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   otql::cli::register_render(app, action);
   otql::cli::register_export(app, action);
   otql::cli::register_config(app, action);
+  otql::cli::register_serve(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -7,14 +7,36 @@
 #include "envs/registry.h"
 #include "otql/cli/common.h"
 #include "otql/data/h5.h"
+#include "otql/core/files.h"
 #include "otql/core/machine.h"
 #include "otql/core/run_dir.h"
 #include "otql/runner/train.h"
+#include "otql/serve/server.h"
 
 namespace otql::cli {
 
 namespace {
 RunArgs g_train_args;
+
+// rounds.source: external: the gRPC server the robot talks to, for the whole run. Its port is
+// written to <run>/serve_port (serve.listen may ask for port 0).
+Json train_with_source(const TrainConfig& cfg, const torch::Device& device, RunDir& run_dir, bool resume) {
+  if (cfg.runner.mode != "rounds" || cfg.runner.rounds.source != "external") return run_training(cfg, device, run_dir, resume);
+  serve::ServerOptions opt;
+  opt.cfg = cfg.serve;
+  opt.token = serve::read_token_file(cfg.serve.token_file);
+  opt.episodes_dir = cfg.serve.episodes.empty() ? run_dir.file("episodes") : cfg.serve.episodes;
+  opt.seed = uint64_t(cfg.runtime.seed) + 7;
+  const auto env = make_task(cfg.task);
+  opt.state_dim = env->observation_space().dim, opt.action_dim = env->action_space().dim;
+  serve::PolicyServer server(opt, nullptr);
+  write_file_atomic(run_dir.file("serve_port"), std::to_string(server.port()) + "\n");
+  serve::ServerEpisodeSource source(server);
+  auto summary = run_training(cfg, device, run_dir, resume, &source);
+  server.shutdown(5);
+  return summary;
+}
+
 bool g_resume = false;
 
 int run_train() {
@@ -36,7 +58,7 @@ int run_train() {
     last_checkpoint(g_train_args.out);  // no checkpoint yet: say so before touching the logs
     RunDir run_dir({g_train_args.out, "", false, true}, "");
     spdlog::info("machine: {}", machine_line());
-    write_summary_json(g_train_args.json, run_training(cfg, device, run_dir, true));
+    write_summary_json(g_train_args.json, train_with_source(cfg, device, run_dir, true));
     return 0;
   }
   const auto cfg = load_config<TrainConfig>(g_train_args.config, g_train_args.overrides);
@@ -46,7 +68,7 @@ int run_train() {
   validate_train_config(cfg, g_train_args.config.empty() ? "<defaults>" : g_train_args.config);
   RunDir run_dir({g_train_args.out, "train-" + cfg.agent.name, g_train_args.overwrite}, dump_config(cfg));
   spdlog::info("machine: {}", machine_line());
-  write_summary_json(g_train_args.json, run_training(cfg, device, run_dir));
+  write_summary_json(g_train_args.json, train_with_source(cfg, device, run_dir, false));
   return 0;
 }
 

@@ -45,6 +45,18 @@ const std::map<std::string, std::string>& config_docs() {
       {"runner.rounds.episodes_per_round", "episodes collected with the current policy each round"},
       {"runner.rounds.steps_per_round", "gradient steps after each round's collection"},
       {"runner.rounds.total_episodes", "episodes collected in all; the run ends there"},
+      {"runner.rounds.source", "sim: the runner rolls out the task itself; external: a robot sends episodes through the gRPC server (serve.*) and is served each round's policy"},
+      // ---- serve (otql serve; otql train with runner.rounds.source: external) ----
+      {"serve.listen", "host:port the gRPC server listens on (127.0.0.1 unless set; port 0: any free port)"},
+      {"serve.token_file", "file holding a shared token every call must send (authorization: Bearer <token>); empty = no token"},
+      {"serve.tls_cert", "PEM certificate chain for TLS (with serve.tls_key); empty = plain text"},
+      {"serve.tls_key", "PEM private key for TLS (with serve.tls_cert)"},
+      {"serve.batch_window_ms", "requests arriving within this many ms of the first queued one run as one batch"},
+      {"serve.max_batch", "requests per batch at most"},
+      {"serve.max_message_mb", "gRPC message size limit (receive and send), MiB"},
+      {"serve.log_every", "requests between latency / batch-size log lines"},
+      {"serve.request_log", "CSV file of every request (queue and inference ms, batch size, policy version); empty = none"},
+      {"serve.episodes", "episode store folder (one HDF5 file per episode); empty = <run>/episodes"},
       // ---- agent (train, bench update/act/env): agent.name picks the keys that follow ----
       {"agent.name", "the agent (otql list agents); its own keys follow"},
       {"agent.lr", "Adam learning rate of the flow"},

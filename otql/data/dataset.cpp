@@ -66,6 +66,7 @@ void write_dataset(const std::string& path, const TransitionData& d) {
     }
   }
   if (!d.instruction.empty()) w.attr("instruction", d.instruction);
+  for (const auto& [k, v] : d.attributes) w.attr(k, v);
   w.close();
 }
 

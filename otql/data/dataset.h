@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace otql {
@@ -34,6 +35,9 @@ struct TransitionData {
   std::vector<std::string> cameras;
   std::vector<std::vector<uint8_t>> images, next_images;  // per camera, N·S·S·3
   std::string instruction;                                // the task's language instruction
+  // Extra string attributes written as they are (otql serve's episodes: policy_version, demo,
+  // client); not read back by read_dataset (H5Reader::attr_string reads them).
+  std::vector<std::pair<std::string, std::string>> attributes;
 };
 
 // Format 2; rewards and terminals are written only when `d` has them (both or neither).

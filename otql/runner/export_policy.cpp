@@ -219,6 +219,35 @@ ExportResult export_policy(const std::string& run_dir, const std::string& checkp
   if (cfg.observation.pixels())
     throw ConfigError(config_file + ": obs_mode: pixels: otql export writes state-observation policies only");
   auto agent = load_run_agent(run_dir, ckpt, cfg, torch::kCPU);
+  ExportResult r;
+  const std::string bytes = export_agent_bytes(*agent, cfg, fs::path(ckpt).filename().string(), &r);
+  if (fs::is_directory(out)) throw std::invalid_argument("--out: " + out + " is a directory");
+  write_file_atomic(out, bytes);
+  r.checkpoint = ckpt;
+  return r;
+}
+
+std::string export_agent_bytes(Agent& agent_ref, const TrainConfig& cfg, const std::string& checkpoint,
+                               ExportResult* result) {
+  const std::string config_file = "agent " + cfg.agent.name;
+  if (cfg.observation.pixels())
+    throw ConfigError(config_file + ": obs_mode: pixels: otql export writes state-observation policies only");
+  Agent* agent = &agent_ref;
+  // The self-check below reseeds the CPU generator: it is put back as it was on the way out.
+  auto gen = at::globalContext().defaultGenerator(torch::kCPU);
+  torch::Tensor rng_state;
+  {
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    rng_state = gen.get_state();
+  }
+  struct Restore {
+    at::Generator& g;
+    torch::Tensor& s;
+    ~Restore() {
+      std::lock_guard<std::mutex> lock(g.mutex());
+      g.set_state(s);
+    }
+  } restore{gen, rng_state};
   const ActPath path = agent->act_path();
   if (path.kind.empty()) throw ConfigError(config_file + ": agent.name: " + cfg.agent.name + ": act() is not described (ActPath)");
   if (path.field && !path.field->is_mlp())
@@ -236,7 +265,7 @@ ExportResult export_policy(const std::string& run_dir, const std::string& checkp
   str_attr("agent", cfg.agent.name);
   str_attr("task", cfg.task);
   str_attr("kind", path.kind);
-  str_attr("checkpoint", fs::path(ckpt).filename().string());
+  str_attr("checkpoint", checkpoint);
   int_attr("obs_dim", obs_dim);
   int_attr("act_dim", act_dim);
   int_attr("horizon", horizon);
@@ -287,11 +316,10 @@ ExportResult export_policy(const std::string& run_dir, const std::string& checkp
     throw std::runtime_error(fmt::format("export self-check: the TorchScript policy differs from the agent's act() by "
                                          "{:.3g} (forward) and {:.3g} (act), more than {:g}: nothing written",
                                          r.forward_diff, r.act_diff, kTolerance));
-  if (fs::is_directory(out)) throw std::invalid_argument("--out: " + out + " is a directory");
-  write_file_atomic(out, bytes.str());
-  r.agent = cfg.agent.name, r.kind = path.kind, r.checkpoint = ckpt;
+  r.agent = cfg.agent.name, r.kind = path.kind, r.checkpoint = checkpoint;
   r.examples = kExamples, r.bytes = int64_t(bytes.str().size());
-  return r;
+  if (result) *result = r;
+  return bytes.str();
 }
 
 }  // namespace otql

@@ -28,4 +28,13 @@ struct ExportResult {
 // IoError when `out` cannot be written.
 ExportResult export_policy(const std::string& run_dir, const std::string& checkpoint, const std::string& out);
 
+struct TrainConfig;
+class Agent;
+// The same module, as bytes, from an agent in memory (`otql serve`'s hot swaps): `cfg` is the
+// run's config, `checkpoint` the name recorded in the module. The global CPU random stream is
+// left as it was (the self-check draws from it), so a training run is not perturbed. Throws as
+// export_policy (ConfigError for an agent without an ActPath or a non-MLP flow).
+std::string export_agent_bytes(Agent& agent, const TrainConfig& cfg, const std::string& checkpoint,
+                               ExportResult* result = nullptr);
+
 }  // namespace otql

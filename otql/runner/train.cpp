@@ -153,6 +153,13 @@ void validate_train_config(const TrainConfig& cfg, const std::string& file) {
     throw ConfigError(file + ": dataset.path: a dataset file is needed for runner.mode=" + r.mode);
   if (cfg.dataset.path.empty() && r.mode == "rounds" && r.steps > 0)
     throw ConfigError(file + ": dataset.path: runner.steps > 0 trains on a dataset before the first round");
+  if (r.mode == "rounds" && r.rounds.source == "external") {
+    if (cfg.observation.pixels())
+      throw ConfigError(file + ": runner.rounds.source: external serves state-observation policies only (the "
+                        "TorchScript export of `otql export`), not obs_mode: pixels");
+    if (cfg.serve.tls_cert.empty() != cfg.serve.tls_key.empty())
+      throw ConfigError(file + ": serve.tls_cert / serve.tls_key: give both or neither");
+  }
   if (!cfg.dataset.path.empty()) probe_train_dataset(cfg, *env);
 }
 
@@ -179,8 +186,8 @@ bool crossed(int64_t before, int64_t now, int64_t every) { return before / every
 // so that a resumed run picks up exactly where its checkpoint left off.
 class Trainer {
  public:
-  Trainer(const TrainConfig& cfg, const torch::Device& device, RunDir& run_dir)
-      : cfg_(cfg), rc_(cfg.runner), device_(device), run_dir_(run_dir) {}
+  Trainer(const TrainConfig& cfg, const torch::Device& device, RunDir& run_dir, EpisodeSource* source)
+      : cfg_(cfg), rc_(cfg.runner), device_(device), run_dir_(run_dir), source_(source) {}
 
   Json run(bool resume) {
     setup();
@@ -190,7 +197,8 @@ class Trainer {
     const int64_t offline_steps = rc_.mode == "online" ? 0 : rc_.steps;
     while (st_.step < offline_steps) step_once();
     if (rc_.mode == "online" || rc_.mode == "offline_to_online") online_phase();
-    if (rc_.mode == "rounds") rounds_phase(offline_steps);
+    if (rc_.mode == "rounds" && source_) external_rounds_phase(offline_steps);
+    else if (rc_.mode == "rounds") rounds_phase(offline_steps);
     if (!st_.last || st_.last->step != st_.step) evaluate_now();
     checkpoint_now();
     return write_summary();
@@ -250,6 +258,9 @@ class Trainer {
     load_checkpoint(ckpt, *agent_, &st_, online_buffer(), collector_.get(), device_);
     run_dir_.truncate_csv_after("metrics.csv", st_.step);
     run_dir_.truncate_csv_after("eval.csv", st_.step);
+    // rounds.source: external: the rounds after the checkpoint are read again from the store.
+    const auto& ro = rc_.rounds;
+    if (source_) run_dir_.truncate_csv_after("rounds.csv", (st_.episodes + ro.episodes_per_round - 1) / ro.episodes_per_round);
     run_dir_.set_elapsed_offset(st_.wall_s);
     spdlog::info("resumed from {} at step {} ({} env steps, {} episodes)", ckpt, st_.step, st_.env_steps,
                  st_.episodes);
@@ -318,6 +329,60 @@ class Trainer {
         break;
       }
     }
+  }
+
+  // rounds.source: external. Before each round the current policy is checkpointed and served
+  // as version <rounds done> (so a restarted run serves the same policy under the same version);
+  // then the round's episodes are read from the source in arrival order, however long they take.
+  // A run resumed mid-round re-reads that round's episodes from the store (the checkpoint holds
+  // the buffer as it was before the round).
+  void external_rounds_phase(int64_t offline_steps) {
+    const auto& ro = rc_.rounds;
+    for (;;) {
+      const int64_t rounds_done = (st_.episodes + ro.episodes_per_round - 1) / ro.episodes_per_round;
+      if (st_.step < offline_steps + rounds_done * ro.steps_per_round && buffer_->online_size() > 0) {
+        step_once();
+        continue;
+      }
+      if (st_.episodes >= ro.total_episodes) break;
+      checkpoint_now();
+      const auto version = uint64_t(rounds_done);
+      source_->publish(*agent_, cfg_, version);
+      spdlog::info("round {}: serving policy version {} (step {}); waiting for {} episodes", rounds_done + 1, version,
+                   st_.step, std::min(ro.episodes_per_round, ro.total_episodes - st_.episodes));
+      const int64_t n = std::min(ro.episodes_per_round, ro.total_episodes - st_.episodes);
+      int64_t successes = 0, demos = 0, steps = 0, stale = 0;
+      for (int64_t i = 0; i < n; ++i) {
+        const auto ep = source_->wait_episode(st_.episodes + i);
+        const auto& d = ep.data;
+        bool success = false;
+        for (int64_t t = 0; t < d.n; ++t) {
+          buffer_->add_online(d.observations.data() + t * d.obs_dim, d.actions.data() + t * d.act_dim,
+                              d.rewards[size_t(t)], d.next_observations.data() + t * d.obs_dim,
+                              d.terminals[size_t(t)] != 0, t == d.n - 1);
+          success = success || d.terminals[size_t(t)] != 0;
+        }
+        successes += success, demos += ep.demo, steps += d.n;
+        stale += !ep.demo && ep.policy_version != version;
+      }
+      st_.episodes += n;
+      st_.env_steps += steps;
+      st_.train_successes += successes;
+      const double rate = double(successes) / double(n);
+      spdlog::info("round {}: {} episodes ({} demos), success {:.2f}; {} episodes, {} transitions", rounds_done + 1, n,
+                   demos, rate, st_.episodes, buffer_->online_size());
+      if (stale) spdlog::warn("round {}: {} episodes report a policy version other than {}", rounds_done + 1, stale, version);
+      const std::string csv_path = run_dir_.file("rounds.csv");
+      const bool fresh = !fs::exists(csv_path);
+      std::ofstream csv(csv_path, std::ios::app);
+      if (fresh) csv << "round,first_episode,episodes,demos,successes,success_rate,served_version,other_version_episodes,step\n";
+      csv << rounds_done + 1 << "," << st_.episodes - n << "," << n << "," << demos << "," << successes << "," << rate
+          << "," << version << "," << stale << "," << st_.step << "\n";
+      csv.flush();
+      if (!csv) throw IoError(csv_path + ": round " + std::to_string(rounds_done + 1) + " could not be recorded (disk full?)");
+    }
+    checkpoint_now();
+    source_->publish(*agent_, cfg_, uint64_t((st_.episodes + ro.episodes_per_round - 1) / ro.episodes_per_round));
   }
 
   void log_row() {
@@ -444,6 +509,7 @@ class Trainer {
   std::unique_ptr<ReplayBuffer> buffer_;
   std::unique_ptr<Agent> agent_;
   std::unique_ptr<Collector> collector_;
+  EpisodeSource* source_ = nullptr;
   TrainState st_;
   std::chrono::steady_clock::time_point segment_start_, last_console_;
   int64_t segment_step0_ = 0;
@@ -452,9 +518,12 @@ class Trainer {
 
 }  // namespace
 
-Json run_training(const TrainConfig& cfg, const torch::Device& device, RunDir& run_dir, bool resume) {
+Json run_training(const TrainConfig& cfg, const torch::Device& device, RunDir& run_dir, bool resume,
+                  EpisodeSource* source) {
   validate_train_config(cfg, run_dir.file("config.yaml"));
-  return Trainer(cfg, device, run_dir).run(resume);
+  if (cfg.runner.mode == "rounds" && cfg.runner.rounds.source == "external" && !source)
+    throw ConfigError(run_dir.file("config.yaml") + ": runner.rounds.source: external needs the episode server");
+  return Trainer(cfg, device, run_dir, source).run(resume);
 }
 
 }  // namespace otql

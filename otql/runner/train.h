@@ -7,7 +7,10 @@
 //                      (runner.offline_ratio of each batch)
 //   rounds             the real-robot protocol: optional runner.steps on the dataset, then
 //                      repeat {collect rounds.episodes_per_round episodes with the current
-//                      policy, train rounds.steps_per_round steps} until rounds.total_episodes
+//                      policy, train rounds.steps_per_round steps} until rounds.total_episodes;
+//                      rounds.source: external takes the episodes from a robot through the
+//                      gRPC server (otql/serve/) instead of the simulated task, and serves each
+//                      round's new policy to it (an EpisodeSource given to run_training)
 // Evaluation, logging and checkpoints are scheduled in gradient steps.
 #pragma once
 
@@ -17,7 +20,9 @@
 #include "envs/registry.h"
 #include "otql/core/config.h"
 #include "otql/core/json.h"
+#include "otql/data/dataset.h"
 #include "otql/runner/checkpoint.h"
+#include "otql/runner/serve_config.h"
 #include "otql/core/runtime.h"
 
 namespace otql {
@@ -44,8 +49,10 @@ struct RoundsConfig {
   int64_t episodes_per_round = 10;
   int64_t steps_per_round = 1000;
   int64_t total_episodes = 50;
+  std::string source = "sim";  // sim: the runner rolls out the task; external: episodes arrive via otql/serve
   template <class V>
   void visit(V& v) {
+    v("source", source, one_of({"sim", "external"}));
     v("episodes_per_round", episodes_per_round, at_least(1));
     v("steps_per_round", steps_per_round, at_least(0));
     v("total_episodes", total_episodes, at_least(1));
@@ -103,6 +110,7 @@ struct TrainConfig {
   DatasetConfig dataset;
   AgentSection agent;
   RunnerConfig runner;
+  ServeConfig serve;  // rounds.source: external: the server the robot talks to
 
   template <class V>
   void visit(V& v) {
@@ -113,7 +121,26 @@ struct TrainConfig {
     v.section("dataset", dataset);
     v.section("agent", agent);
     v.section("runner", runner);
+    v.section("serve", serve);
   }
+};
+
+// rounds.source: external: one episode as the robot sent it (the dataset layout, one episode).
+struct ExternalEpisode {
+  TransitionData data;  // terminals[t]: the task was solved by action t; rewards as sent
+  bool demo = false;
+  uint64_t policy_version = 0;  // what the client says produced it
+};
+
+// Where rounds.source: external gets its episodes and sends its policies (otql/serve/ has the
+// gRPC one; tests may give their own).
+class EpisodeSource {
+ public:
+  virtual ~EpisodeSource() = default;
+  // From now on every request is answered by `agent` as it is now (a snapshot), as `version`.
+  virtual void publish(Agent& agent, const TrainConfig& cfg, uint64_t version) = 0;
+  // Blocks until the store holds episode `index` (0-based, in arrival order) and returns it.
+  virtual ExternalEpisode wait_episode(int64_t index) = 0;
 };
 
 // Checks what can be checked before a run directory exists: the task, the observation keys,
@@ -123,7 +150,9 @@ void validate_train_config(const TrainConfig& cfg, const std::string& config_fil
 
 // Runs (or, with `resume`, continues from checkpoints/last) the configured training.
 // Returns the summary it wrote to summary.json.
-Json run_training(const TrainConfig& cfg, const torch::Device& device, RunDir& run_dir, bool resume = false);
+// rounds.source: external needs `source` (ConfigError without it).
+Json run_training(const TrainConfig& cfg, const torch::Device& device, RunDir& run_dir, bool resume = false,
+                  EpisodeSource* source = nullptr);
 
 // The result's figures as JSON fields appended to `j` (summary.json, `otql eval --json`).
 void add_eval_fields(Json& j, const EvalResult& r);

@@ -1,0 +1,51 @@
+// The settings of the gRPC policy server (otql/serve/): `otql serve` and `otql train` with
+// runner.mode: rounds, rounds.source: external. A plain struct here (runner layer) so that
+// TrainConfig can hold it; the server itself lives in otql/serve/ (docs/design.md).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "otql/core/config.h"
+#include "otql/core/runtime.h"
+
+namespace otql {
+
+struct ServeConfig {
+  std::string listen = "127.0.0.1:50051";  // host:port; 127.0.0.1 unless set (port 0: any free port)
+  std::string token_file;                  // a file holding the shared token; empty: no token
+  std::string tls_cert, tls_key;           // PEM files; both or neither
+  double batch_window_ms = 2.0;            // requests arriving within it run as one batch
+  int64_t max_batch = 64;                  // requests per batch at most
+  int64_t max_message_mb = 16;             // gRPC receive/send limit per message
+  int64_t log_every = 1000;                // requests between latency / batch-size log lines
+  std::string request_log;                 // CSV of every request (latency, batch size); empty: none
+  std::string episodes;                    // episode store folder; empty: <run>/episodes (serve --run)
+
+  template <class V>
+  void visit(V& v) {
+    v("listen", listen);
+    v("token_file", token_file);
+    v("tls_cert", tls_cert);
+    v("tls_key", tls_key);
+    v("batch_window_ms", batch_window_ms, in_range(0, 1000));
+    v("max_batch", max_batch, at_least(1));
+    v("max_message_mb", max_message_mb, in_range(1, 1024));
+    v("log_every", log_every, at_least(1));
+    v("request_log", request_log);
+    v("episodes", episodes);
+  }
+};
+
+// `otql serve --config FILE`: the runtime keys and the serve section.
+struct ServeCommandConfig {
+  RuntimeConfig runtime;
+  ServeConfig serve;
+  template <class V>
+  void visit(V& v) {
+    runtime.visit(v);
+    v.section("serve", serve);
+  }
+};
+
+}  // namespace otql

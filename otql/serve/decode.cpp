@@ -1,0 +1,96 @@
+#include "otql/serve/decode.h"
+
+#include <cmath>
+
+namespace otql::serve {
+
+namespace {
+
+std::string check_floats(const google::protobuf::RepeatedField<float>& x, int64_t want, const std::string& field,
+                         const std::string& what) {
+  if (int64_t(x.size()) != want)
+    return field + ": " + std::to_string(x.size()) + " values; the policy takes " + std::to_string(want) + " (" + what + ")";
+  for (int i = 0; i < x.size(); ++i)
+    if (!std::isfinite(x.Get(i))) return field + "[" + std::to_string(i) + "]: not finite (" + std::to_string(x.Get(i)) + ")";
+  return "";
+}
+
+std::string check_images(const google::protobuf::RepeatedPtrField<v1::Image>& ims, const PolicySpec& spec,
+                         const std::string& prefix) {
+  if (spec.cameras.empty()) {
+    if (!ims.empty()) return prefix + "images: " + std::to_string(ims.size()) + " given; this policy takes no images (state only)";
+    return "";
+  }
+  if (int64_t(ims.size()) != int64_t(spec.cameras.size()))
+    return prefix + "images: " + std::to_string(ims.size()) + " given; the policy takes " +
+           std::to_string(spec.cameras.size()) + " (one per camera of GetSpec, in order)";
+  for (int k = 0; k < ims.size(); ++k) {
+    auto e = check_image(ims.Get(k), spec.cameras[size_t(k)], prefix + "images[" + std::to_string(k) + "]");
+    if (!e.empty()) return e;
+  }
+  return "";
+}
+
+}  // namespace
+
+std::string check_image(const v1::Image& im, const CameraSpec& cam, const std::string& field) {
+  if (!im.camera().empty() && im.camera() != cam.name)
+    return field + ".camera: '" + im.camera() + "'; expected '" + cam.name + "'";
+  if (im.dtype() != "uint8") return field + ".dtype: '" + im.dtype() + "'; frames are uint8";
+  if (int64_t(im.height()) != cam.height || int64_t(im.width()) != cam.width || int64_t(im.channels()) != cam.channels)
+    return field + ": " + std::to_string(im.height()) + "x" + std::to_string(im.width()) + "x" +
+           std::to_string(im.channels()) + "; camera '" + cam.name + "' gives " + std::to_string(cam.height) + "x" +
+           std::to_string(cam.width) + "x" + std::to_string(cam.channels);
+  const auto want = uint64_t(cam.height) * uint64_t(cam.width) * uint64_t(cam.channels);
+  if (uint64_t(im.data().size()) != want)
+    return field + ".data: " + std::to_string(im.data().size()) + " bytes; " + std::to_string(want) + " expected (HWC uint8)";
+  return "";
+}
+
+std::string check_act_request(const v1::ActRequest& r, const PolicySpec& spec) {
+  auto e = check_floats(r.state(), spec.state_dim, "state", "GetSpec.state_dim");
+  if (!e.empty()) return e;
+  e = check_images(r.images(), spec, "");
+  if (!e.empty()) return e;
+  if (!r.instruction().empty() && !spec.instruction)
+    return "instruction: this policy takes no language instruction (" + spec.agent + " on " + spec.task + ")";
+  return "";
+}
+
+std::string decode_episode(const v1::Episode& ep, const PolicySpec& spec, TransitionData& d) {
+  const int64_t n = ep.steps_size();
+  if (n == 0) return "steps: an episode needs at least one step";
+  if (n > kMaxEpisodeSteps) return "steps: " + std::to_string(n) + " steps; at most " + std::to_string(kMaxEpisodeSteps);
+  if (!ep.instruction().empty() && !spec.instruction)
+    return "instruction: this policy takes no language instruction (" + spec.agent + " on " + spec.task + ")";
+  const int64_t od = spec.state_dim, ad = spec.action_dim;
+  d = TransitionData{};
+  d.n = n, d.obs_dim = od, d.act_dim = ad;
+  d.observations.reserve(size_t(n * od));
+  d.actions.reserve(size_t(n * ad));
+  for (int64_t t = 0; t < n; ++t) {
+    const auto& s = ep.steps(int(t));
+    const std::string f = "steps[" + std::to_string(t) + "]";
+    auto e = check_floats(s.state(), od, f + ".state", "GetSpec.state_dim");
+    if (e.empty()) e = check_floats(s.action(), ad, f + ".action", "GetSpec.action_dim");
+    if (e.empty()) e = check_images(s.images(), spec, f + ".");
+    if (e.empty() && ep.has_rewards() && !std::isfinite(s.reward())) e = f + ".reward: not finite";
+    if (!e.empty()) return e;
+    d.observations.insert(d.observations.end(), s.state().begin(), s.state().end());
+    d.actions.insert(d.actions.end(), s.action().begin(), s.action().end());
+    d.terminals.push_back(s.success() ? 1 : 0);
+    d.rewards.push_back(ep.has_rewards() ? s.reward() : (s.success() ? 0.0f : -1.0f));
+    d.episode_ends.push_back(t == n - 1);
+    d.timeouts.push_back(t == n - 1 && ep.timeout());
+  }
+  auto e = check_floats(ep.final_state(), od, "final_state", "the state after the last action");
+  if (!e.empty()) return e;
+  d.next_observations.assign(d.observations.begin() + od, d.observations.end());
+  d.next_observations.insert(d.next_observations.end(), ep.final_state().begin(), ep.final_state().end());
+  d.task = spec.task;
+  d.generator = "otql serve";
+  d.instruction = ep.instruction();
+  return "";
+}
+
+}  // namespace otql::serve

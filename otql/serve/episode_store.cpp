@@ -1,0 +1,98 @@
+#include "otql/serve/episode_store.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+
+#include "otql/core/errors.h"
+#include "otql/data/h5.h"
+
+namespace fs = std::filesystem;
+
+namespace otql::serve {
+
+namespace {
+
+void fsync_path(const std::string& p, bool dir) {
+  const int fd = ::open(p.c_str(), (dir ? O_RDONLY | O_DIRECTORY : O_RDONLY) | O_CLOEXEC);
+  if (fd < 0) throw IoError(p + ": cannot open for fsync: " + std::strerror(errno));
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0) throw IoError(p + ": fsync failed: " + std::strerror(err));
+}
+
+void remove_quietly(const std::string& p) {
+  std::error_code ec;
+  fs::remove(p, ec);
+}
+
+}  // namespace
+
+EpisodeStore::EpisodeStore(std::string dir, int64_t obs_dim, int64_t act_dim)
+    : dir_(std::move(dir)), obs_dim_(obs_dim), act_dim_(act_dim) {
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec || !fs::is_directory(dir_)) throw IoError(dir_ + ": cannot create the episode store: " + ec.message());
+  for (const auto& e : fs::directory_iterator(dir_, ec))
+    if (e.path().filename().string().find(".part") != std::string::npos) remove_quietly(e.path().string());
+  while (fs::exists(path(n_))) ++n_;
+}
+
+std::string EpisodeStore::path(int64_t id) const { return dir_ + "/ep_" + std::to_string(id) + ".h5"; }
+
+int64_t EpisodeStore::size() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return n_;
+}
+
+int64_t EpisodeStore::append(const TransitionData& d) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const int64_t id = n_;
+  const std::string final_path = path(id), part = final_path + ".part";
+  bool renamed = false;
+  try {
+    write_dataset(part, d);
+    read_dataset(part, obs_dim_, act_dim_);  // what was written reads back whole (a full disk can truncate it)
+    fsync_path(part, false);
+    std::error_code ec;
+    fs::rename(part, final_path, ec);
+    if (ec) throw IoError(final_path + ": cannot rename into place: " + ec.message());
+    renamed = true;
+    fsync_path(dir_, true);
+  } catch (const std::exception& e) {
+    // The part file and H5Writer's temp file beside it (<part>.tmp.<pid>); the episode itself if
+    // it was renamed but the folder could not be synced (it was never acknowledged).
+    remove_quietly(part);
+    std::error_code ec;
+    const std::string stem = fs::path(part).filename().string();
+    for (fs::directory_iterator it(dir_, ec), end; !ec && it != end; it.increment(ec))
+      if (it->path().filename().string().rfind(stem, 0) == 0) remove_quietly(it->path().string());
+    if (renamed) remove_quietly(final_path);
+    throw IoError("episode store " + dir_ + ": episode " + std::to_string(id) + " not stored (disk full?): " + e.what() +
+                  "; nothing of it was kept");
+  }
+  ++n_;
+  cv_.notify_all();
+  return id;
+}
+
+TransitionData EpisodeStore::read(int64_t id, std::string* policy_version, bool* demo) const {
+  const std::string p = path(id);
+  auto d = read_dataset(p, obs_dim_, act_dim_);
+  if (policy_version || demo) {
+    H5Reader r(p);
+    if (policy_version) *policy_version = r.attr_string("policy_version", "0");
+    if (demo) *demo = r.attr_string("demo", "0") == "1";
+  }
+  return d;
+}
+
+bool EpisodeStore::wait_for(int64_t count, std::chrono::milliseconds timeout) const {
+  std::unique_lock<std::mutex> lock(mu_);
+  return cv_.wait_for(lock, timeout, [&] { return n_ >= count; });
+}
+
+}  // namespace otql::serve

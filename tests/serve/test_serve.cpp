@@ -1,0 +1,476 @@
+// otql serve (otql/serve/): the gRPC server in process against the in-process agent: served
+// chunks equal agent->act() for the same observation and seed, batching, auth, bad requests
+// named by field, StreamAct (order, errors, a client that hangs up), hot swaps that never mix
+// two policies, and the episode store (durable, nothing half-written when writes fail).
+#include <catch2/catch.hpp>
+#include <signal.h>
+#include <sys/resource.h>
+
+#include <atomic>
+#include <fstream>
+#include <random>
+#include <filesystem>
+#include <thread>
+
+#include "otql/runner/export_policy.h"
+#include "otql/runner/train.h"
+#include "otql/serve/client.h"
+#include "otql/serve/decode.h"
+#include "otql/serve/server.h"
+
+namespace fs = std::filesystem;
+using namespace otql;
+using namespace otql::serve;
+
+namespace {
+
+struct TestPolicy {
+  TrainConfig cfg;
+  std::unique_ptr<Agent> agent;
+  std::string bytes;
+};
+
+TestPolicy make_policy(const std::vector<std::string>& overrides, uint64_t init_seed) {
+  TestPolicy p;
+  std::vector<std::string> o{"task=pointmaze-medium-task1", "runner.horizon=4", "agent.flow.hidden=[32,32]"};
+  o.insert(o.end(), overrides.begin(), overrides.end());
+  p.cfg = load_config<TrainConfig>("", o);
+  auto env = make_task(p.cfg.task);
+  AgentContext ctx;
+  ctx.obs_dim = env->observation_space().dim, ctx.act_dim = env->action_space().dim;
+  ctx.horizon = p.cfg.runner.horizon, ctx.gamma = 0.99, ctx.device = torch::kCPU;
+  for (int k = 0; k < ctx.obs_dim; ++k) ctx.obs_mean.push_back(0.1f * float(k)), ctx.obs_std.push_back(1.0f + 0.05f * float(k));
+  torch::manual_seed(init_seed);
+  p.agent = find_agent(p.cfg.agent.name).make(*p.cfg.agent.params, ctx);
+  p.bytes = export_agent_bytes(*p.agent, p.cfg, "test");
+  return p;
+}
+
+// What the in-process agent answers for one observation after torch::manual_seed(seed).
+std::vector<float> agent_chunk(Agent& agent, const std::vector<float>& obs, uint64_t seed) {
+  torch::manual_seed(seed);
+  const auto o = torch::from_blob(const_cast<float*>(obs.data()), {1, int64_t(obs.size())}).clone();
+  const auto a = agent.act(o).contiguous();
+  return std::vector<float>(a.data_ptr<float>(), a.data_ptr<float>() + a.numel());
+}
+
+double max_abs_diff(const google::protobuf::RepeatedField<float>& a, const std::vector<float>& b) {
+  REQUIRE(size_t(a.size()) == b.size());
+  double m = 0;
+  for (size_t i = 0; i < b.size(); ++i) m = std::max(m, double(std::abs(a.Get(int(i)) - b[i])));
+  return m;
+}
+
+std::vector<float> env_obs(const std::string& task, uint64_t seed) {
+  auto env = make_task(task);
+  std::vector<float> obs(static_cast<size_t>(env->observation_space().dim));
+  env->reset(seed, obs.data());
+  return obs;
+}
+
+ServerOptions local_options(const std::string& token = "", const std::string& episodes = "", double window_ms = 2) {
+  ServerOptions o;
+  o.cfg.listen = "127.0.0.1:0";
+  o.cfg.batch_window_ms = window_ms;
+  o.token = token;
+  o.episodes_dir = episodes;
+  return o;
+}
+
+std::string addr(const PolicyServer& s) { return "127.0.0.1:" + std::to_string(s.port()); }
+
+fs::path temp_dir(const std::string& name) {
+  auto d = fs::temp_directory_path() / ("otql_serve_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+v1::Episode small_episode(int64_t od, int64_t ad, int64_t steps, uint64_t version = 0, bool demo = false) {
+  v1::Episode e;
+  for (int64_t t = 0; t < steps; ++t) {
+    auto* s = e.add_steps();
+    for (int64_t k = 0; k < od; ++k) s->add_state(float(t) + 0.01f * float(k));
+    for (int64_t k = 0; k < ad; ++k) s->add_action(0.1f * float(k) - 0.05f);
+    s->set_success(t == steps - 1);
+  }
+  for (int64_t k = 0; k < od; ++k) e.add_final_state(float(steps));
+  e.set_policy_version(version);
+  e.set_demo(demo);
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE("serve: Act equals the in-process agent's act() for the same observation and seed", "[serve]") {
+  for (const auto& overrides : std::vector<std::vector<std::string>>{
+           {"agent.name=flow_bc", "agent.flow.nfe=4"},
+           {"agent.name=otql", "agent.num_samples=4", "agent.critic.hidden=[16]", "agent.flow.nfe=3"}}) {
+    auto p = make_policy(overrides, 3);
+    PolicyServer server(local_options(), std::make_shared<const ServedPolicy>(p.bytes, 0, "test"));
+    Client c(addr(server));
+    v1::Spec spec;
+    REQUIRE(c.spec(spec).ok());
+    CHECK(spec.task() == "pointmaze-medium-task1");
+    CHECK(spec.agent() == p.cfg.agent.name);
+    CHECK(spec.horizon() == 4);
+    CHECK(spec.cameras_size() == 0);
+    CHECK_FALSE(spec.takes_instruction());
+    for (uint64_t seed : {1u, 17u, 12345u}) {
+      const auto obs = env_obs(p.cfg.task, seed);
+      REQUIRE(int64_t(obs.size()) == int64_t(spec.state_dim()));
+      v1::ActResponse r;
+      REQUIRE(c.act(obs, seed, r).ok());
+      CHECK(r.horizon() == 4);
+      CHECK(int64_t(r.actions_size()) == int64_t(r.horizon() * r.action_dim()));
+      CHECK(max_abs_diff(r.actions(), agent_chunk(*p.agent, obs, seed)) <= 1e-5);
+      // The same seed again: the same chunk; without a seed: the server's own stream.
+      v1::ActResponse again;
+      REQUIRE(c.act(obs, seed, again).ok());
+      CHECK(max_abs_diff(again.actions(), std::vector<float>(r.actions().begin(), r.actions().end())) == 0);
+    }
+  }
+}
+
+TEST_CASE("serve: concurrent requests are batched and each answer is its own request's", "[serve]") {
+  auto p = make_policy({"agent.name=flow_bc", "agent.flow.nfe=4"}, 5);
+  PolicyServer server(local_options("", "", 40), std::make_shared<const ServedPolicy>(p.bytes, 0, "test"));
+  const int C = 8;
+  std::vector<v1::ActResponse> out(C);
+  std::vector<std::vector<float>> obs(C);
+  std::vector<int> ok(C, 0);
+  for (int i = 0; i < C; ++i) obs[size_t(i)] = env_obs(p.cfg.task, uint64_t(100 + i));
+  std::vector<std::thread> th;
+  std::vector<std::unique_ptr<Client>> clients;
+  for (int i = 0; i < C; ++i) clients.push_back(std::make_unique<Client>(addr(server), "", true));
+  for (auto& c : clients) {
+    v1::Spec s;
+    REQUIRE(c->spec(s).ok());
+  }
+  for (int i = 0; i < C; ++i)
+    th.emplace_back([&, i] { ok[size_t(i)] = clients[size_t(i)]->act(obs[size_t(i)], uint64_t(7 + i), out[size_t(i)]).ok(); });
+  for (auto& t : th) t.join();
+  uint32_t max_batch = 0;
+  for (int i = 0; i < C; ++i) {
+    REQUIRE(ok[size_t(i)]);
+    max_batch = std::max(max_batch, out[size_t(i)].batch_size());
+    CHECK(max_abs_diff(out[size_t(i)].actions(), agent_chunk(*p.agent, obs[size_t(i)], uint64_t(7 + i))) <= 1e-5);
+  }
+  CHECK(max_batch > 1);  // 8 requests within a 40 ms window: at least two ran together
+  CHECK(server.stats().batches < C);
+}
+
+TEST_CASE("serve: a token is required when set; bad requests get INVALID_ARGUMENT naming the field", "[serve]") {
+  auto p = make_policy({"agent.name=flow_bc", "agent.flow.nfe=2"}, 1);
+  PolicyServer server(local_options("s3cret"), std::make_shared<const ServedPolicy>(p.bytes, 0, "test"));
+  const auto obs = env_obs(p.cfg.task, 1);
+  v1::ActResponse r;
+  v1::Spec spec;
+  for (const std::string token : {"", "wrong", "s3cretX"}) {
+    Client c(addr(server), token);
+    const auto st = c.act(obs, 1, r);
+    CHECK(st.error_code() == grpc::StatusCode::UNAUTHENTICATED);
+    CHECK(c.spec(spec).error_code() == grpc::StatusCode::UNAUTHENTICATED);
+    v1::EpisodeAck ack;
+    CHECK(c.send_episode(small_episode(4, 2, 3), ack).error_code() == grpc::StatusCode::UNAUTHENTICATED);
+  }
+  Client c(addr(server), "s3cret");
+  const auto bad = [&](const v1::ActRequest& req, const std::string& field) {
+    v1::ActResponse out;
+    const auto st = c.act(req, out);
+    INFO(st.error_message());
+    CHECK(st.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
+    CHECK(st.error_message().rfind(field, 0) == 0);
+  };
+  v1::ActRequest req;
+  req.mutable_state()->Add(obs.begin(), obs.end() - 1);
+  bad(req, "state: ");
+  req.mutable_state()->Add(obs.back());
+  req.mutable_state()->Add(1.0f);
+  bad(req, "state: ");
+  req.mutable_state()->RemoveLast();
+  req.set_state(1, std::numeric_limits<float>::quiet_NaN());
+  bad(req, "state[1]: not finite");
+  req.set_state(1, std::numeric_limits<float>::infinity());
+  bad(req, "state[1]: not finite");
+  req.set_state(1, obs[1]);
+  auto* im = req.add_images();
+  im->set_height(8), im->set_width(8), im->set_channels(3), im->set_dtype("uint8"), im->set_data(std::string(192, '\0'));
+  bad(req, "images: ");
+  req.clear_images();
+  req.set_instruction("open the microwave");
+  bad(req, "instruction: ");
+  req.clear_instruction();
+  // The server keeps serving.
+  REQUIRE(c.act(req, r).ok());
+  CHECK(r.horizon() == 4);
+  CHECK(r.actions_size() == int(r.horizon() * r.action_dim()));
+}
+
+TEST_CASE("serve: image and episode checks name the field (a camera policy's spec)", "[serve]") {
+  PolicySpec spec;
+  spec.state_dim = 3, spec.action_dim = 2, spec.cameras = {{"front", 4, 6, 3}, {"wrist", 2, 2, 3}};
+  v1::ActRequest r;
+  for (float x : {0.f, 1.f, 2.f}) r.add_state(x);
+  CHECK(check_act_request(r, spec).rfind("images: 0 given", 0) == 0);
+  auto* a = r.add_images();
+  a->set_camera("front"), a->set_height(4), a->set_width(6), a->set_channels(3), a->set_dtype("uint8");
+  a->set_data(std::string(72, 'x'));
+  auto* b = r.add_images();
+  b->set_camera("wrist"), b->set_height(2), b->set_width(2), b->set_channels(3), b->set_dtype("uint8");
+  b->set_data(std::string(12, 'x'));
+  CHECK(check_act_request(r, spec).empty());
+  b->set_dtype("float32");
+  CHECK(check_act_request(r, spec).rfind("images[1].dtype", 0) == 0);
+  b->set_dtype("uint8");
+  b->set_height(3);
+  CHECK(check_act_request(r, spec).rfind("images[1]: 3x2x3", 0) == 0);
+  b->set_height(2);
+  b->set_data(std::string(11, 'x'));
+  CHECK(check_act_request(r, spec).rfind("images[1].data: 11 bytes", 0) == 0);
+  b->set_data(std::string(12, 'x'));
+  a->set_camera("wrist");
+  CHECK(check_act_request(r, spec).rfind("images[0].camera", 0) == 0);
+
+  PolicySpec s2;
+  s2.state_dim = 3, s2.action_dim = 2;
+  TransitionData d;
+  auto e = small_episode(3, 2, 5);
+  CHECK(decode_episode(e, s2, d).empty());
+  CHECK(d.n == 5);
+  CHECK(d.next_observations[0] == d.observations[3]);  // row 0's successor is step 1's state
+  CHECK(d.next_observations[4 * 3] == 5.0f);           // the last one is final_state
+  CHECK(d.terminals[4] == 1);
+  CHECK(d.rewards[0] == -1.0f);
+  e.mutable_steps(2)->set_action(1, std::numeric_limits<float>::infinity());
+  CHECK(decode_episode(e, s2, d).rfind("steps[2].action[1]: not finite", 0) == 0);
+  e = small_episode(3, 2, 5);
+  e.mutable_final_state()->RemoveLast();
+  CHECK(decode_episode(e, s2, d).rfind("final_state: 2 values", 0) == 0);
+  CHECK(decode_episode(v1::Episode{}, s2, d).rfind("steps: ", 0) == 0);
+}
+
+TEST_CASE("serve: StreamAct answers in order, reports a bad request in-stream, survives a client hanging up", "[serve]") {
+  auto p = make_policy({"agent.name=flow_bc", "agent.flow.nfe=2"}, 2);
+  PolicyServer server(local_options(), std::make_shared<const ServedPolicy>(p.bytes, 0, "test"));
+  Client c(addr(server));
+  const auto obs = env_obs(p.cfg.task, 3);
+  {
+    auto ctx = c.context();
+    auto stream = c.stub().StreamAct(ctx.get());
+    const int N = 30;
+    for (int i = 0; i < N; ++i) {
+      v1::ActRequest r;
+      if (i == 11) r.add_state(1.0f);  // wrong width
+      else r.mutable_state()->Add(obs.begin(), obs.end());
+      r.set_seed(uint64_t(i));
+      r.set_request_id(uint64_t(1000 + i));
+      REQUIRE(stream->Write(r));
+    }
+    stream->WritesDone();
+    v1::ActResponse resp;
+    int i = 0;
+    while (stream->Read(&resp)) {
+      CHECK(resp.request_id() == uint64_t(1000 + i));
+      if (i == 11) {
+        CHECK(resp.error().rfind("state: 1 values", 0) == 0);
+      } else {
+        CHECK(resp.error().empty());
+        CHECK(max_abs_diff(resp.actions(), agent_chunk(*p.agent, obs, uint64_t(i))) <= 1e-5);
+      }
+      ++i;
+    }
+    CHECK(i == N);
+    CHECK(stream->Finish().ok());
+  }
+  {  // hang up mid-stream with requests in flight
+    auto ctx = c.context();
+    auto stream = c.stub().StreamAct(ctx.get());
+    for (int i = 0; i < 50; ++i) {
+      v1::ActRequest r;
+      r.mutable_state()->Add(obs.begin(), obs.end());
+      stream->Write(r);
+    }
+    v1::ActResponse resp;
+    stream->Read(&resp);
+    ctx->TryCancel();
+    stream->Finish();
+  }
+  v1::ActResponse r;
+  REQUIRE(c.act(obs, 5, r).ok());
+  CHECK(max_abs_diff(r.actions(), agent_chunk(*p.agent, obs, 5)) <= 1e-5);
+}
+
+TEST_CASE("serve: a hot swap under load: every chunk is wholly the old or the new policy's, as its version says", "[serve]") {
+  auto a = make_policy({"agent.name=flow_bc", "agent.flow.nfe=3"}, 11);
+  auto b = make_policy({"agent.name=flow_bc", "agent.flow.nfe=3"}, 12);
+  const auto obs = env_obs(a.cfg.task, 9);
+  const int S = 16;  // seeds: the expected chunks of each policy, computed in process
+  std::vector<std::vector<float>> ea(S), eb(S);
+  for (int s = 0; s < S; ++s) ea[size_t(s)] = agent_chunk(*a.agent, obs, uint64_t(s)), eb[size_t(s)] = agent_chunk(*b.agent, obs, uint64_t(s));
+  REQUIRE(max_abs_diff(google::protobuf::RepeatedField<float>(ea[0].begin(), ea[0].end()), eb[0]) > 1e-3);
+  PolicyServer server(local_options("", "", 1), std::make_shared<const ServedPolicy>(a.bytes, 0, "a"));
+  std::atomic<bool> done{false};
+  std::atomic<int64_t> checked{0}, mixed{0}, errors{0}, from_a{0}, from_b{0};
+  std::vector<std::thread> th;
+  for (int c = 0; c < 4; ++c)
+    th.emplace_back([&, c] {
+      Client cl(addr(server), "", true);
+      for (int i = 0; !done; ++i) {
+        const int s = (c * 5 + i) % S;
+        v1::ActResponse r;
+        if (!cl.act(obs, uint64_t(s), r).ok()) {
+          ++errors;
+          continue;
+        }
+        const bool even = r.policy_version() % 2 == 0;  // versions 0, 2, 4: a; 1, 3, 5: b
+        const double d = max_abs_diff(r.actions(), even ? ea[size_t(s)] : eb[size_t(s)]);
+        if (d > 1e-5) ++mixed;
+        (even ? from_a : from_b)++;
+        ++checked;
+      }
+    });
+  for (uint64_t v = 1; v <= 40; ++v) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(15));
+    server.swap(std::make_shared<const ServedPolicy>(v % 2 ? b.bytes : a.bytes, v, "swap"));
+  }
+  done = true;
+  for (auto& t : th) t.join();
+  INFO("checked " << checked << ", from a " << from_a << ", from b " << from_b);
+  CHECK(errors == 0);
+  CHECK(mixed == 0);
+  CHECK(from_a > 0);
+  CHECK(from_b > 0);
+}
+
+TEST_CASE("serve: SendEpisode stores durably in the dataset layout; refusals keep nothing", "[serve]") {
+  auto p = make_policy({"agent.name=flow_bc", "agent.flow.nfe=2"}, 4);
+  const auto dir = temp_dir("episodes");
+  const auto store_dir = (dir / "episodes").string();
+  auto served = std::make_shared<const ServedPolicy>(p.bytes, 0, "test");
+  const int64_t od = served->spec().state_dim, ad = served->spec().action_dim;
+  {
+    PolicyServer server(local_options("", store_dir), served);
+    Client c(addr(server));
+    v1::EpisodeAck ack;
+    REQUIRE(c.send_episode(small_episode(od, ad, 7, 0, true), ack).ok());
+    CHECK(ack.episode_id() == 0);
+    REQUIRE(c.send_episode(small_episode(od, ad, 3, 0), ack).ok());
+    CHECK(ack.episode_id() == 1);
+    CHECK(ack.stored_episodes() == 2);
+    auto e = small_episode(od, ad, 3);
+    e.mutable_steps(1)->mutable_state()->RemoveLast();
+    auto st = c.send_episode(e, ack);
+    CHECK(st.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
+    CHECK(st.error_message().rfind("steps[1].state: ", 0) == 0);
+    st = c.send_episode(small_episode(od, ad, 3, 5), ack);
+    CHECK(st.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
+    CHECK(st.error_message().rfind("policy_version: 5 was never served", 0) == 0);
+    v1::Spec spec;
+    REQUIRE(c.spec(spec).ok());
+    CHECK(spec.stored_episodes() == 2);
+  }
+  // Read back as the dataset layout, with the version records.
+  EpisodeStore store(store_dir, od, ad);
+  REQUIRE(store.size() == 2);
+  std::string version;
+  bool demo = false;
+  auto d = store.read(0, &version, &demo);
+  CHECK(d.n == 7);
+  CHECK(demo);
+  CHECK(version == "0");
+  CHECK(d.observations[size_t(od)] == 1.0f);
+  CHECK(d.episode_ends[6] == 1);
+  CHECK(d.terminals[6] == 1);
+  d = store.read(1, &version, &demo);
+  CHECK(d.n == 3);
+  CHECK_FALSE(demo);
+  // A leftover of a killed writer is removed on open; the count stops at the first gap.
+  { std::ofstream(store_dir + "/ep_2.h5.part") << "half"; }
+  EpisodeStore again(store_dir, od, ad);
+  CHECK(again.size() == 2);
+  CHECK_FALSE(fs::exists(store_dir + "/ep_2.h5.part"));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("serve: an episode that cannot be written (file size limit) is refused with nothing left behind", "[serve]") {
+  auto p = make_policy({"agent.name=flow_bc", "agent.flow.nfe=2"}, 4);
+  const auto dir = temp_dir("efbig");
+  auto served = std::make_shared<const ServedPolicy>(p.bytes, 0, "test");
+  const int64_t od = served->spec().state_dim, ad = served->spec().action_dim;
+  PolicyServer server(local_options("", dir.string()), served);
+  Client c(addr(server));
+  v1::EpisodeAck ack;
+  REQUIRE(c.send_episode(small_episode(od, ad, 5), ack).ok());
+  // Writes past 64 KiB fail with EFBIG (SIGXFSZ ignored), as a full disk fails them with ENOSPC.
+  const auto old_handler = ::signal(SIGXFSZ, SIG_IGN);
+  rlimit old{};
+  getrlimit(RLIMIT_FSIZE, &old);
+  rlimit lim = old;
+  lim.rlim_cur = 64 << 10;
+  REQUIRE(setrlimit(RLIMIT_FSIZE, &lim) == 0);
+  const auto st = c.send_episode(small_episode(od, ad, 20000), ack);
+  setrlimit(RLIMIT_FSIZE, &old);
+  ::signal(SIGXFSZ, old_handler);
+  INFO(st.error_message());
+  CHECK(st.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED);
+  CHECK(st.error_message().find("not stored") != std::string::npos);
+  std::vector<std::string> files;
+  for (const auto& f : fs::directory_iterator(dir)) files.push_back(f.path().filename().string());
+  CHECK(files == std::vector<std::string>{"ep_0.h5"});
+  // The store goes on where it was.
+  REQUIRE(c.send_episode(small_episode(od, ad, 4), ack).ok());
+  CHECK(ack.episode_id() == 1);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("serve: the request decoder survives random and truncated messages", "[serve][fuzz]") {
+  PolicySpec spec;
+  spec.state_dim = 4, spec.action_dim = 2, spec.cameras = {{"front", 2, 2, 3}};
+  // Seeds: valid messages, then every truncation and random byte flips of their encodings.
+  v1::ActRequest good;
+  for (int k = 0; k < 4; ++k) good.add_state(float(k));
+  auto* im = good.add_images();
+  im->set_camera("front"), im->set_height(2), im->set_width(2), im->set_channels(3), im->set_dtype("uint8");
+  im->set_data(std::string(12, 'a'));
+  good.set_seed(3);
+  REQUIRE(check_act_request(good, spec).empty());
+  v1::Episode ep = small_episode(4, 2, 3);
+  *ep.mutable_steps(0)->add_images() = *im;
+  *ep.mutable_steps(1)->add_images() = *im;
+  *ep.mutable_steps(2)->add_images() = *im;
+  TransitionData d;
+  REQUIRE(decode_episode(ep, spec, d).empty());
+  std::mt19937 rng(42);
+  int64_t parsed = 0, refused = 0;
+  for (const std::string& seed : {good.SerializeAsString(), ep.SerializeAsString()}) {
+    for (size_t cut = 0; cut <= seed.size(); ++cut) {
+      const std::string b = seed.substr(0, cut);
+      v1::ActRequest r;
+      if (r.ParseFromString(b)) ++parsed, refused += !check_act_request(r, spec).empty();
+      v1::Episode e;
+      if (e.ParseFromString(b)) ++parsed, refused += !decode_episode(e, spec, d).empty();
+    }
+    for (int i = 0; i < 20000; ++i) {
+      std::string b = seed;
+      const int flips = 1 + int(rng() % 8);
+      for (int f = 0; f < flips; ++f) b[rng() % b.size()] = char(rng() & 0xff);
+      if (rng() % 4 == 0) b.resize(rng() % (b.size() + 1));
+      v1::ActRequest r;
+      if (r.ParseFromString(b)) ++parsed, refused += !check_act_request(r, spec).empty();
+      v1::Episode e;
+      if (e.ParseFromString(b)) ++parsed, refused += !decode_episode(e, spec, d).empty();
+    }
+  }
+  for (int i = 0; i < 20000; ++i) {  // plain random bytes
+    std::string b(rng() % 300, '\0');
+    for (auto& ch : b) ch = char(rng() & 0xff);
+    v1::ActRequest r;
+    if (r.ParseFromString(b)) ++parsed, refused += !check_act_request(r, spec).empty();
+    v1::Episode e;
+    if (e.ParseFromString(b)) ++parsed, refused += !decode_episode(e, spec, d).empty();
+  }
+  INFO(parsed << " parsed, " << refused << " refused");
+  CHECK(parsed > 1000);
+  CHECK(refused > 100);
+}
