@@ -1,6 +1,7 @@
 #include "otql/serve/episode_store.h"
 
 #include <fcntl.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <cstring>
@@ -54,6 +55,14 @@ int64_t EpisodeStore::append(const TransitionData& d) {
   const std::string final_path = path(id), part = final_path + ".part";
   bool renamed = false;
   try {
+    // Room for twice the data and 256 KiB of HDF5 metadata, asked before anything is written:
+    // HDF5's own failure paths on a full disk are not all clean (an unflushable file can stay
+    // in its open-file list), so a full disk is refused here when it can be seen coming.
+    struct statvfs v {};
+    const uint64_t need = 2 * uint64_t(d.n) * uint64_t(2 * d.obs_dim + d.act_dim + 4) * 4 + (256u << 10);
+    if (::statvfs(dir_.c_str(), &v) == 0 && uint64_t(v.f_bavail) * uint64_t(v.f_frsize) < need)
+      throw IoError(std::to_string(uint64_t(v.f_bavail) * uint64_t(v.f_frsize) >> 10) + " KiB free, " +
+                    std::to_string(need >> 10) + " KiB needed");
     write_dataset(part, d);
     read_dataset(part, obs_dim_, act_dim_);  // what was written reads back whole (a full disk can truncate it)
     fsync_path(part, false);

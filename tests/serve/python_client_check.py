@@ -60,7 +60,7 @@ except OtqlError as e:
     check(e.code.name == "UNAUTHENTICATED", f"wrong token: {e}")
 
 states = [obs[i % len(obs)] for i in range(12)]
-states[5] = obs[0][:3]
+states[5] = obs[0][:1]
 out = list(c.stream(states, seeds=list(range(12))))
 check([o[0] for o in out] == list(range(12)), "stream: one answer per request, in order")
 check(isinstance(out[5][1], OtqlError) and str(out[5][1]).startswith("state:"), f"stream: bad request in-stream ({out[5][1]})")

@@ -3,7 +3,7 @@
 # the Python client against the exported module (python_client_check.py; skipped without
 # python3-grpcio / torch), the sim-client robot stand-in, `otql bench serve` with zero errors,
 # SIGKILL during SendEpisode (every acknowledged episode is on disk and reads back), SIGTERM
-# (clean exit 0), a full disk under the episode store (tmpfs; skipped where mounting is refused).
+# (clean exit 0), a full disk under the episode store (1 MiB tmpfs; skipped where mounting is refused).
 set -u
 otql=$1
 src=$2
@@ -57,7 +57,7 @@ expect 2 "not a run directory" -- "$otql" serve --run "$tmp"
 expect 2 "give both or neither" -- "$otql" serve --policy "$tmp/policy.pt" --tls-cert "$tmp/policy.pt"
 expect 2 "serve.tls_key" -- "$otql" serve --policy "$tmp/policy.pt" --tls-cert "$tmp/policy.pt" --tls-key "$tmp/nokey.pem"
 expect 2 "serve.batch_window_ms" -- "$otql" serve --policy "$tmp/policy.pt" serve.batch_window_ms=-1
-expect 2 "not an otql policy" -- "$otql" serve --policy "$tmp/data.h5"
+expect 2 "not a TorchScript file" -- "$otql" serve --policy "$tmp/data.h5"
 printf '' >"$tmp/empty_token"
 expect 2 "one non-empty line" -- "$otql" serve --policy "$tmp/policy.pt" --token-file "$tmp/empty_token"
 expect 2 "cannot listen" -- "$otql" serve --policy "$tmp/policy.pt" --listen 256.1.1.1:1
@@ -109,7 +109,7 @@ with open("$tmp/acked", "w") as f:
 PYEOF
   "$py" "$tmp/sender.py" &
   sender=$!
-  for _ in $(seq 1 300); do [ "$(wc -l <"$tmp/acked" 2>/dev/null || echo 0)" -ge 15 ] && break; sleep 0.1; done
+  for _ in $(seq 1 300); do [ "$(wc -l 2>/dev/null <"$tmp/acked" || echo 0)" -ge 15 ] && break; sleep 0.1; done
   kill -9 "$server_pid"
   wait "$server_pid" 2>/dev/null
   server_pid=
@@ -138,7 +138,7 @@ fi
 
 # A full disk under the episode store: RESOURCE_EXHAUSTED naming it, nothing half-written.
 mkdir -p "$tmp/full"
-if mount -t tmpfs -o size=64k tmpfs "$tmp/full" 2>/dev/null && "$py" -c 'import grpc' 2>/dev/null; then
+if mount -t tmpfs -o size=1m tmpfs "$tmp/full" 2>/dev/null && "$py" -c 'import grpc' 2>/dev/null; then
   start_server "$tmp/serve4.log" --policy "$tmp/policy.pt" --episodes "$tmp/full/eps"
   "$py" - "127.0.0.1:$port" "$src" <<'PYEOF'
 import sys, numpy as np
@@ -148,7 +148,7 @@ c = OtqlClient(sys.argv[1]); s = c.spec(); d, a = s["state_dim"], s["action_dim"
 c.send_episode(np.zeros((5, d)), np.zeros((5, a)), np.zeros(d))
 try:
     c.send_episode(np.ones((20000, d)), np.zeros((20000, a)), np.zeros(d))
-    print("FAIL: a 20000-step episode fit in 64 KiB"); sys.exit(1)
+    print("FAIL: a 20000-step episode fit in 1 MiB"); sys.exit(1)
 except OtqlError as e:
     print(f"refused: {e}")
     sys.exit(0 if e.code.name == "RESOURCE_EXHAUSTED" and "not stored" in str(e) else 1)
