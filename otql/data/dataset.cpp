@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "otql/data/h5.h"
+#include "otql/data/dataset_image.h"
 
 #include <unistd.h>
 
@@ -22,7 +23,23 @@ int64_t memory_budget() {
   return pages > 0 && page > 0 ? int64_t(pages) * int64_t(page) / 2 : (int64_t(8) << 30);
 }
 
+namespace {
+void write_dataset_to(H5Writer& w, const std::string& path, const TransitionData& d);
+}  // namespace
+
 void write_dataset(const std::string& path, const TransitionData& d) {
+  H5Writer w(path);
+  write_dataset_to(w, path, d);
+}
+
+std::string dataset_image(const std::string& name, const TransitionData& d) {
+  H5Writer w(name, true);
+  write_dataset_to(w, name, d);
+  return w.image();
+}
+
+namespace {
+void write_dataset_to(H5Writer& w, const std::string& path, const TransitionData& d) {
   const bool task_labels = !d.rewards.empty() || !d.terminals.empty();
   const auto rows = [&](const char* key, size_t size) {
     if (size != size_t(d.n))
@@ -31,7 +48,6 @@ void write_dataset(const std::string& path, const TransitionData& d) {
   rows("episode_ends", d.episode_ends.size());
   rows("timeouts", d.timeouts.size());
   if (task_labels) rows("rewards", d.rewards.size()), rows("terminals", d.terminals.size());
-  H5Writer w(path);
   w.write("observations", d.observations, {d.n, d.obs_dim});
   w.write("actions", d.actions, {d.n, d.act_dim});
   w.write("next_observations", d.next_observations, {d.n, d.obs_dim});
@@ -69,6 +85,7 @@ void write_dataset(const std::string& path, const TransitionData& d) {
   for (const auto& [k, v] : d.attributes) w.attr(k, v);
   w.close();
 }
+}  // namespace
 
 namespace {
 // Everything that can be checked without reading the data: keys, ranks, lengths, widths,

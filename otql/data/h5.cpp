@@ -8,6 +8,9 @@
 #include <filesystem>
 #include <set>
 
+// Exported by libhdf5 (H5checksum.c) but declared only in its private headers.
+extern "C" uint32_t H5_checksum_metadata(const void* data, size_t len, uint32_t initval);
+
 namespace otql {
 
 namespace {
@@ -18,13 +21,17 @@ void silence_hdf5() {
 }
 }  // namespace
 
-H5Writer::H5Writer(const std::string& path) : path_(path), tmp_(path + ".tmp." + std::to_string(::getpid())) {
+H5Writer::H5Writer(const std::string& path) : H5Writer(path, false) {}
+
+H5Writer::H5Writer(const std::string& path, bool in_memory)
+    : path_(path), tmp_(path + ".tmp." + std::to_string(::getpid())), in_memory_(in_memory) {
   silence_hdf5();
   // The 1.10 file format: superblock v3, object headers v2 and the chunk indexes carry
   // checksums, so damaged metadata (a flipped datatype, layout or chunk-index entry) is refused
   // too, not only damaged chunks (Fletcher-32). h5py (HDF5 >= 1.10) reads these files.
   hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
   H5Pset_libver_bounds(fapl, H5F_LIBVER_V110, H5F_LIBVER_LATEST);
+  if (in_memory) H5Pset_fapl_core(fapl, 1 << 20, 0);
   file_ = H5Fcreate(tmp_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
   H5Pclose(fapl);
   if (file_ < 0) throw H5Error(path + ": cannot create HDF5 file");
@@ -33,7 +40,7 @@ H5Writer::H5Writer(const std::string& path) : path_(path), tmp_(path + ".tmp." +
 H5Writer::~H5Writer() {
   if (file_ >= 0) {
     H5Fclose(hid_t(file_));
-    std::remove(tmp_.c_str());  // not closed properly: leave nothing half-written behind
+    if (!in_memory_) std::remove(tmp_.c_str());  // not closed properly: leave nothing half-written behind
   }
 }
 
@@ -123,6 +130,30 @@ void H5Writer::attr(const std::string& name, int64_t value) {
 
 void H5Writer::close() {
   if (file_ < 0) return;
+  if (in_memory_) {
+    const hid_t f = hid_t(file_);
+    file_ = -1;
+    const bool flushed = H5Fflush(f, H5F_SCOPE_GLOBAL) >= 0;
+    const ssize_t n = flushed ? H5Fget_file_image(f, nullptr, 0) : -1;
+    if (n > 0) {
+      image_.resize(size_t(n));
+      if (H5Fget_file_image(f, image_.data(), size_t(n)) != n) image_.clear();
+    }
+    H5Fclose(f);
+    if (image_.empty()) throw H5Error(path_ + ": cannot build the HDF5 image in memory");
+    // HDF5 1.10.8's H5Fget_file_image clears the superblock's "open for writing" flags in the
+    // copy but leaves the checksum of the flagged superblock (the image then fails to open:
+    // "incorrect metadata checksum"): the checksum of a v2/v3 superblock is recomputed here.
+    auto* b = reinterpret_cast<unsigned char*>(image_.data());
+    if (image_.size() >= 48 && b[8] >= 2) {
+      const size_t len = 12 + 4 * size_t(b[9]);
+      if (image_.size() >= len + 4) {
+        const uint32_t c = H5_checksum_metadata(b, len, 0);
+        for (int k = 0; k < 4; ++k) b[len + size_t(k)] = static_cast<unsigned char>(c >> (8 * k));
+      }
+    }
+    return;
+  }
   H5Fflush(hid_t(file_), H5F_SCOPE_GLOBAL);
   H5Fclose(hid_t(file_));
   file_ = -1;

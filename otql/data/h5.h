@@ -19,6 +19,13 @@ struct H5Error : std::runtime_error {
 class H5Writer {
  public:
   explicit H5Writer(const std::string& path);  // writes path.tmp.<pid>, renamed by close()
+  // `in_memory`: the file is built in memory (HDF5's core driver, no backing store) and nothing
+  // touches the disk; close() leaves its bytes in image(). HDF5 1.10 cannot recover from a write
+  // to disk that fails (a full disk leaves a file it can neither close nor forget, and its
+  // library teardown then crashes at exit), so a writer that must survive a full disk and keep
+  // running (otql serve's episode store) writes the image itself.
+  H5Writer(const std::string& path, bool in_memory);
+  const std::string& image() const { return image_; }
   ~H5Writer();
   void write(const std::string& key, const std::vector<float>& data, const std::vector<int64_t>& dims);
   void write(const std::string& key, const std::vector<double>& data, const std::vector<int64_t>& dims);
@@ -37,8 +44,9 @@ class H5Writer {
  private:
   void write_raw(const std::string& key, const void* data, int64_t type, const std::vector<int64_t>& dims,
                  bool images = false);
-  std::string path_, tmp_;
+  std::string path_, tmp_, image_;
   int64_t file_ = -1;
+  bool in_memory_ = false;
 };
 
 class H5Reader {

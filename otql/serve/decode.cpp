@@ -58,8 +58,12 @@ std::string check_act_request(const v1::ActRequest& r, const PolicySpec& spec) {
 }
 
 std::string decode_episode(const v1::Episode& ep, const PolicySpec& spec, TransitionData& d) {
-  const int64_t n = ep.steps_size();
-  if (n == 0) return "steps: an episode needs at least one step";
+  if (ep.steps_size() == 0) return "steps: an episode needs at least one step";
+  // The task ends at its first success (the dataset layout: a terminal ends its episode); steps
+  // a robot recorded after it are not stored.
+  int64_t n = ep.steps_size();
+  for (int64_t t = 0; t < n; ++t)
+    if (ep.steps(int(t)).success()) n = t + 1;
   if (n > kMaxEpisodeSteps) return "steps: " + std::to_string(n) + " steps; at most " + std::to_string(kMaxEpisodeSteps);
   if (!ep.instruction().empty() && !spec.instruction)
     return "instruction: this policy takes no language instruction (" + spec.agent + " on " + spec.task + ")";
@@ -81,12 +85,15 @@ std::string decode_episode(const v1::Episode& ep, const PolicySpec& spec, Transi
     d.terminals.push_back(s.success() ? 1 : 0);
     d.rewards.push_back(ep.has_rewards() ? s.reward() : (s.success() ? 0.0f : -1.0f));
     d.episode_ends.push_back(t == n - 1);
-    d.timeouts.push_back(t == n - 1 && ep.timeout());
+    d.timeouts.push_back(t == n - 1 && ep.timeout() && !s.success());
   }
   auto e = check_floats(ep.final_state(), od, "final_state", "the state after the last action");
   if (!e.empty()) return e;
   d.next_observations.assign(d.observations.begin() + od, d.observations.end());
-  d.next_observations.insert(d.next_observations.end(), ep.final_state().begin(), ep.final_state().end());
+  if (n < ep.steps_size())  // cut at a success: its successor is the next recorded state
+    d.next_observations.insert(d.next_observations.end(), ep.steps(int(n)).state().begin(), ep.steps(int(n)).state().end());
+  else
+    d.next_observations.insert(d.next_observations.end(), ep.final_state().begin(), ep.final_state().end());
   d.task = spec.task;
   d.generator = "otql serve";
   d.instruction = ep.instruction();

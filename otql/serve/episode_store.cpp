@@ -9,6 +9,7 @@
 
 #include "otql/core/errors.h"
 #include "otql/data/h5.h"
+#include "otql/data/dataset_image.h"
 
 namespace fs = std::filesystem;
 
@@ -21,6 +22,26 @@ void fsync_path(const std::string& p, bool dir) {
   if (fd < 0) throw IoError(p + ": cannot open for fsync: " + std::strerror(errno));
   const int rc = ::fsync(fd);
   const int err = errno;
+  ::close(fd);
+  if (rc != 0) throw IoError(p + ": fsync failed: " + std::strerror(err));
+}
+
+void write_bytes(const std::string& p, const std::string& bytes) {
+  const int fd = ::open(p.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw IoError(p + ": cannot create: " + std::strerror(errno));
+  size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = n < 0 ? errno : ENOSPC;
+      ::close(fd);
+      throw IoError(p + ": write failed after " + std::to_string(done) + " of " + std::to_string(bytes.size()) +
+                    " bytes: " + std::strerror(err));
+    }
+    done += size_t(n);
+  }
+  const int rc = ::fsync(fd), err = errno;
   ::close(fd);
   if (rc != 0) throw IoError(p + ": fsync failed: " + std::strerror(err));
 }
@@ -63,9 +84,10 @@ int64_t EpisodeStore::append(const TransitionData& d) {
     if (::statvfs(dir_.c_str(), &v) == 0 && uint64_t(v.f_bavail) * uint64_t(v.f_frsize) < need)
       throw IoError(std::to_string(uint64_t(v.f_bavail) * uint64_t(v.f_frsize) >> 10) + " KiB free, " +
                     std::to_string(need >> 10) + " KiB needed");
-    write_dataset(part, d);
-    read_dataset(part, obs_dim_, act_dim_);  // what was written reads back whole (a full disk can truncate it)
-    fsync_path(part, false);
+    // Built in memory (HDF5 never writes to this disk: see H5Writer's in_memory), written here.
+    const std::string bytes = dataset_image(part, d);
+    write_bytes(part, bytes);  // written and fsynced, or IoError
+    read_dataset(part, obs_dim_, act_dim_);  // what is on disk reads back whole
     std::error_code ec;
     fs::rename(part, final_path, ec);
     if (ec) throw IoError(final_path + ": cannot rename into place: " + ec.message());

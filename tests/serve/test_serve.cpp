@@ -248,6 +248,12 @@ TEST_CASE("serve: image and episode checks name the field (a camera policy's spe
   e.mutable_final_state()->RemoveLast();
   CHECK(decode_episode(e, s2, d).rfind("final_state: 2 values", 0) == 0);
   CHECK(decode_episode(v1::Episode{}, s2, d).rfind("steps: ", 0) == 0);
+  e = small_episode(3, 2, 5);
+  e.mutable_steps(2)->set_success(true);  // solved at step 2: the episode ends there
+  CHECK(decode_episode(e, s2, d).empty());
+  CHECK(d.n == 3);
+  CHECK(d.episode_ends[2] == 1);
+  CHECK(d.next_observations[2 * 3] == 3.0f);  // step 3's state, not final_state
 }
 
 TEST_CASE("serve: StreamAct answers in order, reports a bad request in-stream, survives a client hanging up", "[serve]") {
@@ -425,6 +431,8 @@ TEST_CASE("serve: an episode that cannot be written (file size limit) is refused
 }
 
 TEST_CASE("serve: the request decoder survives random and truncated messages", "[serve][fuzz]") {
+  // Random bytes in string fields make protobuf log "invalid UTF-8" per message: silenced here.
+  const auto old_handler = google::protobuf::SetLogHandler([](google::protobuf::LogLevel, const char*, int, const std::string&) {});
   PolicySpec spec;
   spec.state_dim = 4, spec.action_dim = 2, spec.cameras = {{"front", 2, 2, 3}};
   // Seeds: valid messages, then every truncation and random byte flips of their encodings.
@@ -470,6 +478,7 @@ TEST_CASE("serve: the request decoder survives random and truncated messages", "
     v1::Episode e;
     if (e.ParseFromString(b)) ++parsed, refused += !decode_episode(e, spec, d).empty();
   }
+  google::protobuf::SetLogHandler(old_handler);
   INFO(parsed << " parsed, " << refused << " refused");
   CHECK(parsed > 1000);
   CHECK(refused > 100);
