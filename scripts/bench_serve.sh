@@ -11,7 +11,7 @@ requests=${3:-1000}
 window=${4:-2}
 mkdir -p "$out"
 tmp=$(mktemp -d)
-trap 'kill -TERM "${server:-0}" 2>/dev/null; rm -rf "$tmp"' EXIT
+trap '[ -n "${server:-}" ] && kill -TERM "$server" 2>/dev/null; rm -rf "$tmp"' EXIT
 "$otql" collect task=pointmaze-medium-task1 episodes=2 episode_steps=100 path="$tmp/data.h5" --out "$tmp/c" >/dev/null 2>&1
 "$otql" train task=pointmaze-medium-task1 dataset.path="$tmp/data.h5" agent.name=otql runner.steps=2 runner.batch=16 \
   runner.horizon=5 runner.eval_every=1000 runner.eval_episodes=1 runner.checkpoint_every=2 agent.num_samples=5 \
