@@ -157,6 +157,9 @@ void validate_train_config(const TrainConfig& cfg, const std::string& file) {
     if (cfg.observation.pixels())
       throw ConfigError(file + ": runner.rounds.source: external serves state-observation policies only (the "
                         "TorchScript export of `otql export`), not obs_mode: pixels");
+    if (cfg.runtime.device != "cpu")
+      throw ConfigError(file + ": device: " + cfg.runtime.device + ": runner.rounds.source: external trains on the "
+                        "CPU only (the served policy is exported from the CPU agent)");
     if (cfg.serve.tls_cert.empty() != cfg.serve.tls_key.empty())
       throw ConfigError(file + ": serve.tls_cert / serve.tls_key: give both or neither");
   }
