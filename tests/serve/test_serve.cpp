@@ -160,7 +160,7 @@ TEST_CASE("serve: concurrent requests are batched and each answer is its own req
   CHECK(server.stats().batches < C);
 }
 
-TEST_CASE("serve: a token is required when set; bad requests get INVALID_ARGUMENT naming the field", "[serve]") {
+TEST_CASE("serve: a token is required when set, bad requests get INVALID_ARGUMENT naming the field", "[serve]") {
   auto p = make_policy({"agent.name=flow_bc", "agent.flow.nfe=2"}, 1);
   PolicyServer server(local_options("s3cret"), std::make_shared<const ServedPolicy>(p.bytes, 0, "test"));
   const auto obs = env_obs(p.cfg.task, 1);
@@ -349,7 +349,7 @@ TEST_CASE("serve: a hot swap under load: every chunk is wholly the old or the ne
   CHECK(from_b > 0);
 }
 
-TEST_CASE("serve: SendEpisode stores durably in the dataset layout; refusals keep nothing", "[serve]") {
+TEST_CASE("serve: SendEpisode stores durably in the dataset layout, refusals keep nothing", "[serve]") {
   auto p = make_policy({"agent.name=flow_bc", "agent.flow.nfe=2"}, 4);
   const auto dir = temp_dir("episodes");
   const auto store_dir = (dir / "episodes").string();
