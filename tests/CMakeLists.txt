@@ -32,6 +32,10 @@ add_test(NAME bench_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_smo
          ${PROJECT_SOURCE_DIR})
 # 600 s: the peer part starts Python with torch seven times (about 5 s each on a busy 2-core machine).
 set_tests_properties(bench_smoke PROPERTIES TIMEOUT 600)
+# Issue 16 end to end, tiny: pretrain -> SFT -> rounds -> OTQL -> tables, and the backbone's CLI errors.
+add_test(NAME vla_protocol COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/vla_protocol.sh $<TARGET_FILE:otql_cli>
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(vla_protocol PROPERTIES TIMEOUT 600)
 # The include rule of docs/design.md: no folder includes one above it or beside it.
 add_test(NAME layers COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/layers.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(layers PROPERTIES TIMEOUT 60)

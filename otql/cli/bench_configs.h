@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "agents/agent.h"
+#include "agents/vla.h"
 #include "envs/registry.h"
 #include "otql/core/config.h"
 #include "otql/core/runtime.h"
@@ -50,6 +51,10 @@ struct ActBenchConfig {
   double seconds_per_setting = 0.5;
   int64_t min_repeats = 1000, max_repeats = 1000000;
   PeerConfig peers;  // PyTorch eager and frozen TorchScript of the same sampler (scripts/peers/torch_act.py)
+  // vla.backbone set: the agent behind that frozen backbone (agents/vla.h), timed on random
+  // frames of vla_image_size and obs_dim states (the backbone once per call, then the head).
+  VLAConfig vla;
+  int64_t vla_image_size = 32, vla_cameras = 1;
   template <class V>
   void visit(V& v) {
     runtime.visit(v);
@@ -57,6 +62,9 @@ struct ActBenchConfig {
     v("obs_dim", obs_dim, at_least(1));
     v("act_dim", act_dim, at_least(1));
     v("horizon", horizon, at_least(1));
+    v.section("vla", vla);
+    v("vla_image_size", vla_image_size, at_least(1));
+    v("vla_cameras", vla_cameras, at_least(1));
     v("nfes", nfes, at_least(1));
     v("samples", samples, at_least(1));
     v("batches", batches, at_least(1));

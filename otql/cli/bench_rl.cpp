@@ -237,10 +237,16 @@ int run_act() {
   });
   const auto& cfg = bench.cfg;
   const auto& dev = bench.device;
-  const bool peers = peers_apply(cfg.peers, dev);
+  const bool vla = !cfg.vla.backbone.empty();
+  const bool peers = !vla && peers_apply(cfg.peers, dev);
   const int64_t D = cfg.horizon * cfg.act_dim;
+  std::shared_ptr<const VLABackbone> backbone;
+  if (vla) backbone = std::make_shared<const VLABackbone>(cfg.vla.backbone, VLAExpect{cfg.vla_image_size, cfg.vla_cameras, cfg.obs_dim});
   auto& table = bench.report.table();
   table << "agent " << cfg.agent.name << " (best of N over Euler samples)";
+  if (vla)
+    table << " behind the frozen backbone " << cfg.vla.backbone << " (" << backbone->tokens() << " tokens of "
+          << backbone->token_dim() << "; frames " << cfg.vla_cameras << "x" << cfg.vla_image_size << "^2)";
   if (peers) table << "; PyTorch peers at the same thread count: eager and torch.jit.freeze(torch.jit.script(...))";
   table << "\n  T  nfe    n  batch  calls  median ms  p99 ms  chunks/s";
   if (peers) table << "  eager ms  x eager  TS ms   x TS   check";
@@ -257,7 +263,17 @@ int run_act() {
         overrides.push_back("agent.num_samples=" + std::to_string(n));
         const auto setting = load_config<ActBenchConfig>(g_act.config, overrides);
         torch::manual_seed(uint64_t(cfg.runtime.seed));
-        auto agent = find_agent(cfg.agent.name).make(*setting.agent.params, context(cfg.obs_dim, cfg.act_dim, cfg.horizon, dev));
+        std::unique_ptr<Agent> agent;
+        if (vla) {
+          auto ctx = context(cfg.obs_dim, cfg.act_dim, cfg.horizon, dev);
+          ctx.obs_mean.assign(size_t(cfg.obs_dim), 0.f), ctx.obs_std.assign(size_t(cfg.obs_dim), 1.f);
+          auto fctx = context(vla_feature_dim(*backbone), cfg.act_dim, cfg.horizon, dev);
+          fctx.obs_mean.assign(size_t(fctx.obs_dim), 0.f), fctx.obs_std.assign(size_t(fctx.obs_dim), 1.f);
+          agent = std::make_unique<VLAAgent>(find_agent(cfg.agent.name).make(*setting.agent.params, fctx), backbone, ctx,
+                                             cfg.vla, "move the red cube to its target");
+        } else {
+          agent = find_agent(cfg.agent.name).make(*setting.agent.params, context(cfg.obs_dim, cfg.act_dim, cfg.horizon, dev));
+        }
         const std::string tag = fmt::format("t{}-nfe{}-n{}", T, nfe, n);
         std::unique_ptr<PeerExport> ex;
         if (peers) {
@@ -269,8 +285,10 @@ int run_act() {
         Json batches = Json::array();
         for (int64_t batch : cfg.batches) {
           auto obs = torch::randn({batch, cfg.obs_dim}, dev);
-          const auto ms = time_ms([&] { sync(dev, agent->act(obs)); }, kActWarmup, cfg.min_repeats, cfg.max_repeats,
-                                  cfg.seconds_per_setting);
+          const auto frames = torch::randint(0, 256, {batch, cfg.vla_cameras * cfg.vla_image_size * cfg.vla_image_size * 3},
+                                             torch::TensorOptions().dtype(torch::kUInt8).device(dev));
+          const auto ms = time_ms([&] { sync(dev, vla ? agent->act_with_images(obs, frames) : agent->act(obs)); },
+                                  kActWarmup, cfg.min_repeats, cfg.max_repeats, cfg.seconds_per_setting);
           const double med = quantile(ms, 0.5), p99 = quantile(ms, 0.99);
           Json row = Json::object();
           row.set("threads", int64_t(T));

@@ -36,6 +36,7 @@ void register_bench(CLI::App& app, std::function<int()>& action);
 void register_list(CLI::App& app, std::function<int()>& action);
 void register_collect(CLI::App& app, std::function<int()>& action);
 void register_train(CLI::App& app, std::function<int()>& action);
+void register_pretrain(CLI::App& app, std::function<int()>& action);  // the VLA backbone
 void register_render(CLI::App& app, std::function<int()>& action);
 void register_export(CLI::App& app, std::function<int()>& action);
 void register_config(CLI::App& app, std::function<int()>& action);  // config show

@@ -10,6 +10,7 @@
 #include "otql/cli/collect_config.h"
 #include "otql/core/config_describe.h"
 #include "otql/runner/moons_study.h"
+#include "otql/runner/pretrain.h"
 #include "otql/runner/train.h"
 
 namespace otql::cli {
@@ -32,6 +33,7 @@ inline const std::vector<ConfigSchema>& config_schemas() {
   static const std::vector<ConfigSchema> schemas{
       config_schema<TrainConfig>("train", "otql train"),
       config_schema<CollectConfig>("collect", "otql collect"),
+      config_schema<PretrainConfig>("pretrain", "otql pretrain"),
       config_schema<UpdateBenchConfig>("bench-update", "otql bench update"),
       config_schema<ActBenchConfig>("bench-act", "otql bench act"),
       config_schema<EnvBenchConfig>("bench-env", "otql bench env"),

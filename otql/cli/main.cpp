@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   otql::cli::register_list(app, action);
   otql::cli::register_collect(app, action);
   otql::cli::register_train(app, action);
+  otql::cli::register_pretrain(app, action);
   otql::cli::register_render(app, action);
   otql::cli::register_export(app, action);
   otql::cli::register_config(app, action);

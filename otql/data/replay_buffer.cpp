@@ -80,6 +80,38 @@ void ReplayBuffer::add_online(const float* obs, const float* act, float reward, 
   n_on_ = std::min(n_on_ + 1, opt_.online_capacity);
 }
 
+TransitionData ReplayBuffer::online_data(int64_t image_size, const std::vector<std::string>& cameras) const {
+  TransitionData d;
+  d.n = n_on_, d.obs_dim = do_, d.act_dim = da_, d.nq = 1, d.nv = 1;
+  d.qpos.assign(size_t(n_on_), 0.f), d.qvel.assign(size_t(n_on_), 0.f);
+  const int64_t ib = opt_.image_bytes, cap = opt_.online_capacity, first = n_on_ < cap ? 0 : head_;
+  const int64_t frame = image_size * image_size * 3;
+  if (ib > 0) {
+    if (int64_t(cameras.size()) * frame != ib)
+      throw std::invalid_argument("replay buffer: frames of " + std::to_string(ib) + " bytes are not " +
+                                  std::to_string(cameras.size()) + " cameras of " + std::to_string(image_size) + "^2");
+    d.image_size = image_size, d.cameras = cameras;
+    d.images.assign(cameras.size(), {}), d.next_images.assign(cameras.size(), {});
+  }
+  for (int64_t k = 0; k < n_on_; ++k) {
+    const int64_t i = (first + k) % cap;
+    d.observations.insert(d.observations.end(), on_.obs.begin() + i * do_, on_.obs.begin() + (i + 1) * do_);
+    d.next_observations.insert(d.next_observations.end(), on_.next_obs.begin() + i * do_, on_.next_obs.begin() + (i + 1) * do_);
+    d.actions.insert(d.actions.end(), on_.act.begin() + i * da_, on_.act.begin() + (i + 1) * da_);
+    d.rewards.push_back(on_.rew[size_t(i)]);
+    d.terminals.push_back(on_.terminal[size_t(i)]);
+    const bool end = on_.end[size_t(i)] || k == n_on_ - 1;
+    d.episode_ends.push_back(end);
+    d.timeouts.push_back(end && !on_.terminal[size_t(i)]);
+    for (size_t c = 0; ib > 0 && c < cameras.size(); ++c) {
+      const auto at = i * ib + int64_t(c) * frame;
+      d.images[c].insert(d.images[c].end(), on_.img.begin() + at, on_.img.begin() + at + frame);
+      d.next_images[c].insert(d.next_images[c].end(), on_.next_img.begin() + at, on_.next_img.begin() + at + frame);
+    }
+  }
+  return d;
+}
+
 int64_t ReplayBuffer::bytes_per_transition() const {
   return int64_t(sizeof(float)) * (2 * do_ + da_ + 1) + 2 + 2 * opt_.image_bytes;
 }

@@ -77,6 +77,12 @@ class ReplayBuffer {
   void save_online(torch::serialize::OutputArchive& out) const;
   void load_online(torch::serialize::InputArchive& in);
 
+  // The online part, oldest first, as a dataset (episode_ends from the stored episode ends,
+  // timeouts where an episode ended without a terminal; frames split per camera of
+  // image_size): what the `rounds` mode writes with runner.rounds.save_rollouts. No qpos/qvel
+  // are recorded online: they are written as one zero column each (documented).
+  TransitionData online_data(int64_t image_size, const std::vector<std::string>& cameras) const;
+
   // Mean and std (floored at 0.01: see kMinStd) of observations and actions over the offline data.
   void offline_stats(std::vector<float>& obs_mean, std::vector<float>& obs_std, std::vector<float>& act_mean,
                      std::vector<float>& act_std) const;

@@ -23,6 +23,13 @@ std::string last_line(const std::string& what) {
 
 FrozenBackbone::FrozenBackbone(const ActionHeadConfig& cfg, int64_t obs_dim, const std::string& key)
     : path_(cfg.backbone) {
+  if (path_.empty() && cfg.token_dim > 0) {  // none: the observation as tokens of token_dim values
+    if (obs_dim % cfg.token_dim != 0)
+      throw std::invalid_argument(key + ".token_dim: " + std::to_string(cfg.token_dim) +
+                                  " does not divide the observation size " + std::to_string(obs_dim));
+    tokens_ = obs_dim / cfg.token_dim, token_dim_ = cfg.token_dim;
+    return;
+  }
   if (path_.empty()) {  // none: the observation as prefix_tokens equal tokens
     if (obs_dim % cfg.prefix_tokens != 0)
       throw std::invalid_argument(key + ".prefix_tokens: " + std::to_string(cfg.prefix_tokens) +
@@ -110,31 +117,55 @@ torch::Tensor ActionHeadImpl::time_embedding(const torch::Tensor& t) const {
   return torch::cat({torch::sin(arg), torch::cos(arg)}, 1);  // [B, d]
 }
 
-// Multi-head scaled dot-product attention of x [B, H, d] over kv [B, S, dk].
-torch::Tensor ActionHeadImpl::attend(Attention& a, const torch::Tensor& x, const torch::Tensor& kv, bool causal) {
-  const int64_t B = x.size(0), H = x.size(1), S = kv.size(1), nh = cfg_.heads, dh = cfg_.d_model / nh;
-  auto split = [&](const torch::Tensor& y, int64_t len) { return y.view({B, len, nh, dh}).transpose(1, 2); };
-  auto q = split(a.q->forward(x), H), k = split(a.k->forward(kv), S), v = split(a.v->forward(kv), S);
-  auto scores = torch::matmul(q, k.transpose(-2, -1)) / std::sqrt(double(dh));  // [B, nh, H, S]
+torch::Tensor ActionHeadImpl::split_heads(const torch::Tensor& y) const {
+  const int64_t nh = cfg_.heads;
+  return y.view({y.size(0), y.size(1), nh, cfg_.d_model / nh}).transpose(1, 2);
+}
+
+// Multi-head scaled dot-product attention of x [B, H, d] over keys/values k, v [B, nh, S, dh].
+torch::Tensor ActionHeadImpl::attend(Attention& a, const torch::Tensor& x, const torch::Tensor& k,
+                                     const torch::Tensor& v, bool causal) {
+  const int64_t B = x.size(0), H = x.size(1), dh = cfg_.d_model / cfg_.heads;
+  auto q = split_heads(a.q->forward(x));
+  auto scores = torch::matmul(q, k.transpose(-2, -1)).mul_(1.0 / std::sqrt(double(dh)));  // [B, nh, H, S]
   if (causal) {
-    auto mask = torch::ones({H, S}, torch::TensorOptions().dtype(torch::kBool).device(x.device())).triu(1);
-    scores = scores.masked_fill(mask, -std::numeric_limits<float>::infinity());
+    if (!causal_mask_.defined() || causal_mask_.device() != x.device())
+      causal_mask_ = torch::ones({H, H}, torch::TensorOptions().dtype(torch::kBool).device(x.device())).triu(1);
+    scores = scores.masked_fill(causal_mask_, -std::numeric_limits<float>::infinity());
   }
   auto y = torch::matmul(torch::softmax(scores, -1), v);  // [B, nh, H, dh]
   return a.o->forward(y.transpose(1, 2).reshape({B, H, cfg_.d_model}));
 }
 
+ActionHeadImpl::PrefixCache ActionHeadImpl::prefix_cache(const torch::Tensor& obs) {
+  auto prefix = backbone_.forward(obs);  // [B, T, dp], no gradient
+  PrefixCache c;
+  for (size_t l = 0; l < attn_.size(); l += 2) {
+    c.k.push_back(split_heads(attn_[l].k->forward(prefix)));
+    c.v.push_back(split_heads(attn_[l].v->forward(prefix)));
+  }
+  return c;
+}
+
 torch::Tensor ActionHeadImpl::forward(const torch::Tensor& t, const torch::Tensor& x, const torch::Tensor& obs) {
+  return forward_cached(t, x, prefix_cache(obs));
+}
+
+torch::Tensor ActionHeadImpl::forward_cached(const torch::Tensor& t, const torch::Tensor& x, const PrefixCache& cache) {
   const int64_t B = x.size(0), d = cfg_.d_model;
   TORCH_CHECK(x.size(1) == horizon_ * act_dim_, "ActionHead: chunk of size ", horizon_ * act_dim_, " expected");
-  auto prefix = backbone_.forward(obs);  // [B, T, dp], no gradient
+  TORCH_CHECK(cache.k.size() == (attn_.size() + 1) / 2, "ActionHead: a prefix cache of another head");
   auto a = embed_action_->forward(x.view({B, horizon_, act_dim_}));                        // [B, H, d]
   auto te = time_embedding(t).to(x.dtype()).unsqueeze(1).expand({B, horizon_, d});         // [B, H, d]
   auto h = time_out_->forward(torch::silu(time_in_->forward(torch::cat({a, te}, 2)))) + position_;
   for (size_t l = 0; l < attn_.size(); ++l) {
     const bool cross = l % 2 == 0;
     auto n = attn_[l].norm->forward(h);
-    h = h + attend(attn_[l], n, cross ? prefix : n, !cross && cfg_.causal);
+    if (cross) {
+      h = h + attend(attn_[l], n, cache.k[l / 2], cache.v[l / 2], false);
+    } else {
+      h = h + attend(attn_[l], n, split_heads(attn_[l].k->forward(n)), split_heads(attn_[l].v->forward(n)), cfg_.causal);
+    }
     h = h + mlp_out_[l]->forward(torch::gelu(mlp_in_[l]->forward(mlp_norm_[l]->forward(h))));
   }
   return out_->forward(final_norm_->forward(h)).reshape({B, horizon_ * act_dim_});

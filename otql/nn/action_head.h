@@ -29,6 +29,7 @@ struct ActionHeadConfig {
   int64_t mlp_ratio = 4;      // MLP width = mlp_ratio · d_model
   bool causal = true;         // self-attention: step h attends to steps ≤ h (SmolVLA)
   int64_t prefix_tokens = 1;  // backbone "none": the observation as this many equal tokens
+  int64_t token_dim = 0;      // backbone "none": tokens of this many values instead (0: prefix_tokens)
   std::string backbone;       // empty: none; else a TorchScript file
 
   template <class V>
@@ -59,6 +60,14 @@ class ActionHeadImpl : public torch::nn::Module {
                  const std::string& key = "agent.flow.head");
   // t [B] or [B,1]; x [B, H·da] (flattened chunk); obs [B, do] → velocity [B, H·da].
   torch::Tensor forward(const torch::Tensor& t, const torch::Tensor& x, const torch::Tensor& obs);
+  // The prefix does not change within one action: its tokens' keys and values of every
+  // cross-attention layer, computed once and reused by each Euler step (forward() is
+  // forward_cached(t, x, prefix_cache(obs)), so both give the same numbers).
+  struct PrefixCache {
+    std::vector<torch::Tensor> k, v;  // per cross layer: [B, heads, T, d_model / heads]
+  };
+  PrefixCache prefix_cache(const torch::Tensor& obs);
+  torch::Tensor forward_cached(const torch::Tensor& t, const torch::Tensor& x, const PrefixCache& cache);
   int64_t macs_per_sample() const;  // multiply-accumulates of one chunk's forward pass
   const FrozenBackbone& backbone() const { return backbone_; }
 
@@ -67,7 +76,8 @@ class ActionHeadImpl : public torch::nn::Module {
     torch::nn::Linear q{nullptr}, k{nullptr}, v{nullptr}, o{nullptr};
     torch::nn::LayerNorm norm{nullptr};
   };
-  torch::Tensor attend(Attention& a, const torch::Tensor& x, const torch::Tensor& kv, bool causal);
+  torch::Tensor attend(Attention& a, const torch::Tensor& x, const torch::Tensor& k, const torch::Tensor& v, bool causal);
+  torch::Tensor split_heads(const torch::Tensor& y) const;  // [B, L, d] → [B, heads, L, d / heads]
   torch::Tensor time_embedding(const torch::Tensor& t) const;
 
   int64_t horizon_, act_dim_;
@@ -78,6 +88,7 @@ class ActionHeadImpl : public torch::nn::Module {
   std::vector<Attention> attn_;
   std::vector<torch::nn::LayerNorm> mlp_norm_;
   std::vector<torch::nn::Linear> mlp_in_, mlp_out_;
+  torch::Tensor causal_mask_;  // [H, H] bool, true above the diagonal
   torch::nn::LayerNorm final_norm_{nullptr};
 };
 TORCH_MODULE(ActionHead);
@@ -90,6 +101,7 @@ void ActionHeadConfig::visit(V& v) {
   v("mlp_ratio", mlp_ratio, at_least(1));
   v("causal", causal);
   v("prefix_tokens", prefix_tokens, at_least(1));
+  v("token_dim", token_dim, at_least(0));
   v("backbone", backbone, readable_file_or_empty());
 }
 

@@ -47,6 +47,15 @@ torch::Tensor euler_sample(VectorField& field, const torch::Tensor& z, const tor
   TORCH_CHECK(nfe >= 1, "euler_sample: nfe must be >= 1");
   auto x = z;
   const double dt = 1.0 / double(nfe);
+  if (auto* head = field->head()) {
+    const auto cache = head->prefix_cache(c);
+    auto t = torch::empty({z.size(0)}, z.options());
+    for (int64_t k = 0; k < nfe; ++k) {
+      t.fill_(double(k) * dt);
+      x = x + dt * head->forward_cached(t, x, cache);
+    }
+    return clip ? x.clamp(-clip_value, clip_value) : x;
+  }
   for (int64_t k = 0; k < nfe; ++k) {
     auto t = torch::full({z.size(0)}, double(k) * dt, z.options());
     x = x + dt * field->forward(t, x, c);

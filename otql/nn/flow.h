@@ -42,6 +42,7 @@ class VectorFieldImpl : public torch::nn::Module {
   const MLPOptions& mlp_options() const { return mlp_opt_; }  // architecture mlp
   bool is_mlp() const { return !head_; }
   MLPImpl* mlp() const { return head_ ? nullptr : mlp_.ptr().get(); }  // its input: [x, time features, c]
+  ActionHeadImpl* head() const { return head_ ? head_.ptr().get() : nullptr; }  // architecture action_head
   bool fourier_time() const { return fourier_; }  // time features [sin(t·freqs), cos(t·freqs)], else t
   const torch::Tensor& time_freqs() const { return freqs_; }
   int64_t macs_per_sample() const;  // one forward pass for one row
@@ -58,6 +59,8 @@ class VectorFieldImpl : public torch::nn::Module {
 TORCH_MODULE(VectorField);
 
 // Euler integration with `nfe` uniform steps: x_{k+1} = x_k + v(k/nfe, x_k | c) / nfe.
+// The action head's prefix (its cross-attention keys/values of c) is computed once per call,
+// not once per step.
 torch::Tensor euler_sample(VectorField& field, const torch::Tensor& z, const torch::Tensor& c, int64_t nfe,
                            bool clip = false, double clip_value = 1.0);
 

@@ -14,6 +14,7 @@
 #include "otql/core/files.h"
 #include "otql/core/machine.h"
 #include "otql/core/run_dir.h"
+#include "envs/manip/manip_env.h"
 
 namespace fs = std::filesystem;
 
@@ -37,6 +38,26 @@ RolloutOptions eval_options(const TrainConfig& cfg, uint64_t seed) {
   o.threads = torch::get_num_threads();
   o.pixels = cfg.observation.spec();
   return o;
+}
+
+std::unique_ptr<Agent> make_run_agent(const TrainConfig& cfg, const Env& env, AgentContext ctx,
+                                      const AgentParams& params) {
+  const auto& entry = find_agent(cfg.agent.name);
+  if (cfg.vla.backbone.empty()) return entry.make(params, ctx);
+  if (!cfg.observation.pixels())
+    throw std::invalid_argument("vla.backbone: a VLA policy reads the cameras' frames: set obs_mode: pixels");
+  const VLAExpect expect{cfg.observation.image_size, int64_t(cfg.observation.cameras.size()), ctx.obs_dim};
+  auto backbone = std::make_shared<const VLABackbone>(cfg.vla.backbone, expect);
+  if (ctx.obs_mean.empty()) ctx.obs_mean.assign(size_t(ctx.obs_dim), 0.f), ctx.obs_std.assign(size_t(ctx.obs_dim), 1.f);
+  AgentContext features = ctx;  // the wrapped agent sees the backbone's (normalized) features
+  features.obs_dim = vla_feature_dim(*backbone);
+  features.obs_mean.assign(size_t(features.obs_dim), 0.f), features.obs_std.assign(size_t(features.obs_dim), 1.f);
+  std::string instruction = cfg.vla.instruction;
+  if (instruction.empty())
+    if (const auto* me = dynamic_cast<const manip::ManipEnv*>(&env)) instruction = me->instruction();
+  // flow_bc (SFT) never reads next_obs: the backbone skips the successor frames there.
+  return std::make_unique<VLAAgent>(entry.make(params, features), backbone, ctx, cfg.vla, instruction,
+                                    cfg.agent.name != "flow_bc");
 }
 
 namespace {
@@ -69,7 +90,7 @@ void dry_run_agent(const TrainConfig& cfg, const Env& env, const std::string& fi
   };
   try {
     const auto params = cfg.agent.params ? cfg.agent.params : find_agent(cfg.agent.name).make_params();
-    find_agent(cfg.agent.name).make(*params, ctx);
+    make_run_agent(cfg, env, ctx, *params);
   } catch (const ConfigError&) {
     restore();
     throw;
@@ -138,6 +159,18 @@ void validate_train_config(const TrainConfig& cfg, const std::string& file) {
     throw ConfigError(file + ": task: " + e.what());
   }
   validate_observation(cfg.observation, cfg.task, file);
+  if (!cfg.vla.backbone.empty()) {  // the backbone's own errors name vla.backbone and its file
+    if (!cfg.observation.pixels())
+      throw ConfigError(file + ": vla.backbone: a VLA policy reads the cameras' frames: set obs_mode: pixels");
+    if (cfg.vla.cache_features && cfg.vla.augment_pad > 0)
+      throw ConfigError(file + ": vla.cache_features: cached features need vla.augment_pad: 0");
+    try {
+      VLABackbone(cfg.vla.backbone, {cfg.observation.image_size, int64_t(cfg.observation.cameras.size()),
+                                     env->observation_space().dim});
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(file + ": " + e.what());
+    }
+  }
   dry_run_agent(cfg, *env, file);
   const auto& r = cfg.runner;
   // The online ring is allocated up front: with frames it can outgrow the machine.
@@ -154,6 +187,12 @@ void validate_train_config(const TrainConfig& cfg, const std::string& file) {
   if (cfg.dataset.path.empty() && r.mode == "rounds" && r.steps > 0)
     throw ConfigError(file + ": dataset.path: runner.steps > 0 trains on a dataset before the first round");
   if (!cfg.dataset.path.empty()) probe_train_dataset(cfg, *env);
+  for (const auto& extra : cfg.dataset.extra_paths) {
+    if (cfg.dataset.path.empty()) throw ConfigError(file + ": dataset.extra_paths: needs dataset.path as well");
+    TrainConfig one = cfg;
+    one.dataset.path = extra;
+    probe_train_dataset(one, *env);
+  }
 }
 
 std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::string& checkpoint, TrainConfig& cfg,
@@ -165,7 +204,7 @@ std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::str
   AgentContext ctx;
   ctx.obs_dim = env->observation_space().dim, ctx.act_dim = env->action_space().dim;
   ctx.horizon = cfg.runner.horizon, ctx.gamma = cfg.runner.gamma, ctx.device = device;
-  auto agent = find_agent(cfg.agent.name).make(*cfg.agent.params, ctx);  // statistics come from the checkpoint
+  auto agent = make_run_agent(cfg, *env, ctx, *cfg.agent.params);  // statistics come from the checkpoint
   load_checkpoint(checkpoint.empty() ? last_checkpoint(run_dir) : checkpoint, *agent, nullptr, nullptr, nullptr,
                   device);
   return agent;
@@ -191,6 +230,7 @@ class Trainer {
     while (st_.step < offline_steps) step_once();
     if (rc_.mode == "online" || rc_.mode == "offline_to_online") online_phase();
     if (rc_.mode == "rounds") rounds_phase(offline_steps);
+    if (rc_.mode == "rounds" && !rc_.rounds.save_rollouts.empty()) save_rollouts();
     if (!st_.last || st_.last->step != st_.step) evaluate_now();
     checkpoint_now();
     return write_summary();
@@ -221,6 +261,14 @@ class Trainer {
       for (auto t : data.terminals) successes += t;
       spdlog::info("dataset {}: {} transitions, {} success states for {}", cfg_.dataset.path, data.n, successes,
                    cfg_.task);
+      for (const auto& extra : cfg_.dataset.extra_paths) {  // e.g. the rollouts of a `rounds` run
+        auto more = read_dataset(extra, od, ad, pixels);
+        relabel_single_task(
+            more, [&](const float* o) { return env_->reward_from_obs(o); },
+            [&](const float* o) { return env_->success_from_obs(o); });
+        spdlog::info("dataset {}: {} transitions appended", extra, more.n);
+        if (rc_.mode != "online") buffer_->add_offline(more);
+      }
       if (rc_.mode == "online") {  // statistics only: the online mode learns from its own data
         ReplayBuffer stats(od, ad, {rc_.horizon, rc_.gamma, 0, 0.5});
         stats.add_offline(data);
@@ -238,7 +286,7 @@ class Trainer {
         ctx.obs_std.push_back(float((box.high[size_t(k)] - box.low[size_t(k)]) / std::sqrt(12.0)));
       }
     }
-    agent_ = find_agent(cfg_.agent.name).make(*cfg_.agent.params, ctx);
+    agent_ = make_run_agent(cfg_, *env_, ctx, *cfg_.agent.params);
     if (rc_.mode == "online" || rc_.mode == "offline_to_online")
       collector_ = std::make_unique<Collector>(cfg_.task, rc_.online.num_envs, torch::get_num_threads(),
                                                uint64_t(cfg_.runtime.seed), cfg_.observation.spec());
@@ -318,6 +366,17 @@ class Trainer {
         break;
       }
     }
+  }
+
+  // The rounds' episodes as a dataset (frames included) for a later stage's dataset.extra_paths.
+  void save_rollouts() {
+    auto d = buffer_->online_data(cfg_.observation.pixels() ? cfg_.observation.image_size : 0, cfg_.observation.cameras);
+    d.task = cfg_.task, d.generator = "otql train rounds (runner.rounds.save_rollouts)", d.seed = cfg_.runtime.seed;
+    if (const auto* me = dynamic_cast<const manip::ManipEnv*>(env_.get())) d.instruction = me->instruction();
+    const auto& path = rc_.rounds.save_rollouts;
+    if (auto dir = fs::path(path).parent_path(); !dir.empty()) fs::create_directories(dir);
+    write_dataset(path, d);
+    spdlog::info("wrote the {} collected transitions ({} episodes) to {}", d.n, st_.episodes, path);
   }
 
   void log_row() {
@@ -421,6 +480,7 @@ class Trainer {
     summary.set("steps", st_.step);
     summary.set("env_steps", st_.env_steps);
     summary.set("episodes", st_.episodes);
+    summary.set("train_successes", st_.train_successes);  // successes among the collected episodes
     summary.set("final", row_json(st_.last));
     summary.set("best", row_json(st_.best));
     summary.set("wall_time_s", run_dir_.elapsed_s());

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "agents/agent.h"
+#include "agents/vla.h"
 #include "envs/registry.h"
 #include "otql/core/config.h"
 #include "otql/core/json.h"
@@ -44,11 +45,13 @@ struct RoundsConfig {
   int64_t episodes_per_round = 10;
   int64_t steps_per_round = 1000;
   int64_t total_episodes = 50;
+  std::string save_rollouts;  // write the collected episodes (with frames) as a dataset here; empty: no
   template <class V>
   void visit(V& v) {
     v("episodes_per_round", episodes_per_round, at_least(1));
     v("steps_per_round", steps_per_round, at_least(0));
     v("total_episodes", total_episodes, at_least(1));
+    v("save_rollouts", save_rollouts);
   }
 };
 
@@ -89,9 +92,11 @@ struct RunnerConfig {
 
 struct DatasetConfig {
   std::string path;
+  std::vector<std::string> extra_paths;  // more datasets of the same task appended to the offline part
   template <class V>
   void visit(V& v) {
     v("path", path);
+    v("extra_paths", extra_paths);
   }
 };
 
@@ -103,6 +108,7 @@ struct TrainConfig {
   DatasetConfig dataset;
   AgentSection agent;
   RunnerConfig runner;
+  VLAConfig vla;  // vla.backbone set: the agent behind a frozen vision-language backbone (agents/vla.h)
 
   template <class V>
   void visit(V& v) {
@@ -113,6 +119,7 @@ struct TrainConfig {
     v.section("dataset", dataset);
     v.section("agent", agent);
     v.section("runner", runner);
+    v.section("vla", vla);
   }
 };
 
@@ -132,6 +139,12 @@ void add_eval_fields(Json& j, const EvalResult& r);
 // (default: the one named by checkpoints/last).
 std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::string& checkpoint, TrainConfig& cfg,
                                       const torch::Device& device);
+
+// The run's agent for `env` and `ctx` (the task's): the configured agent, or with vla.backbone
+// set that agent built for the backbone's features inside a VLAAgent. Throws
+// std::invalid_argument naming the key (a backbone error names vla.backbone and the file).
+std::unique_ptr<Agent> make_run_agent(const TrainConfig& cfg, const Env& env, AgentContext ctx,
+                                      const AgentParams& params);
 
 // The evaluation settings of a run config.
 RolloutOptions eval_options(const TrainConfig& cfg, uint64_t seed);
