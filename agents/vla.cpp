@@ -69,7 +69,7 @@ torch::Tensor VLAAgent::features(const torch::Tensor& obs, const torch::Tensor& 
   auto img = images.to(torch::kCPU).contiguous();
   auto st = obs.to(torch::kCPU, torch::kFloat).contiguous();
   const int64_t ib = img.size(1), sb = st.size(1) * int64_t(sizeof(float));
-  std::vector<uint64_t> keys(size_t(B));
+  std::vector<uint64_t> keys(static_cast<size_t>(B));
   std::vector<int64_t> miss;
   for (int64_t b = 0; b < B; ++b) {
     keys[size_t(b)] = fnv(reinterpret_cast<const uint8_t*>(st.data_ptr<float>() + b * st.size(1)), size_t(sb),
@@ -107,7 +107,7 @@ Metrics VLAAgent::update(const ChunkBatch& batch) {
   ChunkBatch b = batch;
   b.obs = features(batch.obs, batch.images, true);
   b.next_obs = next_features_ ? features(batch.next_obs, batch.next_images, true) : b.obs;
-  b.images = {}, b.next_images = {};
+  b.images = torch::Tensor(), b.next_images = torch::Tensor();
   return inner_->update(b);
 }
 

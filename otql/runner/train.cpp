@@ -356,6 +356,7 @@ class Trainer {
         o.horizon = rc_.horizon;
         o.seed = uint64_t(cfg_.runtime.seed) * 7919 + 104729 + uint64_t(rounds_done);
         o.threads = torch::get_num_threads();
+        o.pixels = cfg_.observation.spec();  // pixel runs: the agent sees the frames, the buffer keeps them
         const auto r = rollout_episodes(*agent_, cfg_.task, o, device_, buffer_.get());
         st_.episodes += o.episodes;
         st_.env_steps += int64_t(std::llround(r.mean_length * double(o.episodes)));

@@ -170,7 +170,7 @@ TEST_CASE("vla: one set of backbone errors for both file kinds, naming the key a
   CHECK(s.vocab().size() == 2);  // no vocab attribute: every word UNK
   fails_with(good, {32, 2, 5}, "reads images of 16x16; the run's image_size is 32");
   fails_with(write_script("script_shape.pt", "return torch.zeros([images.size(0), 16])"), ok, "output of shape [2, 16]");
-  fails_with(write_script("script_dtype.pt", "return torch.zeros([images.size(0), 5, 16], dtype=torch.float64)"), ok,
+  fails_with(write_script("script_dtype.pt", "return torch.zeros([images.size(0), 5, 16]).double()"), ok,
              "output of dtype Double");
   fails_with(write_script("script_attr.pt", "return torch.zeros([images.size(0), 5, 16])", false), ok,
              "needs an int attribute 'image_size'");
