@@ -42,8 +42,8 @@ pre_sets=(arrange-boxes:demos:40 cube-single-task1:demos:15 cube-single-task2:de
   scene-task1:demos:8 scene-task2:demos:8 cube-single-task1:play:4)
 if [[ $tiny == 1 ]]; then
   pre_sets=(arrange-boxes:demos:2 cube-single-task1:demos:2)
-  s_pre="steps=6 batch=8 log_every=2 patch=8 d_model=16 heads=2 layers=1 head.d_model=16 head.heads=2 head.layers=2"
-  s_head="agent.flow.head.d_model=16 agent.flow.head.heads=2 agent.flow.head.layers=2 agent.flow.head.token_dim=16"
+  s_pre="steps=6 batch=8 log_every=2 patch=8 d_model=32 heads=2 layers=1 head.d_model=16 head.heads=2 head.layers=2"
+  s_head="agent.flow.head.d_model=16 agent.flow.head.heads=2 agent.flow.head.layers=2 agent.flow.head.token_dim=32"
   s_sft="runner.steps=4 runner.batch=8 runner.log_every=2 runner.eval_every=4 runner.checkpoint_every=4 runner.eval_episodes=2"
   s_rounds="runner.batch=8 runner.rounds.episodes_per_round=2 runner.rounds.total_episodes=2"
   s_otql="runner.steps=4 runner.batch=8 runner.log_every=2 runner.eval_every=4 runner.checkpoint_every=4 runner.eval_episodes=2 agent.critic.hidden=[32]"

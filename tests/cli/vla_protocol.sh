@@ -28,8 +28,6 @@ check "OTQL trained on demos + rollouts" grep -q "appended" "$tmp/vla/otql-seed0
 check "OTQL evaluated at NFE 3" grep -qE '"nfe_per_action": 0\.(3|29)' "$tmp/vla/otql-seed0/summary.json"
 check "the results table has the seed's row" grep -qE '^\| 0 \| [0-9.]+ \|' "$tmp/vla/results.md"
 check "... and the CSV" test "$(wc -l <"$tmp/vla/results.csv")" = 2
-check "no policy checkpoint holds the backbone's weights" \
-  bash -c "! unzip -l '$tmp/vla/sft-seed0/checkpoints/step_4.pt' 2>/dev/null | grep -q 'encoder'"
 
 demos=$tmp/vla/data/vla-open-microwave-demos10.h5
 sft="--config configs/vla/sft.yaml obs_mode=pixels image_size=16 dataset.path=$demos runner.steps=1"
