@@ -6,13 +6,16 @@
 #   rounds    30 episodes of the SFT policy, sparse reward, written as a dataset
 #   otql      OTQL on the 10 demos + 30 rollouts (NFE 3), 50 evaluation episodes
 #   table     ROOT/results.md and ROOT/results.csv from the runs' summary.json
-# Usage: scripts/vla_protocol.sh [--otql BIN] [--root DIR] [--seed N] [--tiny] STAGE... | all
+# Usage: scripts/vla_protocol.sh [--otql BIN] [--root DIR] [--seed N] [--tiny] [--sft-steps N] [--otql-steps N]
+#        STAGE... | all
 # --tiny: 16x16 frames, a few steps and episodes per stage (the end-to-end test, ~1-2 min).
 set -euo pipefail
 otql=build/otql
 root=runs/vla
 seed=0
 tiny=0
+sft_steps=2000
+otql_steps=2000
 stages=()
 while (($#)); do
   case $1 in
@@ -20,6 +23,8 @@ while (($#)); do
     --root) root=$2; shift 2 ;;
     --seed) seed=$2; shift 2 ;;
     --tiny) tiny=1; shift ;;
+    --sft-steps) sft_steps=$2; shift 2 ;;
+    --otql-steps) otql_steps=$2; shift 2 ;;
     -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
     all) stages+=(data pretrain sft rounds otql table); shift ;;
     data|pretrain|sft|rounds|otql|table) stages+=("$1"); shift ;;
@@ -49,7 +54,9 @@ if [[ $tiny == 1 ]]; then
   s_otql="runner.steps=4 runner.batch=8 runner.log_every=2 runner.eval_every=4 runner.checkpoint_every=4 runner.eval_episodes=2 agent.critic.hidden=[32]"
   sft_steps=4
 else
-  s_pre="" s_head="" s_sft="" s_rounds="" s_otql="" sft_steps=2000
+  s_pre="" s_head="" s_rounds=""
+  s_sft="runner.steps=$sft_steps runner.eval_every=$sft_steps runner.checkpoint_every=$sft_steps"
+  s_otql="runner.steps=$otql_steps runner.eval_every=$otql_steps runner.checkpoint_every=$otql_steps"
 fi
 pre_files=()
 for s in "${pre_sets[@]}"; do

@@ -2,7 +2,7 @@
 # Euler steps of the action head on the cached prefix keys/values), batch 1, one core:
 #   otql bench act --config configs/vla/bench_act.yaml                 (chunk 10)
 #   otql bench act --config configs/vla/bench_act.yaml horizon=50      (chunk 50)
-# The SFT stage's policy: flow_bc (N 1) with the SFT/OTQL head; otql with N 1 acts the same.
+# The OTQL stage's policy (N 1: the head's Euler sample, no ranking; flow_bc acts the same).
 base: ../base.yaml
 threads: 1
 obs_dim: 12          # open-microwave's state
@@ -18,7 +18,8 @@ seconds_per_setting: 2.0
 min_repeats: 200
 peers: {enabled: false}
 agent:
-  name: flow_bc
+  name: otql
+  critic: {num_critics: 2, hidden: [256, 256]}
   flow:
     architecture: action_head
     head: {d_model: 64, heads: 4, layers: 4, token_dim: 64}

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "otql/core/errors.h"
+#include "otql/core/machine.h"
 #include "otql/core/run_dir.h"
 #include "otql/data/dataset.h"
 #include "otql/data/h5.h"
@@ -161,6 +162,7 @@ Json run_pretrain(const PretrainConfig& cfg, const torch::Device& device, RunDir
   summary.set("tokens", ec.tokens());
   summary.set("train_s", train_s);
   summary.set("steps_per_s", double(cfg.steps) / std::max(train_s, 1e-9));
+  summary.set("machine", machine_info());
   run_dir.write_summary(summary);
   return summary;
 }
