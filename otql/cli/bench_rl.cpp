@@ -269,8 +269,9 @@ int run_act() {
           ctx.obs_mean.assign(size_t(cfg.obs_dim), 0.f), ctx.obs_std.assign(size_t(cfg.obs_dim), 1.f);
           auto fctx = context(vla_feature_dim(*backbone), cfg.act_dim, cfg.horizon, dev);
           fctx.obs_mean.assign(size_t(fctx.obs_dim), 0.f), fctx.obs_std.assign(size_t(fctx.obs_dim), 1.f);
+          // Any instruction: the backbone's cost does not depend on the words (max_words tokens always).
           agent = std::make_unique<VLAAgent>(find_agent(cfg.agent.name).make(*setting.agent.params, fctx), backbone, ctx,
-                                             cfg.vla, "move the red cube to its target");
+                                             cfg.vla, "open the microwave door");
         } else {
           agent = find_agent(cfg.agent.name).make(*setting.agent.params, context(cfg.obs_dim, cfg.act_dim, cfg.horizon, dev));
         }
