@@ -43,10 +43,13 @@ px="obs_mode=pixels image_size=$size cameras=[front] threads=1"
 backbone=$root/backbone.pt
 demos=$data/vla-open-microwave-demos10.h5
 rollouts=$root/vla-open-microwave-rollouts30-seed$seed.h5
-pre_sets=(arrange-boxes:demos:40 cube-single-task1:demos:15 cube-single-task2:demos:15 cube-single-task3:demos:15
-  scene-task1:demos:8 scene-task2:demos:8 cube-single-task1:play:4)
+# task:mode:episodes:seed:file (the files configs/vla/pretrain.yaml lists; the measured run used these)
+pre_sets=(arrange-boxes:demos:40:1:vla-arrange-boxes-demos cube-single-task1:demos:15:1:vla-cube-single-task1-demos
+  cube-single-task2:demos:15:2:vla-cube-single-task2-demos cube-single-task3:demos:15:3:vla-cube-single-task3-demos
+  scene-task1:demos:8:1:vla-scene-task1-demos scene-task2:demos:8:2:vla-scene-task2-demos
+  cube-single-task1:play:4:9:vla-cube-single-play)
 if [[ $tiny == 1 ]]; then
-  pre_sets=(arrange-boxes:demos:2 cube-single-task1:demos:2)
+  pre_sets=(arrange-boxes:demos:2:1:vla-arrange-boxes-demos cube-single-task1:demos:2:1:vla-cube-single-task1-demos)
   s_pre="steps=6 batch=8 log_every=2 patch=8 d_model=32 heads=2 layers=1 head.d_model=16 head.heads=2 head.layers=2"
   s_head="agent.flow.head.d_model=16 agent.flow.head.heads=2 agent.flow.head.layers=2 agent.flow.head.token_dim=32"
   s_sft="runner.steps=4 runner.batch=8 runner.log_every=2 runner.eval_every=4 runner.checkpoint_every=4 runner.eval_episodes=2"
@@ -60,8 +63,8 @@ else
 fi
 pre_files=()
 for s in "${pre_sets[@]}"; do
-  IFS=: read -r task mode eps <<<"$s"
-  pre_files+=("$data/vla-$task-$mode.h5")
+  IFS=: read -r task mode eps dseed name <<<"$s"
+  pre_files+=("$data/$name.h5")
 done
 join() { local IFS=,; echo "$*"; }
 
@@ -70,11 +73,12 @@ for stage in "${stages[@]}"; do
     data)
       mkdir -p "$data"
       for s in "${pre_sets[@]}"; do
-        IFS=: read -r task mode eps <<<"$s"
+        IFS=: read -r task mode eps dseed name <<<"$s"
         extra=""
         [[ $mode == play ]] && extra="episode_steps=200"
-        "$otql" collect task="$task" mode="$mode" episodes="$eps" $extra $px seed=1 path="$data/vla-$task-$mode.h5" \
-          --out "$root/collect-$task-$mode" --overwrite
+        # shellcheck disable=SC2086
+        "$otql" collect task="$task" mode="$mode" episodes="$eps" $extra $px seed="$dseed" path="$data/$name.h5" \
+          --out "$root/collect-$name" --overwrite
       done
       "$otql" collect task=open-microwave mode=demos episodes=10 $px seed=0 path="$demos" \
         --out "$root/collect-open-microwave" --overwrite
