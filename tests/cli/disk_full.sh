@@ -32,7 +32,10 @@ check '[ -z "$(find "$mnt/run" -name "*.tmp.*")" ] && [ ! -e "$mnt/run/checkpoin
 check 'grep -q "^2," "$mnt/run/metrics.csv"' "metrics rows before the failure are in metrics.csv"
 cp -r "$mnt/run" "$work/moved" && rm -f "$work/moved/.otql.lock"
 check '"$otql" train --resume --out "$work/moved" >/dev/null 2>&1' "the run resumes from the kept checkpoint on a disk with room"
-check 'cmp -s <(cut -d, -f1,3-10,12- "$work/ref/metrics.csv") <(cut -d, -f1,3-10,12- "$work/moved/metrics.csv")' "…and ends as the uninterrupted run (timing columns aside)"
+# Timing columns found by name (a new metric moves their positions).
+untimed() { awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) skip[i] = ($i ~ /wall_time_s|steps_per_s/) }
+  { o = ""; for (i = 1; i <= NF; i++) if (!skip[i]) o = o $i ","; print o }' "$1"; }
+check 'cmp -s <(untimed "$work/ref/metrics.csv") <(untimed "$work/moved/metrics.csv")' "…and ends as the uninterrupted run (timing columns aside)"
 umount "$mnt"
 mount -t tmpfs -o size=4k tmpfs "$mnt"
 out=$("$otql" "${args[@]}" --out "$mnt/run2" 2>&1); rc=$?
