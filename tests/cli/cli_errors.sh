@@ -6,20 +6,7 @@ src=$2
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail=0
-expect() {  # expect CODE PATTERN -- command...
-  local code=$1 pattern=$2
-  shift 3
-  local out rc
-  out=$("$@" 2>&1)
-  rc=$?
-  if [ "$rc" -ne "$code" ] || ! grep -qF -- "$pattern" <<<"$out"; then
-    echo "FAIL: $* -> rc=$rc (want $code), output:"
-    echo "$out" | tail -5
-    fail=1
-  else
-    echo "ok: $* -> $rc"
-  fi
-}
+. "$(dirname "$0")/expect.sh"  # expect CODE PATTERN -- command...
 printf 'train:\n  steps: 5\n  stpes: 6\n' >"$tmp/unknown.yaml"
 printf 'train:\n  steps: lots\n' >"$tmp/type.yaml"
 expect 2 "$tmp/unknown.yaml:3: train.stpes: unknown key" -- "$otql" toy moons --config "$tmp/unknown.yaml" --out "$tmp/r1"

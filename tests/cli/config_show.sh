@@ -8,20 +8,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail=0
 printf 'runner:\n  batch: 64\n' >"$tmp/small.yaml"
-expect() {  # expect CODE PATTERN -- command...
-  local code=$1 pattern=$2
-  shift 3
-  local out rc
-  out=$("$@" 2>&1)
-  rc=$?
-  if [ "$rc" -ne "$code" ] || ! grep -qF -- "$pattern" <<<"$out"; then
-    echo "FAIL: $* -> rc=$rc (want $code, '$pattern'), output:"
-    echo "$out" | tail -5
-    fail=1
-  else
-    echo "ok: $* -> $rc"
-  fi
-}
+. "$(dirname "$0")/expect.sh"  # expect CODE PATTERN -- command...
 # A known key: value, type, default, rule, description (spaces squeezed: the comments are aligned).
 # Each run of the binary costs seconds (it loads LibTorch), so one listing serves several checks.
 squeezed() { "$@" 2>&1 | tr -s ' '; }

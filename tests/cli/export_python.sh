@@ -15,20 +15,7 @@ fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail=0
-expect() {  # expect CODE PATTERN -- command...
-  local code=$1 pattern=$2
-  shift 3
-  local out rc
-  out=$("$@" 2>&1)
-  rc=$?
-  if [ "$rc" -ne "$code" ] || ! grep -qF -- "$pattern" <<<"$out"; then
-    echo "FAIL: $* -> rc=$rc (want $code), output:"
-    echo "$out" | tail -5
-    fail=1
-  else
-    echo "ok: $* -> $rc"
-  fi
-}
+. "$(dirname "$0")/expect.sh"  # expect CODE PATTERN -- command...
 
 "$otql" collect task=pointmaze-medium-task1 episodes=2 episode_steps=100 path="$tmp/data.h5" --out "$tmp/collect" \
   >/dev/null 2>&1 || { echo "FAIL: collect"; exit 1; }

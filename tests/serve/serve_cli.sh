@@ -17,18 +17,7 @@ cleanup() {
 }
 trap cleanup EXIT
 fail=0
-expect() {  # expect CODE PATTERN -- command...
-  local code=$1 pattern=$2
-  shift 3
-  local out rc
-  out=$("$@" 2>&1)
-  rc=$?
-  if [ "$rc" -ne "$code" ] || ! grep -qF -- "$pattern" <<<"$out"; then
-    echo "FAIL: $* -> rc=$rc (want $code), output:"; echo "$out" | tail -5; fail=1
-  else
-    echo "ok: $* -> $rc"
-  fi
-}
+. "$(dirname "$0")/../cli/expect.sh"  # expect CODE PATTERN -- command...
 start_server() {  # start_server LOG args...: background `otql serve`, waits for its port file
   local log=$1
   shift
