@@ -48,11 +48,13 @@ void VLAAgent::check_backbone() const {
                                 std::to_string(saved) + ", this file " + std::to_string(backbone_->checksum()) + ")");
 }
 
-torch::Tensor VLAAgent::compute(const torch::Tensor& s, const torch::Tensor& images, bool augment) {
+torch::Tensor VLAAgent::compute(const torch::Tensor& s, const torch::Tensor& images, bool augment,
+                                const torch::Tensor& words) {
   const int64_t B = s.size(0), d = backbone_->token_dim();
   auto img = frames_to_float(images, backbone_->cameras(), backbone_->image_size());
   if (augment) img = random_shift(img, cfg_.augment_pad);
-  auto prefix = backbone_->forward(img, words_.expand({B, words_.size(1)}), s);  // [B, T, d], no gradient
+  const auto w = words.defined() ? words.to(device_) : words_.expand({B, words_.size(1)});
+  auto prefix = backbone_->forward(img, w, s);  // [B, T, d], no gradient
   auto raw = torch::zeros({B, 1, d}, s.options());
   raw.narrow(2, 0, s.size(1)).copy_(s.unsqueeze(1));
   return torch::cat({prefix, raw}, 1).reshape({B, -1});
@@ -118,6 +120,27 @@ torch::Tensor VLAAgent::act(const torch::Tensor&) {
 torch::Tensor VLAAgent::act_with_images(const torch::Tensor& obs, const torch::Tensor& images) {
   check_backbone();
   return inner_->act(features(obs, images, false));
+}
+
+torch::Tensor VLAAgent::act_with_images_from_noise(const torch::Tensor& obs, const torch::Tensor& images,
+                                                   const torch::Tensor& noise, const torch::Tensor& words) {
+  check_backbone();
+  TORCH_CHECK(images.defined() && images.scalar_type() == torch::kUInt8 && images.size(0) == obs.size(0),
+              "VLA agent: uint8 frames for every observation expected");
+  TORCH_CHECK(!words.defined() || (words.dim() == 2 && words.size(0) == obs.size(0)),
+              "VLA agent: one row of word ids per observation expected");
+  torch::NoGradGuard g;
+  const auto s = (obs.to(device_) - state_mean_) / state_std_;
+  return inner_->act_from_noise(compute(s, images.to(device_), false, words), noise.to(device_));
+}
+
+torch::Tensor VLAAgent::encode_instructions(const std::vector<std::string>& instructions) const {
+  const int64_t B = int64_t(instructions.size()), W = words_.size(1);
+  auto out = words_.to(torch::kCPU).expand({B, W}).clone();
+  for (int64_t i = 0; i < B; ++i)
+    if (!instructions[size_t(i)].empty())
+      out[i].copy_(torch::tensor(backbone_->vocab().encode(instructions[size_t(i)], backbone_->max_words()), torch::kLong));
+  return out;
 }
 
 }  // namespace otql

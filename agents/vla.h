@@ -54,6 +54,13 @@ class VLAAgent : public Agent {
   Metrics update(const ChunkBatch& batch) override;
   torch::Tensor act(const torch::Tensor& obs) override;  // throws: a VLA policy needs the frames
   torch::Tensor act_with_images(const torch::Tensor& obs, const torch::Tensor& images) override;
+  // For serving (otql serve): the same from given noise [E, N, D] (N, D: the wrapped agent's
+  // act_path().num_samples and chunk width), with row i's instruction as word ids words[i]
+  // (encode_instructions; undefined: the run's own instruction for every row).
+  torch::Tensor act_with_images_from_noise(const torch::Tensor& obs, const torch::Tensor& images,
+                                           const torch::Tensor& noise, const torch::Tensor& words = {});
+  // Word ids [E, max_words] of each instruction under the backbone's vocabulary; "" → the run's own.
+  torch::Tensor encode_instructions(const std::vector<std::string>& instructions) const;
   int64_t nfe_per_chunk() const override { return inner_->nfe_per_chunk(); }
   torch::nn::Module& model() override { return *module_; }
   std::vector<torch::optim::Optimizer*> optimizers() override { return inner_->optimizers(); }
@@ -69,7 +76,8 @@ class VLAAgent : public Agent {
   int64_t cache_hits() const { return hits_; }
 
  private:
-  torch::Tensor compute(const torch::Tensor& s, const torch::Tensor& images, bool augment);
+  torch::Tensor compute(const torch::Tensor& s, const torch::Tensor& images, bool augment,
+                        const torch::Tensor& words = {});
   void check_backbone() const;
   std::unique_ptr<Agent> inner_;
   std::shared_ptr<const VLABackbone> backbone_;

@@ -32,6 +32,8 @@ class Env {
   virtual const BoxSpace& observation_space() const = 0;
   virtual const BoxSpace& action_space() const = 0;
   virtual int max_episode_steps() const = 0;
+  // Actions per second of simulated time (a robot's control rate); 0 where the task has no clock.
+  virtual double control_hz() const { return 0; }
   // Starts an episode; the same seed gives the same start.
   virtual void reset(uint64_t seed, float* obs) = 0;
   // Applies one action (clipped to the action space) and writes the next observation.

@@ -7,7 +7,8 @@
 #   otql      OTQL on the 10 demos + 30 rollouts (NFE 3), 50 evaluation episodes
 #   table     ROOT/results.md and ROOT/results.csv from the runs' summary.json
 # Usage: scripts/vla_protocol.sh [--otql BIN] [--root DIR] [--seed N] [--tiny] [--sft-steps N] [--otql-steps N]
-#        STAGE... | all
+#        [--eval-every N] STAGE... | all
+# --eval-every: evaluate (50 episodes) every N steps of SFT and OTQL for learning curves (default: at the end only).
 # --tiny: 16x16 frames, a few steps and episodes per stage (the end-to-end test, ~1-2 min).
 set -euo pipefail
 otql=build/otql
@@ -16,6 +17,7 @@ seed=0
 tiny=0
 sft_steps=2000
 otql_steps=2000
+eval_every=0
 stages=()
 while (($#)); do
   case $1 in
@@ -25,7 +27,8 @@ while (($#)); do
     --tiny) tiny=1; shift ;;
     --sft-steps) sft_steps=$2; shift 2 ;;
     --otql-steps) otql_steps=$2; shift 2 ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    --eval-every) eval_every=$2; shift 2 ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
     all) stages+=(data pretrain sft rounds otql table); shift ;;
     data|pretrain|sft|rounds|otql|table) stages+=("$1"); shift ;;
     *) echo "vla_protocol.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
@@ -58,8 +61,10 @@ if [[ $tiny == 1 ]]; then
   sft_steps=4
 else
   s_pre="" s_head="" s_rounds=""
-  s_sft="runner.steps=$sft_steps runner.eval_every=$sft_steps runner.checkpoint_every=$sft_steps"
-  s_otql="runner.steps=$otql_steps runner.eval_every=$otql_steps runner.checkpoint_every=$otql_steps"
+  ev_sft=$sft_steps ev_otql=$otql_steps
+  ((eval_every > 0)) && ev_sft=$eval_every ev_otql=$eval_every
+  s_sft="runner.steps=$sft_steps runner.eval_every=$ev_sft runner.checkpoint_every=$sft_steps"
+  s_otql="runner.steps=$otql_steps runner.eval_every=$ev_otql runner.checkpoint_every=$otql_steps"
 fi
 pre_files=()
 for s in "${pre_sets[@]}"; do

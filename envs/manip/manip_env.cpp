@@ -31,6 +31,8 @@ ManipEnv::ManipEnv(std::string name, MjModelPtr model, ManipOptions opt, int obj
 
 ManipEnv::~ManipEnv() = default;
 
+double ManipEnv::control_hz() const { return 1.0 / (substeps_ * model_->opt.timestep); }
+
 void ManipEnv::enable_pixels(int size, const std::vector<std::string>& cameras, int samples) {
   if (size < 8 || size > 512) throw std::invalid_argument(name_ + ": image size " + std::to_string(size) + " outside [8, 512]");
   if (cameras.empty()) throw std::invalid_argument(name_ + ": pixel observations need at least one camera");

@@ -53,6 +53,8 @@ void PointMazeEnv::set_state(const std::vector<double>& s) {
   goal_x_ = s[8], goal_y_ = s[9];
 }
 
+double PointMazeEnv::control_hz() const { return 1.0 / (opt_.physics_steps * model_->opt.timestep); }
+
 void PointMazeEnv::reset(uint64_t seed, float* obs) {
   mj_resetData(model_.get(), data_.get());
   std::mt19937_64 rng(seed);

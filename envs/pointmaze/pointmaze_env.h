@@ -39,6 +39,7 @@ class PointMazeEnv : public Env {
   const BoxSpace& observation_space() const override { return obs_space_; }
   const BoxSpace& action_space() const override { return act_space_; }
   int max_episode_steps() const override { return opt_.max_steps; }
+  double control_hz() const override;
   void reset(uint64_t seed, float* obs) override;
   StepResult step(const float* action, float* obs) override;
 

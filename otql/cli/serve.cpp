@@ -54,6 +54,8 @@ int run_serve() {
   if (g_serve.run.empty() == g_serve.policy.empty())
     throw std::invalid_argument("give --run DIR (a run of otql train) or --policy FILE (written by otql export)");
   if (!g_serve.checkpoint.empty() && g_serve.run.empty()) throw std::invalid_argument("--checkpoint: needs --run DIR");
+  if (!g_serve.policy.empty() && sc.backend == "agent")
+    throw std::invalid_argument("serve.backend: agent needs --run DIR (a --policy file is TorchScript)");
   if (sc.tls_cert.empty() != sc.tls_key.empty())
     throw std::invalid_argument("--tls-cert / --tls-key (serve.tls_cert / serve.tls_key): give both or neither");
   for (const auto& [what, path] : {std::pair{"serve.tls_cert", sc.tls_cert}, std::pair{"serve.tls_key", sc.tls_key}})
@@ -67,15 +69,18 @@ int run_serve() {
   if (!device.is_cpu()) spdlog::warn("serve: the policy runs on the CPU (device {} ignored)", device.str());
 
   auto policy = g_serve.run.empty() ? serve::ServedPolicy::from_file(g_serve.policy, 0)
-                                    : serve::ServedPolicy::from_run(g_serve.run, g_serve.checkpoint, 0);
+                                    : serve::ServedPolicy::from_run(g_serve.run, g_serve.checkpoint, 0, sc.backend);
   const sigset_t sigs = blocked_signals();
   pthread_sigmask(SIG_BLOCK, &sigs, nullptr);  // before any server thread exists
   serve::ServerOptions opt;
   opt.cfg = sc, opt.token = token, opt.episodes_dir = episodes, opt.seed = uint64_t(cfg.runtime.seed);
   serve::PolicyServer server(opt, policy);
   const auto& sp = policy->spec();
-  spdlog::info("serve: {} on {}: state {} -> chunk {} x {}, source {}; episodes -> {}", sp.agent, sp.task, sp.state_dim,
-               sp.horizon, sp.action_dim, sp.source, episodes.empty() ? "(none)" : episodes);
+  std::string cams;
+  for (const auto& c : sp.cameras) cams += fmt::format(" + {} {}x{}", c.name, c.height, c.width);
+  spdlog::info("serve: {} on {}: state {}{}{} -> chunk {} x {} ({} backend, {:.0f} Hz), source {}; episodes -> {}", sp.agent,
+               sp.task, sp.state_dim, cams, sp.instruction ? " + instruction" : "", sp.horizon, sp.action_dim,
+               policy->backend(), sp.control_hz, sp.source, episodes.empty() ? "(none)" : episodes);
   if (!g_serve.port_file.empty()) write_file_atomic(g_serve.port_file, std::to_string(server.port()) + "\n");
   int sig = 0;
   sigwait(&sigs, &sig);
@@ -87,7 +92,7 @@ int run_serve() {
 // ---- sim-client ------------------------------------------------------------------------------
 
 struct SimArgs {
-  std::string server = "127.0.0.1:50051", token, token_file, demos, json, tls_ca, client = "otql sim-client";
+  std::string server = "127.0.0.1:50051", token, token_file, demos, json, tls_ca, client = "otql sim-client", instruction;
   int64_t rounds = 1, round_episodes = 10, demo_episodes = 10, seed = 0;
 } g_sim;
 
@@ -110,6 +115,18 @@ grpc::Status with_retry(const char* what, F call) {
   }
 }
 
+// The frames of one observation (cameras one after the other, S×S×3 each) as Image messages.
+void add_images(google::protobuf::RepeatedPtrField<v1::Image>* out, const v1::Spec& spec, const uint8_t* frames) {
+  for (const auto& c : spec.cameras()) {
+    auto* im = out->Add();
+    const size_t n = size_t(c.height()) * c.width() * c.channels();
+    im->set_camera(c.name()), im->set_height(c.height()), im->set_width(c.width()), im->set_channels(c.channels());
+    im->set_dtype("uint8");
+    im->set_data(reinterpret_cast<const char*>(frames), n);
+    frames += n;
+  }
+}
+
 void send_or_throw(serve::Client& c, const v1::Episode& ep, v1::EpisodeAck& ack) {
   const auto st = with_retry("SendEpisode", [&] { return c.send_episode(ep, ack); });
   if (!st.ok()) throw std::runtime_error("SendEpisode: " + status_text(st));
@@ -127,7 +144,32 @@ int run_sim_client() {
   const int64_t od = env->observation_space().dim, ad = env->action_space().dim, H = spec.horizon();
   if (od != int64_t(spec.state_dim()) || ad != int64_t(spec.action_dim()))
     throw std::invalid_argument("the server's policy (" + spec.task() + ") does not fit the task's widths here");
-  if (!g_sim.demos.empty()) demos = read_dataset(g_sim.demos, od, ad);
+  // A policy with cameras: the task renders them, and every request and step carries the frames.
+  std::vector<std::string> cams;
+  for (const auto& c : spec.cameras()) {
+    if (c.height() != c.width() || c.height() != spec.cameras(0).height() || c.channels() != 3)
+      throw std::invalid_argument("the server's camera '" + c.name() + "' is not S x S x 3 like the others");
+    cams.push_back(c.name());
+  }
+  if (!cams.empty()) env->enable_pixels(int(spec.cameras(0).height()), cams);
+  if (!g_sim.instruction.empty() && !spec.takes_instruction())
+    throw std::invalid_argument("--instruction: the server's policy takes no instruction");
+  const size_t frame_bytes = size_t(env->image_bytes());
+  std::vector<uint8_t> frames(frame_bytes), demo_frames(frame_bytes);
+  if (!g_sim.demos.empty()) {
+    demos = read_dataset(g_sim.demos, od, ad, !cams.empty());
+    if (!cams.empty() && (demos.cameras != cams || demos.image_size != int64_t(spec.cameras(0).height())))
+      throw std::invalid_argument("--demos: " + g_sim.demos + ": its frames are not those of the server's cameras");
+  }
+  // The frames of row t of the demos (next: of its successor), camera after camera.
+  const auto demo_images = [&](int64_t t, bool next) {
+    const size_t f = frame_bytes / std::max<size_t>(cams.size(), 1);
+    for (size_t k = 0; k < cams.size(); ++k) {
+      const auto& src = next ? demos.next_images[k] : demos.images[k];
+      std::copy_n(src.begin() + long(size_t(t) * f), f, demo_frames.begin() + long(k * f));
+    }
+    return demo_frames.data();
+  };
   spdlog::info("sim-client: {} on {} (H = {}), policy version {}", spec.agent(), spec.task(), H, spec.policy_version());
   Json rows = Json::array();
   int64_t demo_cursor = 0, sent = 0;
@@ -155,25 +197,33 @@ int run_sim_client() {
           auto* s = ep.add_steps();
           s->mutable_state()->Add(demos.observations.begin() + t * od, demos.observations.begin() + (t + 1) * od);
           s->mutable_action()->Add(demos.actions.begin() + t * ad, demos.actions.begin() + (t + 1) * ad);
+          if (!cams.empty()) add_images(s->mutable_images(), spec, demo_images(t, false));
           s->set_success(env->success_from_obs(demos.next_observations.data() + t * od));
           success = success || s->success();
           if (demos.episode_ends[size_t(t)]) break;
         }
         t = std::min(t, demos.n - 1);
         ep.mutable_final_state()->Add(demos.next_observations.begin() + t * od, demos.next_observations.begin() + (t + 1) * od);
+        if (!cams.empty()) add_images(ep.mutable_final_images(), spec, demo_images(t, true));
         ep.set_timeout(demos.timeouts[size_t(t)] != 0);
         ep.set_demo(true);
         demo_cursor = t + 1;
       } else {
         std::vector<float> obs(static_cast<size_t>(od)), next(static_cast<size_t>(od));
         env->reset(uint64_t(g_sim.seed) * 100003 + uint64_t(sent), obs.data());
+        if (!cams.empty()) env->write_image(frames.data());
         uint64_t version = 0;
         bool versioned = false;
         for (int64_t t = 0; t < env->max_episode_steps();) {
           v1::ActResponse r;
           // The chunk's noise from a seed of its own: the episode can be replayed exactly.
           const uint64_t seed = uint64_t(g_sim.seed) * 1000003 + uint64_t(sent) * 1009 + uint64_t(t);
-          const auto st = with_retry("Act", [&] { return client.act(obs, seed, r); });
+          v1::ActRequest req;
+          req.mutable_state()->Add(obs.begin(), obs.end());
+          req.set_seed(seed);
+          if (!cams.empty()) add_images(req.mutable_images(), spec, frames.data());
+          if (!g_sim.instruction.empty()) req.set_instruction(g_sim.instruction);
+          const auto st = with_retry("Act", [&] { return client.act(req, r); });
           if (!st.ok()) throw std::runtime_error("Act: " + status_text(st));
           if (versioned && r.policy_version() != version)
             spdlog::warn("sim-client: policy version changed within an episode ({} -> {})", version, r.policy_version());
@@ -184,6 +234,10 @@ int run_sim_client() {
             res = env->step(a, next.data());
             auto* s = ep.add_steps();
             s->mutable_state()->Add(obs.begin(), obs.end());
+            if (!cams.empty()) {
+              add_images(s->mutable_images(), spec, frames.data());
+              env->write_image(frames.data());  // the frames of `next`
+            }
             s->mutable_action()->Add(a, a + ad);
             s->set_reward(float(res.reward));
             s->set_success(res.success);
@@ -198,6 +252,8 @@ int run_sim_client() {
           if (t >= env->max_episode_steps()) ep.set_timeout(true);
         }
         ep.mutable_final_state()->Add(obs.begin(), obs.end());
+        if (!cams.empty()) add_images(ep.mutable_final_images(), spec, frames.data());
+        if (!g_sim.instruction.empty()) ep.set_instruction(g_sim.instruction);
         ep.set_has_rewards(true);
         ep.set_policy_version(version);
       }
@@ -318,7 +374,7 @@ int run_bench_serve() {
 
 void register_serve(CLI::App& app, std::function<int()>& action) {
   auto* s = app.add_subcommand("serve", "serve a policy over gRPC (proto/otql_policy.proto): Act, StreamAct, SendEpisode");
-  s->add_option("--run", g_serve.run, "run directory of `otql train` (its policy is exported in memory)");
+  s->add_option("--run", g_serve.run, "run directory of `otql train` (its agent answers; serve.backend=torchscript: exported in memory)");
   s->add_option("--checkpoint", g_serve.checkpoint, "with --run: a checkpoint name in DIR/checkpoints/ or a path (default: last)");
   s->add_option("--policy", g_serve.policy, "a policy file written by `otql export` (instead of --run)");
   s->add_option("--listen", g_serve.listen, "host:port (serve.listen; default 127.0.0.1:50051; port 0: any free port)");
@@ -344,6 +400,7 @@ void register_serve(CLI::App& app, std::function<int()>& action) {
   c->add_option("--demo-episodes", g_sim.demo_episodes, "demos in round 1 (default 10)");
   c->add_option("--seed", g_sim.seed, "episode start states and chunk noise seeds");
   c->add_option("--client", g_sim.client, "client name stored with each episode");
+  c->add_option("--instruction", g_sim.instruction, "language instruction sent with every request (policies that take one)");
   c->add_option("--json", g_sim.json, "write one row per episode as JSON");
   c->callback([&action] { action = run_sim_client; });
 }

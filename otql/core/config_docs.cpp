@@ -57,6 +57,7 @@ const std::map<std::string, std::string>& config_docs() {
       {"serve.log_every", "requests between latency / batch-size log lines"},
       {"serve.request_log", "CSV file of every request (queue and inference ms, batch size, policy version); empty = none"},
       {"serve.episodes", "episode store folder (one HDF5 file per episode); empty = <run>/episodes"},
+      {"serve.backend", "what answers a run's requests: agent (the run's agent itself: fused no-grad path, VLA policies with frames and instruction), torchscript (the module otql export writes; state-only), auto = agent"},
       // ---- agent (train, bench update/act/env): agent.name picks the keys that follow ----
       {"agent.name", "the agent (otql list agents); its own keys follow"},
       {"agent.lr", "Adam learning rate of the flow"},

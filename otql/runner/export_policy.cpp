@@ -8,6 +8,7 @@
 
 #include "otql/core/errors.h"
 #include "otql/core/files.h"
+#include "otql/core/rng_guard.h"
 #include "otql/nn/critic.h"
 #include "otql/nn/flow.h"
 #include "otql/runner/train.h"
@@ -234,20 +235,7 @@ std::string export_agent_bytes(Agent& agent_ref, const TrainConfig& cfg, const s
     throw ConfigError(config_file + ": obs_mode: pixels: otql export writes state-observation policies only");
   Agent* agent = &agent_ref;
   // The self-check below reseeds the CPU generator: it is put back as it was on the way out.
-  auto gen = at::globalContext().defaultGenerator(torch::kCPU);
-  torch::Tensor rng_state;
-  {
-    std::lock_guard<std::mutex> lock(gen.mutex());
-    rng_state = gen.get_state();
-  }
-  struct Restore {
-    at::Generator& g;
-    torch::Tensor& s;
-    ~Restore() {
-      std::lock_guard<std::mutex> lock(g.mutex());
-      g.set_state(s);
-    }
-  } restore{gen, rng_state};
+  KeepCpuRng keep;
   const ActPath path = agent->act_path();
   if (path.kind.empty()) throw ConfigError(config_file + ": agent.name: " + cfg.agent.name + ": act() is not described (ActPath)");
   if (path.field && !path.field->is_mlp())

@@ -21,6 +21,7 @@ struct ServeConfig {
   int64_t log_every = 1000;                // requests between latency / batch-size log lines
   std::string request_log;                 // CSV of every request (latency, batch size); empty: none
   std::string episodes;                    // episode store folder; empty: <run>/episodes (serve --run)
+  std::string backend = "auto";            // agent | torchscript | auto (agent for runs; see otql/serve/policy.h)
 
   template <class V>
   void visit(V& v) {
@@ -34,6 +35,7 @@ struct ServeConfig {
     v("log_every", log_every, at_least(1));
     v("request_log", request_log);
     v("episodes", episodes);
+    v("backend", backend, one_of({"auto", "agent", "torchscript"}));
   }
 };
 

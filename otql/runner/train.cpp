@@ -13,6 +13,7 @@
 #include "otql/core/errors.h"
 #include "otql/core/files.h"
 #include "otql/core/machine.h"
+#include "otql/core/rng_guard.h"
 #include "otql/core/run_dir.h"
 #include "envs/manip/manip_env.h"
 
@@ -60,6 +61,31 @@ std::unique_ptr<Agent> make_run_agent(const TrainConfig& cfg, const Env& env, Ag
                                     cfg.agent.name != "flow_bc");
 }
 
+std::unique_ptr<Agent> copy_run_agent(const TrainConfig& cfg, Agent& agent) {
+  KeepCpuRng keep;
+  const auto env = make_task(cfg.task);
+  AgentContext ctx;
+  ctx.obs_dim = env->observation_space().dim, ctx.act_dim = env->action_space().dim;
+  ctx.horizon = cfg.runner.horizon, ctx.gamma = cfg.runner.gamma, ctx.device = torch::kCPU;
+  auto copy = make_run_agent(cfg, *env, ctx, *cfg.agent.params);  // statistics come with the buffers below
+  torch::NoGradGuard no_grad;
+  auto& from = agent.model();
+  auto& to = copy->model();
+  const auto params = from.named_parameters(true), buffers = from.named_buffers(true);
+  for (auto& kv : to.named_parameters(true)) {
+    const auto* src = params.find(kv.key());
+    if (!src) throw std::logic_error("copy_run_agent: parameter " + kv.key() + " missing in the source");
+    kv.value().copy_(*src);
+  }
+  for (auto& kv : to.named_buffers(true)) {
+    const auto* src = buffers.find(kv.key());
+    if (!src) throw std::logic_error("copy_run_agent: buffer " + kv.key() + " missing in the source");
+    if (kv.value().sizes() != src->sizes()) kv.value().resize_(src->sizes());
+    kv.value().copy_(*src);
+  }
+  return copy;
+}
+
 namespace {
 
 // A pixel run reads the dataset's frames unless the dataset only gives statistics (online).
@@ -78,27 +104,15 @@ void dry_run_agent(const TrainConfig& cfg, const Env& env, const std::string& fi
   ctx.obs_dim = env.observation_space().dim, ctx.act_dim = env.action_space().dim;
   ctx.horizon = cfg.runner.horizon, ctx.gamma = cfg.runner.gamma, ctx.device = torch::kCPU;
   ctx.obs_mean.assign(size_t(ctx.obs_dim), 0.f), ctx.obs_std.assign(size_t(ctx.obs_dim), 1.f);
-  auto gen = at::globalContext().defaultGenerator(torch::kCPU);
-  torch::Tensor state;
-  {
-    std::lock_guard<std::mutex> lock(gen.mutex());
-    state = gen.get_state();
-  }
-  const auto restore = [&] {
-    std::lock_guard<std::mutex> lock(gen.mutex());
-    gen.set_state(state);
-  };
+  KeepCpuRng keep;
   try {
     const auto params = cfg.agent.params ? cfg.agent.params : find_agent(cfg.agent.name).make_params();
     make_run_agent(cfg, env, ctx, *params);
   } catch (const ConfigError&) {
-    restore();
     throw;
   } catch (const std::exception& e) {
-    restore();
     throw ConfigError(file + ": agent: " + error_text(e));
   }
-  restore();
 }
 
 // The dataset's header against the task, the mode and the observation keys (no data read).
@@ -187,12 +201,12 @@ void validate_train_config(const TrainConfig& cfg, const std::string& file) {
   if (cfg.dataset.path.empty() && r.mode == "rounds" && r.steps > 0)
     throw ConfigError(file + ": dataset.path: runner.steps > 0 trains on a dataset before the first round");
   if (r.mode == "rounds" && r.rounds.source == "external") {
-    if (cfg.observation.pixels())
-      throw ConfigError(file + ": runner.rounds.source: external serves state-observation policies only (the "
-                        "TorchScript export of `otql export`), not obs_mode: pixels");
-    if (cfg.runtime.device != "cpu")
-      throw ConfigError(file + ": device: " + cfg.runtime.device + ": runner.rounds.source: external trains on the "
-                        "CPU only (the served policy is exported from the CPU agent)");
+    if (cfg.serve.backend == "torchscript" && cfg.observation.pixels())
+      throw ConfigError(file + ": serve.backend: torchscript serves state-observation policies only (the export of "
+                        "`otql export`), not obs_mode: pixels; use serve.backend: agent");
+    if (cfg.serve.backend == "torchscript" && cfg.runtime.device != "cpu")
+      throw ConfigError(file + ": device: " + cfg.runtime.device + ": serve.backend: torchscript exports the CPU agent; "
+                        "use serve.backend: agent (a CPU copy of the trained agent is served)");
     if (cfg.serve.tls_cert.empty() != cfg.serve.tls_key.empty())
       throw ConfigError(file + ": serve.tls_cert / serve.tls_key: give both or neither");
   }
@@ -407,11 +421,24 @@ class Trainer {
       for (int64_t i = 0; i < n; ++i) {
         const auto ep = source_->wait_episode(st_.episodes + i);
         const auto& d = ep.data;
+        // Pixel runs: the frames of each transition, camera after camera, as the buffer keeps them.
+        const int64_t ib = buffer_->image_bytes();
+        const size_t cams = d.images.size(), frame = cams ? size_t(ib) / cams : 0;
+        if (ib > 0 && (cams != cfg_.observation.cameras.size() || frame * cams != size_t(ib) ||
+                       d.images[0].size() != frame * size_t(d.n)))
+          throw std::invalid_argument("rounds.source: external: episode " + std::to_string(st_.episodes + i) +
+                                      " has no frames of this run's cameras");
+        std::vector<uint8_t> img(static_cast<size_t>(ib)), next_img(static_cast<size_t>(ib));
         bool success = false;
         for (int64_t t = 0; t < d.n; ++t) {
+          for (size_t k = 0; k < cams && ib > 0; ++k) {
+            std::copy_n(d.images[k].begin() + long(size_t(t) * frame), frame, img.begin() + long(k * frame));
+            std::copy_n(d.next_images[k].begin() + long(size_t(t) * frame), frame, next_img.begin() + long(k * frame));
+          }
           buffer_->add_online(d.observations.data() + t * d.obs_dim, d.actions.data() + t * d.act_dim,
                               d.rewards[size_t(t)], d.next_observations.data() + t * d.obs_dim,
-                              d.terminals[size_t(t)] != 0, t == d.n - 1);
+                              d.terminals[size_t(t)] != 0, t == d.n - 1, ib > 0 ? img.data() : nullptr,
+                              ib > 0 ? next_img.data() : nullptr);
           success = success || d.terminals[size_t(t)] != 0;
         }
         successes += success, demos += ep.demo, steps += d.n;

@@ -176,6 +176,11 @@ std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::str
 std::unique_ptr<Agent> make_run_agent(const TrainConfig& cfg, const Env& env, AgentContext ctx,
                                       const AgentParams& params);
 
+// A deep copy of `agent` (the run's agent for `cfg`, any device) on the CPU: the same networks
+// and buffers, built without moving the CPU random stream. What `otql serve` answers with while
+// `agent` goes on training (rounds.source: external).
+std::unique_ptr<Agent> copy_run_agent(const TrainConfig& cfg, Agent& agent);
+
 // The evaluation settings of a run config.
 RolloutOptions eval_options(const TrainConfig& cfg, uint64_t seed);
 

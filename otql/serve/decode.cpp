@@ -72,6 +72,19 @@ std::string decode_episode(const v1::Episode& ep, const PolicySpec& spec, Transi
   d.n = n, d.obs_dim = od, d.act_dim = ad;
   d.observations.reserve(size_t(n * od));
   d.actions.reserve(size_t(n * ad));
+  const size_t cams = spec.cameras.size();
+  if (cams) {
+    d.image_size = spec.cameras[0].height;
+    for (const auto& c : spec.cameras) d.cameras.push_back(c.name);
+    d.images.assign(cams, {}), d.next_images.assign(cams, {});
+  }
+  // The frames of one step (or of final_images) appended to `to`, camera by camera.
+  const auto add_frames = [&](const google::protobuf::RepeatedPtrField<v1::Image>& ims, std::vector<std::vector<uint8_t>>& to) {
+    for (size_t k = 0; k < cams; ++k) {
+      const auto& bytes = ims.Get(int(k)).data();
+      to[k].insert(to[k].end(), bytes.begin(), bytes.end());
+    }
+  };
   for (int64_t t = 0; t < n; ++t) {
     const auto& s = ep.steps(int(t));
     const std::string f = "steps[" + std::to_string(t) + "]";
@@ -82,6 +95,7 @@ std::string decode_episode(const v1::Episode& ep, const PolicySpec& spec, Transi
     if (!e.empty()) return e;
     d.observations.insert(d.observations.end(), s.state().begin(), s.state().end());
     d.actions.insert(d.actions.end(), s.action().begin(), s.action().end());
+    if (cams) add_frames(s.images(), d.images);
     d.terminals.push_back(s.success() ? 1 : 0);
     d.rewards.push_back(ep.has_rewards() ? s.reward() : (s.success() ? 0.0f : -1.0f));
     d.episode_ends.push_back(t == n - 1);
@@ -89,11 +103,24 @@ std::string decode_episode(const v1::Episode& ep, const PolicySpec& spec, Transi
   }
   auto e = check_floats(ep.final_state(), od, "final_state", "the state after the last action");
   if (!e.empty()) return e;
+  e = check_images(ep.final_images(), spec, "final_");
+  if (!e.empty()) return e;
   d.next_observations.assign(d.observations.begin() + od, d.observations.end());
   if (n < ep.steps_size())  // cut at a success: its successor is the next recorded state
     d.next_observations.insert(d.next_observations.end(), ep.steps(int(n)).state().begin(), ep.steps(int(n)).state().end());
   else
     d.next_observations.insert(d.next_observations.end(), ep.final_state().begin(), ep.final_state().end());
+  if (cams) {
+    const size_t frame = size_t(d.image_size) * size_t(d.image_size) * 3;
+    for (size_t k = 0; k < cams; ++k) d.next_images[k].assign(d.images[k].begin() + long(frame), d.images[k].end());
+    if (n < ep.steps_size()) {
+      auto e2 = check_images(ep.steps(int(n)).images(), spec, "steps[" + std::to_string(n) + "].");
+      if (!e2.empty()) return e2;
+      add_frames(ep.steps(int(n)).images(), d.next_images);
+    } else {
+      add_frames(ep.final_images(), d.next_images);
+    }
+  }
   d.task = spec.task;
   d.generator = "otql serve";
   d.instruction = ep.instruction();

@@ -25,8 +25,10 @@ std::string check_image(const v1::Image& im, const CameraSpec& cam, const std::s
 // next_observations[t] = steps[t+1].state (final_state for the last step), terminals[t] =
 // steps[t].success, rewards[t] = steps[t].reward (has_rewards) or success - 1, episode_ends at
 // the last row, timeouts there when `timeout`. The episode ends at its first success (steps
-// after it are dropped: a terminal ends its episode in the layout). Frames are not stored (state-only policies);
-// a step with images is checked and its frames dropped. At most kMaxEpisodeSteps steps.
+// after it are dropped: a terminal ends its episode in the layout). A policy with cameras: every
+// step's images and final_images are checked and stored (images/<camera>[t] = steps[t].images,
+// next_images/<camera>[t] = steps[t+1].images, final_images for the last step); a state-only
+// policy refuses images. At most kMaxEpisodeSteps steps.
 constexpr int64_t kMaxEpisodeSteps = 100000;
 std::string decode_episode(const v1::Episode& e, const PolicySpec& spec, TransitionData& out);
 

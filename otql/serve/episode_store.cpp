@@ -80,14 +80,16 @@ int64_t EpisodeStore::append(const TransitionData& d) {
     // HDF5's own failure paths on a full disk are not all clean (an unflushable file can stay
     // in its open-file list), so a full disk is refused here when it can be seen coming.
     struct statvfs v {};
-    const uint64_t need = 2 * uint64_t(d.n) * uint64_t(2 * d.obs_dim + d.act_dim + 4) * 4 + (256u << 10);
+    uint64_t frames = 0;
+    for (size_t k = 0; k < d.images.size(); ++k) frames += d.images[k].size() + d.next_images[k].size();
+    const uint64_t need = 2 * uint64_t(d.n) * uint64_t(2 * d.obs_dim + d.act_dim + 4) * 4 + 2 * frames + (256u << 10);
     if (::statvfs(dir_.c_str(), &v) == 0 && uint64_t(v.f_bavail) * uint64_t(v.f_frsize) < need)
       throw IoError(std::to_string(uint64_t(v.f_bavail) * uint64_t(v.f_frsize) >> 10) + " KiB free, " +
                     std::to_string(need >> 10) + " KiB needed");
     // Built in memory (HDF5 never writes to this disk: see H5Writer's in_memory), written here.
     const std::string bytes = dataset_image(part, d);
     write_bytes(part, bytes);  // written and fsynced, or IoError
-    read_dataset(part, obs_dim_, act_dim_);  // what is on disk reads back whole
+    read_dataset(part, obs_dim_, act_dim_, true);  // what is on disk reads back whole, frames included
     std::error_code ec;
     fs::rename(part, final_path, ec);
     if (ec) throw IoError(final_path + ": cannot rename into place: " + ec.message());
@@ -112,7 +114,7 @@ int64_t EpisodeStore::append(const TransitionData& d) {
 
 TransitionData EpisodeStore::read(int64_t id, std::string* policy_version, bool* demo) const {
   const std::string p = path(id);
-  auto d = read_dataset(p, obs_dim_, act_dim_);
+  auto d = read_dataset(p, obs_dim_, act_dim_, true);
   if (policy_version || demo) {
     H5Reader r(p);
     if (policy_version) *policy_version = r.attr_string("policy_version", "0");

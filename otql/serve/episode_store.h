@@ -28,7 +28,7 @@ class EpisodeStore {
   // Stores `d` as the next episode and returns its id; IoError (nothing kept) when it cannot be
   // written or does not read back.
   int64_t append(const TransitionData& d);
-  // Reads episode `id` back (read_dataset checks), with its string attributes.
+  // Reads episode `id` back (read_dataset checks), frames included, with its string attributes.
   TransitionData read(int64_t id, std::string* policy_version = nullptr, bool* demo = nullptr) const;
   // Until the store holds `count` episodes or `timeout` passes; true if it does.
   bool wait_for(int64_t count, std::chrono::milliseconds timeout) const;

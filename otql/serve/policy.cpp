@@ -5,13 +5,16 @@
 #include <filesystem>
 #include <sstream>
 
+#include "agents/vla.h"
+#include "envs/registry.h"
 #include "otql/core/files.h"
 #include "otql/runner/export_policy.h"
 #include "otql/runner/train.h"
 
 namespace otql::serve {
 
-ServedPolicy::ServedPolicy(const std::string& torchscript, uint64_t version, std::string source) : version_(version) {
+ServedPolicy::ServedPolicy(const std::string& torchscript, uint64_t version, std::string source)
+    : version_(version), backend_("torchscript") {
   std::istringstream in(torchscript);
   try {
     module_ = torch::jit::load(in, torch::kCPU);
@@ -30,8 +33,45 @@ ServedPolicy::ServedPolicy(const std::string& torchscript, uint64_t version, std
   spec_.noise_dim = module_.attr("noise_dim").toInt();
   spec_.task = module_.attr("task").toStringRef();
   spec_.agent = module_.attr("agent").toStringRef();
+  try {  // the task's control rate where this build knows the task (a custom maze it may not)
+    spec_.control_hz = make_task(spec_.task)->control_hz();
+  } catch (const std::exception&) {
+  }
   spec_.source = std::move(source);
 }
+
+ServedPolicy::ServedPolicy(std::unique_ptr<Agent> agent, const TrainConfig& cfg, uint64_t version, std::string source)
+    : agent_(std::move(agent)), version_(version), backend_("agent") {
+  const auto env = make_task(cfg.task);
+  spec_.state_dim = env->observation_space().dim;
+  spec_.action_dim = env->action_space().dim;
+  spec_.horizon = cfg.runner.horizon;
+  spec_.noise_dim = spec_.horizon * spec_.action_dim;
+  auto* vla = dynamic_cast<VLAAgent*>(agent_.get());
+  const ActPath path = vla ? vla->inner().act_path() : agent_->act_path();
+  spec_.num_samples = path.kind.empty() ? 1 : path.num_samples;
+  if (vla) {  // frames of the run's cameras, and an instruction (the run's own when none is sent)
+    for (const auto& c : cfg.observation.cameras)
+      spec_.cameras.push_back({c, cfg.observation.image_size, cfg.observation.image_size, 3});
+    spec_.instruction = true;
+  }
+  spec_.control_hz = env->control_hz();
+  spec_.task = cfg.task, spec_.agent = cfg.agent.name, spec_.source = std::move(source);
+  // One probe on zeros, so that an agent that cannot be driven from given noise is refused here
+  // rather than at the first request.
+  int64_t bytes = 0;
+  for (const auto& c : spec_.cameras) bytes += c.height * c.width * c.channels;
+  try {
+    const auto out = forward(torch::zeros({1, spec_.state_dim}), bytes ? torch::zeros({1, bytes}, torch::kUInt8) : torch::Tensor(),
+                             {""}, torch::zeros({1, spec_.num_samples, spec_.noise_dim}));
+    if (out.numel() != spec_.horizon * spec_.action_dim) throw std::runtime_error("a chunk of " + std::to_string(out.numel()) + " values");
+  } catch (const std::exception& e) {
+    const std::string msg = dynamic_cast<const c10::Error*>(&e) ? static_cast<const c10::Error&>(e).what_without_backtrace() : e.what();
+    throw std::invalid_argument(spec_.source + ": agent " + cfg.agent.name + " cannot be served: " + msg);
+  }
+}
+
+ServedPolicy::~ServedPolicy() = default;
 
 std::shared_ptr<const ServedPolicy> ServedPolicy::from_file(const std::string& path, uint64_t version) {
   require_regular_file(path, "--policy");
@@ -39,7 +79,9 @@ std::shared_ptr<const ServedPolicy> ServedPolicy::from_file(const std::string& p
 }
 
 std::shared_ptr<const ServedPolicy> ServedPolicy::from_run(const std::string& run_dir, const std::string& checkpoint,
-                                                           uint64_t version) {
+                                                           uint64_t version, const std::string& backend) {
+  if (backend != "auto" && backend != "agent" && backend != "torchscript")
+    throw std::invalid_argument("serve.backend: '" + backend + "': one of auto, agent, torchscript");
   if (!std::filesystem::exists(run_dir + "/config.yaml"))
     throw std::invalid_argument("--run: " + run_dir + ": not a run directory (no config.yaml)");
   std::string ckpt = checkpoint;
@@ -53,12 +95,27 @@ std::shared_ptr<const ServedPolicy> ServedPolicy::from_run(const std::string& ru
   if (!std::filesystem::exists(ckpt)) throw std::invalid_argument("--checkpoint: " + ckpt + ": no such file");
   TrainConfig cfg;
   auto agent = load_run_agent(run_dir, ckpt, cfg, torch::kCPU);
+  if (backend != "torchscript") return std::make_shared<const ServedPolicy>(std::move(agent), cfg, version, ckpt);
   const auto bytes = export_agent_bytes(*agent, cfg, std::filesystem::path(ckpt).filename().string());
   return std::make_shared<const ServedPolicy>(bytes, version, ckpt);
 }
 
-torch::Tensor ServedPolicy::act(const torch::Tensor& obs, const std::vector<std::optional<uint64_t>>& seeds,
-                                at::Generator& gen) const {
+torch::Tensor ServedPolicy::forward(const torch::Tensor& obs, const torch::Tensor& images,
+                                    const std::vector<std::string>& instructions, const torch::Tensor& noise) const {
+  torch::NoGradGuard no_grad;
+  std::lock_guard<std::mutex> lock(mu_);
+  const int64_t B = obs.size(0);
+  if (!agent_) return module_.forward({obs, noise}).toTensor();
+  if (auto* vla = dynamic_cast<VLAAgent*>(agent_.get())) {
+    const auto words = vla->encode_instructions(instructions.empty() ? std::vector<std::string>(size_t(B)) : instructions);
+    return vla->act_with_images_from_noise(obs, images, noise, words).view({B, spec_.horizon, spec_.action_dim});
+  }
+  return agent_->act_from_noise(obs, noise).view({B, spec_.horizon, spec_.action_dim});
+}
+
+torch::Tensor ServedPolicy::act(const torch::Tensor& obs, const torch::Tensor& images,
+                                const std::vector<std::string>& instructions,
+                                const std::vector<std::optional<uint64_t>>& seeds, at::Generator& gen) const {
   const int64_t B = obs.size(0), N = spec_.num_samples, D = spec_.noise_dim;
   auto noise = torch::empty({B, N, D});
   std::vector<int64_t> free_rows;
@@ -74,9 +131,7 @@ torch::Tensor ServedPolicy::act(const torch::Tensor& obs, const std::vector<std:
     const auto z = torch::randn({int64_t(free_rows.size()), N, D}, gen, torch::kFloat);
     for (size_t k = 0; k < free_rows.size(); ++k) noise[free_rows[k]].copy_(z[int64_t(k)]);
   }
-  torch::NoGradGuard no_grad;
-  std::lock_guard<std::mutex> lock(mu_);
-  return module_.forward({obs, noise}).toTensor();
+  return forward(obs, images, instructions, noise);
 }
 
 }  // namespace otql::serve

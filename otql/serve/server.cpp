@@ -64,8 +64,9 @@ void Batcher::stop() {
   if (thread_.joinable()) thread_.join();
 }
 
-std::future<Answer> Batcher::submit(std::vector<float> state, std::optional<uint64_t> seed) {
-  Job j{std::move(state), seed, Clock::now(), {}};
+std::future<Answer> Batcher::submit(std::vector<float> state, std::optional<uint64_t> seed, std::string frames,
+                                    std::string instruction) {
+  Job j{std::move(state), seed, std::move(frames), std::move(instruction), Clock::now(), {}};
   auto f = j.done.get_future();
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -114,15 +115,22 @@ void Batcher::run(std::vector<Job>& jobs) {
     if (!policy) throw std::runtime_error("no policy is being served yet");
     const auto& sp = policy->spec();
     auto obs = torch::empty({B, sp.state_dim});
+    int64_t frame_bytes = 0;
+    for (const auto& c : sp.cameras) frame_bytes += c.height * c.width * c.channels;
+    torch::Tensor images = frame_bytes ? torch::empty({B, frame_bytes}, torch::kUInt8) : torch::Tensor();
     std::vector<std::optional<uint64_t>> seeds;
+    std::vector<std::string> instructions;
     for (int64_t i = 0; i < B; ++i) {
-      const auto& s = jobs[size_t(i)].state;
-      if (int64_t(s.size()) != sp.state_dim)  // checked against this spec before queueing; a swap keeps widths
-        throw std::runtime_error("state width changed under a hot swap");
-      std::memcpy(obs[i].data_ptr<float>(), s.data(), s.size() * sizeof(float));
-      seeds.push_back(jobs[size_t(i)].seed);
+      const auto& j = jobs[size_t(i)];
+      // Checked against this spec before queueing; a swap keeps widths and cameras.
+      if (int64_t(j.state.size()) != sp.state_dim || int64_t(j.frames.size()) != frame_bytes)
+        throw std::runtime_error("the observation layout changed under a hot swap");
+      std::memcpy(obs[i].data_ptr<float>(), j.state.data(), j.state.size() * sizeof(float));
+      if (frame_bytes) std::memcpy(images[i].data_ptr<uint8_t>(), j.frames.data(), j.frames.size());
+      seeds.push_back(j.seed);
+      if (sp.instruction) instructions.push_back(j.instruction);
     }
-    const auto a = policy->act(obs, seeds, gen_).contiguous();
+    const auto a = policy->act(obs, images, instructions, seeds, gen_).contiguous();
     if (!torch::isfinite(a).all().item<bool>()) throw NumericalError("the policy's output is not finite");
     const auto end = Clock::now();
     const int64_t W = sp.horizon * sp.action_dim;
@@ -304,7 +312,10 @@ class PolicyServer::Service final : public v1::Policy::Service {
     if (!err.empty()) return {err, {}};
     std::optional<uint64_t> seed;
     if (req.has_seed()) seed = req.seed();
-    return {"", s_.batcher_->submit(std::vector<float>(req.state().begin(), req.state().end()), seed)};
+    std::string frames;
+    for (const auto& im : req.images()) frames += im.data();  // checked: one per camera, in order, sized
+    return {"", s_.batcher_->submit(std::vector<float>(req.state().begin(), req.state().end()), seed, std::move(frames),
+                                    req.instruction())};
   }
 
   static void fill(const Answer& a, uint64_t id, v1::ActResponse& r) {
@@ -370,9 +381,15 @@ PolicyServer::~PolicyServer() { shutdown(1); }
 
 void PolicyServer::swap(std::shared_ptr<const ServedPolicy> p) {
   const auto old = holder_.get();
+  const auto same_cameras = [](const PolicySpec& a, const PolicySpec& b) {
+    if (a.cameras.size() != b.cameras.size()) return false;
+    for (size_t k = 0; k < a.cameras.size(); ++k)
+      if (a.cameras[k].height != b.cameras[k].height || a.cameras[k].width != b.cameras[k].width) return false;
+    return a.instruction == b.instruction;
+  };
   if (old && p && (old->spec().state_dim != p->spec().state_dim || old->spec().action_dim != p->spec().action_dim ||
-                   old->spec().horizon != p->spec().horizon))
-    throw std::invalid_argument("hot swap: the new policy's widths differ from the served one's");
+                   old->spec().horizon != p->spec().horizon || !same_cameras(old->spec(), p->spec())))
+    throw std::invalid_argument("hot swap: the new policy's widths or cameras differ from the served one's");
   const auto v = p ? p->version() : 0;
   holder_.set(std::move(p));
   spdlog::info("serve: now serving policy version {}", v);
@@ -390,8 +407,13 @@ void PolicyServer::shutdown(double grace_s) {
 // ---- rounds.source: external -------------------------------------------------------------------
 
 void ServerEpisodeSource::publish(Agent& agent, const TrainConfig& cfg, uint64_t version) {
-  const auto bytes = export_agent_bytes(agent, cfg, "version " + std::to_string(version));
-  server_.swap(std::make_shared<const ServedPolicy>(bytes, version, cfg.task + " policy version " + std::to_string(version)));
+  const std::string source = cfg.task + " policy version " + std::to_string(version);
+  if (cfg.serve.backend == "torchscript") {
+    const auto bytes = export_agent_bytes(agent, cfg, "version " + std::to_string(version));
+    server_.swap(std::make_shared<const ServedPolicy>(bytes, version, source));
+    return;
+  }
+  server_.swap(std::make_shared<const ServedPolicy>(copy_run_agent(cfg, agent), cfg, version, source));
 }
 
 ExternalEpisode ServerEpisodeSource::wait_episode(int64_t index) {

@@ -46,7 +46,10 @@ class Batcher {
  public:
   Batcher(PolicyHolder& holder, const ServeConfig& cfg, uint64_t seed);
   ~Batcher();
-  std::future<Answer> submit(std::vector<float> state, std::optional<uint64_t> seed);
+  // `frames`: the request's images, camera after camera (empty for a state-only policy);
+  // `instruction`: "" for the policy's own.
+  std::future<Answer> submit(std::vector<float> state, std::optional<uint64_t> seed, std::string frames = {},
+                             std::string instruction = {});
   void stop();  // answers what is queued, then ends the thread
 
   struct Stats {
@@ -58,6 +61,7 @@ class Batcher {
   struct Job {
     std::vector<float> state;
     std::optional<uint64_t> seed;
+    std::string frames, instruction;
     std::chrono::steady_clock::time_point arrived;
     std::promise<Answer> done;
   };
@@ -114,8 +118,9 @@ class PolicyServer {
   std::atomic<bool> down_{false};
 };
 
-// rounds.source: external through a PolicyServer: publish() exports the agent (the `otql
-// export` module, self-checked) and swaps it in; wait_episode() reads the server's store.
+// rounds.source: external through a PolicyServer: publish() copies the agent (copy_run_agent;
+// serve.backend torchscript: exports it, self-checked) and swaps the copy in; wait_episode()
+// reads the server's store.
 class ServerEpisodeSource : public EpisodeSource {
  public:
   explicit ServerEpisodeSource(PolicyServer& server) : server_(server) {}

@@ -12,6 +12,9 @@
 #include <filesystem>
 #include <thread>
 
+#include "agents/vla.h"
+#include "envs/manip/manip_env.h"
+#include "otql/nn/vla_backbone.h"
 #include "otql/runner/export_policy.h"
 #include "otql/runner/train.h"
 #include "otql/serve/client.h"
@@ -105,12 +108,19 @@ v1::Episode small_episode(int64_t od, int64_t ad, int64_t steps, uint64_t versio
 TEST_CASE("serve: Act equals the in-process agent's act() for the same observation and seed", "[serve]") {
   for (const auto& overrides : std::vector<std::vector<std::string>>{
            {"agent.name=flow_bc", "agent.flow.nfe=4"},
-           {"agent.name=otql", "agent.num_samples=4", "agent.critic.hidden=[16]", "agent.flow.nfe=3"}}) {
+           {"agent.name=otql", "agent.num_samples=4", "agent.critic.hidden=[16]", "agent.flow.nfe=3"}})
+  for (const std::string backend : {"torchscript", "agent"}) {
+    INFO(overrides[0] << ", backend " << backend);
     auto p = make_policy(overrides, 3);
-    PolicyServer server(local_options(), std::make_shared<const ServedPolicy>(p.bytes, 0, "test"));
+    // agent: a copy of the agent answers (OTQL through its fused no-grad path); torchscript: the export.
+    auto served = backend == "agent" ? std::make_shared<const ServedPolicy>(copy_run_agent(p.cfg, *p.agent), p.cfg, 0, "test")
+                                     : std::make_shared<const ServedPolicy>(p.bytes, 0, "test");
+    CHECK(served->backend() == backend);
+    PolicyServer server(local_options(), served);
     Client c(addr(server));
     v1::Spec spec;
     REQUIRE(c.spec(spec).ok());
+    CHECK(spec.control_hz() == Approx(10.0));  // point maze: 5 physics steps of 0.02 s per action
     CHECK(spec.task() == "pointmaze-medium-task1");
     CHECK(spec.agent() == p.cfg.agent.name);
     CHECK(spec.horizon() == 4);
@@ -447,6 +457,7 @@ TEST_CASE("serve: the request decoder survives random and truncated messages", "
   *ep.mutable_steps(0)->add_images() = *im;
   *ep.mutable_steps(1)->add_images() = *im;
   *ep.mutable_steps(2)->add_images() = *im;
+  *ep.add_final_images() = *im;
   TransitionData d;
   REQUIRE(decode_episode(ep, spec, d).empty());
   std::mt19937 rng(42);
@@ -482,4 +493,126 @@ TEST_CASE("serve: the request decoder survives random and truncated messages", "
   INFO(parsed << " parsed, " << refused << " refused");
   CHECK(parsed > 1000);
   CHECK(refused > 100);
+}
+
+TEST_CASE("serve: a VLA policy takes frames and an instruction; its episodes keep their frames", "[serve][vla]") {
+  // A tiny backbone file (random weights) for 16x16 frames of the front camera.
+  const auto dir = temp_dir("vla");
+  const std::string bb = (dir / "backbone.pt").string();
+  {
+    VLAEncoderConfig e;
+    e.image_size = 16, e.cameras = 1, e.patch = 8, e.d_model = 32, e.heads = 2, e.layers = 1, e.max_words = 6;
+    e.state_dim = 32;
+    torch::manual_seed(2);
+    const auto vocab = Vocabulary::from_sentences({"open the microwave door", "stack the blue cube"});
+    VLAEncoder enc(e, vocab.size());
+    save_vla_backbone(bb, enc, vocab);
+  }
+  const auto cfg = load_config<TrainConfig>(
+      "", {"task=open-microwave", "obs_mode=pixels", "image_size=16", "cameras=[front]", "vla.backbone=" + bb,
+           "runner.horizon=3", "agent.name=otql", "agent.flow.architecture=action_head", "agent.flow.head.d_model=16",
+           "agent.flow.head.heads=2", "agent.flow.head.layers=2", "agent.flow.head.token_dim=32", "agent.flow.nfe=2",
+           "agent.num_samples=2", "agent.num_value_samples=2", "agent.critic.hidden=[32]"});
+  auto env = make_task(cfg.task);
+  env->enable_pixels(16, {"front"});
+  AgentContext ctx;
+  ctx.obs_dim = env->observation_space().dim, ctx.act_dim = env->action_space().dim, ctx.horizon = 3;
+  ctx.obs_mean.assign(size_t(ctx.obs_dim), 0.f), ctx.obs_std.assign(size_t(ctx.obs_dim), 1.f);
+  torch::manual_seed(5);
+  auto agent = make_run_agent(cfg, *env, ctx, *cfg.agent.params);
+  auto served = std::make_shared<const ServedPolicy>(copy_run_agent(cfg, *agent), cfg, 0, "vla");
+  const auto store_dir = (dir / "episodes").string();
+  PolicyServer server(local_options("", store_dir), served);
+  Client c(addr(server));
+  v1::Spec spec;
+  REQUIRE(c.spec(spec).ok());
+  REQUIRE(spec.cameras_size() == 1);
+  CHECK(spec.cameras(0).name() == "front");
+  CHECK(spec.cameras(0).height() == 16);
+  CHECK(spec.takes_instruction());
+  CHECK(spec.control_hz() == Approx(10.0));  // open-microwave: 10 Hz
+
+  const int64_t od = ctx.obs_dim, ad = ctx.act_dim;
+  std::vector<float> obs(static_cast<size_t>(od));
+  env->reset(3, obs.data());
+  std::string frame(size_t(env->image_bytes()), '\0');
+  env->write_image(reinterpret_cast<uint8_t*>(frame.data()));
+  const auto image = [&](const std::string& bytes, uint32_t S = 16) {
+    v1::Image im;
+    im.set_camera("front"), im.set_height(S), im.set_width(S), im.set_channels(3), im.set_dtype("uint8");
+    im.set_data(bytes);
+    return im;
+  };
+  v1::ActRequest req;
+  req.mutable_state()->Add(obs.begin(), obs.end());
+  *req.add_images() = image(frame);
+  req.set_seed(11);
+  v1::ActResponse r;
+  REQUIRE(c.act(req, r).ok());
+  REQUIRE(int64_t(r.actions_size()) == 3 * ad);
+  // The in-process agent on the same state and frames after torch::manual_seed(seed).
+  torch::manual_seed(11);
+  const auto o = torch::from_blob(obs.data(), {1, od}).clone();
+  const auto f = torch::from_blob(frame.data(), {1, int64_t(frame.size())}, torch::kUInt8).clone();
+  const auto a = agent->act_with_images(o, f).contiguous();
+  CHECK(max_abs_diff(r.actions(), std::vector<float>(a.data_ptr<float>(), a.data_ptr<float>() + a.numel())) <= 1e-5);
+  const std::vector<float> plain(r.actions().begin(), r.actions().end());
+  // Another instruction changes the chunk; the task's own instruction is what no instruction means.
+  v1::ActResponse other, own;
+  req.set_instruction("stack the blue cube");
+  REQUIRE(c.act(req, other).ok());
+  CHECK(max_abs_diff(other.actions(), plain) > 1e-4);
+  req.set_instruction(dynamic_cast<manip::ManipEnv&>(*env).instruction());
+  REQUIRE(c.act(req, own).ok());
+  CHECK(max_abs_diff(own.actions(), plain) <= 1e-6);
+  // Other frames change it too.
+  std::string dark(frame.size(), '\0');
+  v1::ActRequest req2 = req;
+  req2.clear_instruction();
+  *req2.mutable_images(0) = image(dark);
+  v1::ActResponse r2;
+  REQUIRE(c.act(req2, r2).ok());
+  CHECK(max_abs_diff(r2.actions(), plain) > 1e-4);
+  // Bad frames are refused by field.
+  v1::ActRequest bad = req2;
+  bad.clear_images();
+  auto st = c.act(bad, r2);
+  CHECK(st.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
+  CHECK(st.error_message().rfind("images: 0 given", 0) == 0);
+  *bad.add_images() = image(std::string(8 * 8 * 3, 'x'), 8);
+  st = c.act(bad, r2);
+  CHECK(st.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
+  CHECK(st.error_message().rfind("images[0]: 8x8x3; camera 'front' gives 16x16x3", 0) == 0);
+
+  // An episode with frames: stored with them (next_images shifted by one, final_images last).
+  v1::Episode ep;
+  std::vector<std::string> frames;
+  for (int t = 0; t < 3; ++t) {
+    auto* s = ep.add_steps();
+    s->mutable_state()->Add(obs.begin(), obs.end());
+    for (int64_t k = 0; k < ad; ++k) s->add_action(0.1f);
+    frames.push_back(std::string(frame.size(), char(10 + t)));
+    *s->add_images() = image(frames.back());
+  }
+  ep.mutable_final_state()->Add(obs.begin(), obs.end());
+  v1::EpisodeAck ack;
+  st = c.send_episode(ep, ack);
+  CHECK(st.error_code() == grpc::StatusCode::INVALID_ARGUMENT);
+  CHECK(st.error_message().rfind("final_images: 0 given", 0) == 0);
+  *ep.add_final_images() = image(std::string(frame.size(), char(99)));
+  REQUIRE(c.send_episode(ep, ack).ok());
+  EpisodeStore store(store_dir, od, ad);
+  const auto d = store.read(int64_t(ack.episode_id()));
+  REQUIRE(d.images.size() == 1);
+  CHECK(d.image_size == 16);
+  CHECK(d.cameras == std::vector<std::string>{"front"});
+  const size_t fb = frame.size();
+  REQUIRE(d.images[0].size() == 3 * fb);
+  REQUIRE(d.next_images[0].size() == 3 * fb);
+  CHECK(d.images[0][0] == 10);
+  CHECK(d.images[0][2 * fb] == 12);
+  CHECK(d.next_images[0][0] == 11);
+  CHECK(d.next_images[0][2 * fb] == 99);
+  server.shutdown(1);
+  fs::remove_all(dir);
 }
