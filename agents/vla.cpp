@@ -51,8 +51,10 @@ void VLAAgent::check_backbone() const {
 torch::Tensor VLAAgent::compute(const torch::Tensor& s, const torch::Tensor& images, bool augment,
                                 const torch::Tensor& words) {
   const int64_t B = s.size(0), d = backbone_->token_dim();
-  auto img = frames_to_float(images, backbone_->cameras(), backbone_->image_size());
-  if (augment) img = random_shift(img, cfg_.augment_pad);
+  // Shifted frames go in as floats; plain ones as uint8, which the backbone converts itself
+  // (and, at acting batch sizes, runs through its fused forward).
+  auto img = augment ? random_shift(frames_to_float(images, backbone_->cameras(), backbone_->image_size()), cfg_.augment_pad)
+                     : images;
   const auto w = words.defined() ? words.to(device_) : words_.expand({B, words_.size(1)});
   auto prefix = backbone_->forward(img, w, s);  // [B, T, d], no gradient
   auto raw = torch::zeros({B, 1, d}, s.options());

@@ -55,6 +55,7 @@ struct ActBenchConfig {
   // frames of vla_image_size and obs_dim states (the backbone once per call, then the head).
   VLAConfig vla;
   int64_t vla_image_size = 32, vla_cameras = 1;
+  bool vla_fused_backbone = true;  // false: the backbone on LibTorch's path (otql/nn/vla_fast.h is the fused one)
   template <class V>
   void visit(V& v) {
     runtime.visit(v);
@@ -65,6 +66,7 @@ struct ActBenchConfig {
     v.section("vla", vla);
     v("vla_image_size", vla_image_size, at_least(1));
     v("vla_cameras", vla_cameras, at_least(1));
+    v("vla_fused_backbone", vla_fused_backbone);
     v("nfes", nfes, at_least(1));
     v("samples", samples, at_least(1));
     v("batches", batches, at_least(1));

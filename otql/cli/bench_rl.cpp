@@ -242,11 +242,13 @@ int run_act() {
   const int64_t D = cfg.horizon * cfg.act_dim;
   std::shared_ptr<const VLABackbone> backbone;
   if (vla) backbone = std::make_shared<const VLABackbone>(cfg.vla.backbone, VLAExpect{cfg.vla_image_size, cfg.vla_cameras, cfg.obs_dim});
+  if (vla) backbone->set_fused(cfg.vla_fused_backbone);
   auto& table = bench.report.table();
   table << "agent " << cfg.agent.name << " (best of N over Euler samples)";
   if (vla)
     table << " behind the frozen backbone " << cfg.vla.backbone << " (" << backbone->tokens() << " tokens of "
-          << backbone->token_dim() << "; frames " << cfg.vla_cameras << "x" << cfg.vla_image_size << "^2)";
+          << backbone->token_dim() << "; frames " << cfg.vla_cameras << "x" << cfg.vla_image_size << "^2; "
+          << (backbone->fused() ? "fused" : "LibTorch") << " backbone forward)";
   if (peers) table << "; PyTorch peers at the same thread count: eager and torch.jit.freeze(torch.jit.script(...))";
   table << "\n  T  nfe    n  batch  calls  median ms  p99 ms  chunks/s";
   if (peers) table << "  eager ms  x eager  TS ms   x TS   check";

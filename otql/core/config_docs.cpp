@@ -180,6 +180,7 @@ const std::map<std::string, std::string>& config_docs() {
       {"bench-env:contact_free_shortcut", "point mazes: skip MuJoCo's contact pass while the point is clear of every wall (false: raw stepping)"},
       {"bench-act:vla_image_size", "vla.backbone set: size of the random frames timed"},
       {"bench-act:vla_cameras", "vla.backbone set: cameras of the random frames timed"},
+      {"bench-act:vla_fused_backbone", "vla.backbone set: run the backbone through the fused CPU forward (otql/nn/vla_fast.h) at batch <= 16; false: LibTorch's path"},
       {"bench-act:nfes", "agent.flow.nfe values swept"},
       {"bench-act:samples", "agent.num_samples values swept"},
       {"bench-act:batches", "observations per act() call, swept"},

@@ -304,6 +304,13 @@ void FastMLP::set_isa(FastIsa isa) {
   for (auto& L : layers_) pack(L, panel_width(isa));
 }
 
+FastMLP FastMLP::from_layers(std::vector<FastLayer> layers, FastIsa isa) {
+  FastMLP f;
+  f.layers_ = std::move(layers);
+  f.set_isa(isa);
+  return f;
+}
+
 FastMLP FastMLP::from_mlp(MLPImpl& mlp, const std::string& activation, FastIsa isa) {
   FastMLP f;
   const int act = activation_code(activation);

@@ -43,6 +43,9 @@ class FastMLP {
   // Head k of a critic ensemble as a plain MLP.
   static FastMLP from_critic_head(CriticEnsembleImpl& critic, int64_t k, const std::string& activation,
                                   bool layer_norm, FastIsa isa = best_fast_isa());
+  // From layers the caller filled (w [in][out] row-major, b, activation code, LayerNorm),
+  // packed for `isa` (the VLA encoder's linears: otql/nn/vla_fast.h).
+  static FastMLP from_layers(std::vector<FastLayer> layers, FastIsa isa = best_fast_isa());
   // Repacks the weights for `isa`; throws std::invalid_argument if the CPU lacks it.
   void set_isa(FastIsa isa);
   // y [rows, out] = MLP(x [rows, in]); `scratch` is resized as needed (no allocation once warm).

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "otql/nn/vla_fast.h"
+
 #include "otql/core/files.h"
 
 namespace otql {
@@ -249,6 +251,7 @@ VLABackbone::VLABackbone(const std::string& path, const VLAExpect& expect, const
     throw std::invalid_argument(where_ + ": output of shape " + c10::str(out.sizes()) +
                                 " on a probe of 2 rows, expected [B, T, d] = [2, T, d]");
   tokens_ = out.size(1), token_dim_ = out.size(2);
+  if (native_) fast_ = std::make_shared<FastVLAEncoder>(*native_);
 }
 
 torch::Tensor VLABackbone::run(const torch::Tensor& images, const torch::Tensor& words, const torch::Tensor& state) const {
@@ -266,6 +269,20 @@ torch::Tensor VLABackbone::run(const torch::Tensor& images, const torch::Tensor&
 
 torch::Tensor VLABackbone::forward(const torch::Tensor& frames, const torch::Tensor& words,
                                    const torch::Tensor& state) const {
+  const int64_t B = frames.size(0);
+  if (fused() && frames.scalar_type() == torch::kUInt8 && frames.device().is_cpu() && B <= kFusedMaxRows &&
+      frames.dim() == 2 && frames.size(1) == cameras_ * image_size_ * image_size_ * 3 && words.dim() == 2 &&
+      words.size(0) == B && words.size(1) == max_words_ && state.dim() == 2 && state.size(0) == B &&
+      state.size(1) <= state_dim_) {
+    const auto f = frames.contiguous();
+    const auto w = words.to(torch::kCPU, torch::kLong).contiguous();
+    auto s = torch::zeros({B, state_dim_});
+    s.narrow(1, 0, state.size(1)).copy_(state);
+    auto out = torch::empty({B, tokens_, token_dim_});
+    std::lock_guard<std::mutex> lock(*fast_mu_);
+    fast_->forward(f.data_ptr<uint8_t>(), w.data_ptr<int64_t>(), s.data_ptr<float>(), B, out.data_ptr<float>());
+    return out;
+  }
   auto images = frames.scalar_type() == torch::kUInt8 ? frames_to_float(frames, cameras_, image_size_) : frames;
   auto s = state;
   if (s.size(1) < state_dim_) s = torch::cat({s, torch::zeros({s.size(0), state_dim_ - s.size(1)}, s.options())}, 1);

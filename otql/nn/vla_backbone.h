@@ -21,10 +21,13 @@
 
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
 namespace otql {
+
+class FastVLAEncoder;
 
 // Word-level tokenizer over a fixed vocabulary.
 class Vocabulary {
@@ -119,6 +122,12 @@ class VLABackbone {
   // The encoder's parameters (native files; empty for TorchScript), for the frozen tests.
   std::vector<torch::Tensor> parameters() const;
   bool is_training() const;  // whether any part is in training mode (never, after loading)
+  // Native files: uint8 frames of at most kFusedMaxRows rows on the CPU (acting, serving) run
+  // through the fused forward of otql/nn/vla_fast.h, which gives LibTorch's numbers to float
+  // rounding; set_fused(false) makes every call take LibTorch's path (tests, benchmarks).
+  static constexpr int64_t kFusedMaxRows = 16;
+  void set_fused(bool on) const { fused_ = on; }
+  bool fused() const { return fused_ && fast_ != nullptr; }
 
  private:
   torch::Tensor run(const torch::Tensor& images, const torch::Tensor& words, const torch::Tensor& state) const;
@@ -128,6 +137,9 @@ class VLABackbone {
   Vocabulary vocab_;
   int64_t image_size_ = 0, cameras_ = 0, state_dim_ = 0, max_words_ = 0, tokens_ = 0, token_dim_ = 0;
   int64_t checksum_ = 0;
+  std::shared_ptr<FastVLAEncoder> fast_;
+  std::shared_ptr<std::mutex> fast_mu_ = std::make_shared<std::mutex>();  // its buffers serve one call at a time
+  mutable bool fused_ = true;
 };
 
 template <class V>

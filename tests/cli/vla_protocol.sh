@@ -58,6 +58,11 @@ n = f['observations'].shape[0]
 ok = f['images/front'].shape == (n, 16, 16, 3) and f['next_images/front'].shape == (n, 16, 16, 3)
 sys.exit(0 if ok and f['images/front'][:].std() > 0 else 1)"
 fi
+if [ -s "$tmp/port" ]; then
+  "$py" tests/serve/python_vla_check.py "127.0.0.1:$(cat "$tmp/port")" >"$tmp/py.log" 2>&1
+  check "the Python client sends frames and an instruction (tests/serve/python_vla_check.py)" test $? = 0
+  grep FAIL "$tmp/py.log"
+fi
 kill -TERM $server 2>/dev/null; wait $server 2>/dev/null
 
 # rounds.source: external with pixels: the trainer serves each round's VLA policy (a copy of

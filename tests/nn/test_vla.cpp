@@ -340,3 +340,34 @@ TEST_CASE("vla: the head's prefix keys/values computed once per action give the 
   CHECK(field->head()->backbone().tokens() == 5);
   CHECK(field->head()->backbone().token_dim() == 8);
 }
+
+TEST_CASE("vla: the fused CPU forward of the encoder gives LibTorch's numbers", "[vla]") {
+  VLAEncoderConfig two = tiny_encoder();
+  two.layers = 2, two.d_model = 32, two.heads = 4, two.cameras = 1, two.max_words = 8;
+  for (const auto& [name, cfg] : {std::pair{std::string("fused-a.pt"), tiny_encoder()}, std::pair{std::string("fused-b.pt"), two}}) {
+    INFO(name);
+    const auto path = write_native(name, cfg);
+    VLABackbone bb(path, {cfg.image_size, cfg.cameras, 5});
+    REQUIRE(bb.fused());
+    torch::manual_seed(9);
+    const int64_t B = 3;
+    const auto frames = random_frames(B, cfg.cameras, cfg.image_size);
+    // Rows with a full instruction, a short one (PAD masked) and an all-PAD one.
+    std::vector<int64_t> ids;
+    for (const auto& s : {kInstructions[0], std::string("open door"), std::string("")}) {
+      const auto e = bb.vocab().encode(s, bb.max_words());
+      ids.insert(ids.end(), e.begin(), e.end());
+    }
+    const auto words = torch::tensor(ids, torch::kLong).view({B, -1});
+    const auto state = torch::randn({B, 5});
+    const auto fused = bb.forward(frames, words, state);
+    bb.set_fused(false);
+    const auto ref = bb.forward(frames, words, state);
+    bb.set_fused(true);
+    REQUIRE(fused.sizes() == ref.sizes());
+    CHECK((fused - ref).abs().max().item<float>() < 1e-5);
+    // One row alone gives the same numbers as inside the batch.
+    const auto one = bb.forward(frames.narrow(0, 1, 1), words.narrow(0, 1, 1), state.narrow(0, 1, 1));
+    CHECK((one[0] - ref[1]).abs().max().item<float>() < 1e-5);
+  }
+}

@@ -121,8 +121,9 @@ class OtqlClient:
             "stored_episodes": s.stored_episodes, "policy_source": s.policy_source,
         }
 
-    def _request(self, state, images=None, instruction=None, seed=None, request_id=0):
-        r = self.pb.ActRequest(state=_floats(state, "state").tolist(), request_id=request_id)
+    @staticmethod
+    def _add_images(field, images, where):
+        """images: one uint8 [height, width, channels] array per camera of spec() (or (camera, array))."""
         for k, im in enumerate(images or []):
             if isinstance(im, tuple):
                 camera, im = im
@@ -130,9 +131,13 @@ class OtqlClient:
                 camera = ""
             im = np.asarray(im)
             if im.dtype != np.uint8 or im.ndim != 3:
-                raise ValueError(f"images[{k}]: a uint8 array [height, width, channels] expected, got {im.dtype} {im.shape}")
-            r.images.add(camera=camera, height=im.shape[0], width=im.shape[1], channels=im.shape[2], dtype="uint8",
-                         data=np.ascontiguousarray(im).tobytes())
+                raise ValueError(f"{where}[{k}]: a uint8 array [height, width, channels] expected, got {im.dtype} {im.shape}")
+            field.add(camera=camera, height=im.shape[0], width=im.shape[1], channels=im.shape[2], dtype="uint8",
+                      data=np.ascontiguousarray(im).tobytes())
+
+    def _request(self, state, images=None, instruction=None, seed=None, request_id=0):
+        r = self.pb.ActRequest(state=_floats(state, "state").tolist(), request_id=request_id)
+        self._add_images(r.images, images, "images")
         if instruction:
             r.instruction = instruction
         if seed is not None:
@@ -173,11 +178,14 @@ class OtqlClient:
             raise OtqlError(f"{e.code().name}: {e.details()}", e.code()) from None
 
     def send_episode(self, states, actions, final_state, successes=None, rewards=None, timeout=False,
-                     demo=False, policy_version=0, instruction="", client="otql_client") -> dict:
+                     demo=False, policy_version=0, instruction="", client="otql_client", images=None,
+                     final_images=None) -> dict:
         """One finished episode: states [T, state_dim] (the observation each action was taken in),
         actions [T, action_dim], final_state (the state after the last action), successes [T]
-        (the task solved by action t), rewards [T] (optional; else success - 1). Returns the
-        acknowledgement once the server has stored it durably."""
+        (the task solved by action t), rewards [T] (optional; else success - 1). A policy with
+        cameras: images[t] = the frames of states[t] (one uint8 [H, W, C] array per camera, as
+        act() takes them) and final_images those of final_state; they are stored with the
+        episode. Returns the acknowledgement once the server has stored it durably."""
         states = np.asarray(states, dtype=np.float32)
         actions = np.asarray(actions, dtype=np.float32)
         T = states.shape[0]
@@ -187,9 +195,14 @@ class OtqlClient:
         ep = self.pb.Episode(final_state=_floats(final_state, "final_state").tolist(), instruction=instruction,
                              has_rewards=rewards is not None, timeout=timeout, demo=demo,
                              policy_version=policy_version, client=client)
+        if images is not None and len(images) != T:
+            raise ValueError(f"images: {len(images)} steps of frames for {T} states")
         for t in range(T):
-            ep.steps.add(state=states[t].tolist(), action=actions[t].tolist(), success=bool(succ[t]),
-                         reward=0.0 if rewards is None else float(rewards[t]))
+            s = ep.steps.add(state=states[t].tolist(), action=actions[t].tolist(), success=bool(succ[t]),
+                             reward=0.0 if rewards is None else float(rewards[t]))
+            if images is not None:
+                self._add_images(s.images, images[t], f"images[{t}]")
+        self._add_images(ep.final_images, final_images, "final_images")
         ack = self._call(self._stub.SendEpisode, ep)
         return {"episode_id": ack.episode_id, "stored_episodes": ack.stored_episodes,
                 "served_version": ack.served_version}
