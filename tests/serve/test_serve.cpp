@@ -616,3 +616,23 @@ TEST_CASE("serve: a VLA policy takes frames and an instruction; its episodes kee
   server.shutdown(1);
   fs::remove_all(dir);
 }
+
+TEST_CASE("serve: a message over serve.max_message_mb is RESOURCE_EXHAUSTED and the server goes on", "[serve]") {
+  auto p = make_policy({"agent.name=flow_bc", "agent.flow.nfe=2"}, 4);
+  auto opt = local_options();
+  opt.cfg.max_message_mb = 1;
+  PolicyServer server(opt, std::make_shared<const ServedPolicy>(p.bytes, 0, "test"));
+  Client c(addr(server));
+  v1::ActRequest big;
+  for (float x : env_obs(p.cfg.task, 1)) big.add_state(x);
+  auto* im = big.add_images();
+  im->set_camera("front"), im->set_height(1024), im->set_width(1024), im->set_channels(3), im->set_dtype("uint8");
+  im->set_data(std::string(1024 * 1024 * 3, 'x'));  // 3 MiB > 1 MiB
+  v1::ActResponse r;
+  const auto st = c.act(big, r);
+  INFO(st.error_message());
+  CHECK(st.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED);
+  // The next, well-formed request is answered.
+  REQUIRE(c.act(env_obs(p.cfg.task, 2), 3, r).ok());
+  CHECK(int64_t(r.actions_size()) == int64_t(r.horizon() * r.action_dim()));
+}
