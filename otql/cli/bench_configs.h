@@ -117,6 +117,7 @@ struct SinkhornBenchConfig {
   double tol = 1e-4;
   int64_t max_iter = 5000;
   int64_t check_every = 10;
+  int64_t check_phase = 1;  // otql checks at iterations 1, 11, 21, … as POT does (0: 10, 20, …)
   int64_t repeats = 7;
   std::vector<int64_t> thread_counts{1, 0};  // 0 = all usable cores
   bool pot = true;
@@ -133,6 +134,7 @@ struct SinkhornBenchConfig {
     v("tol", tol, positive());
     v("max_iter", max_iter, at_least(1));
     v("check_every", check_every, at_least(1));
+    v("check_phase", check_phase, at_least(0));
     v("repeats", repeats, at_least(1));
     v("thread_counts", thread_counts, at_least(0));
     v("pot", pot);

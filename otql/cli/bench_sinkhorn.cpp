@@ -67,6 +67,7 @@ int run(const RunArgs& args) {
   opt.tol = cfg.tol;
   opt.max_iter = int(cfg.max_iter);
   opt.check_every = int(cfg.check_every);
+  opt.check_phase = int(cfg.check_phase);  // and at the same iterations
   opt.stop_norm = StopNorm::L2;  // POT's stopping rule, so both solvers stop by the same test
 
   // The thread counts otql runs at, resolved (0 = all usable cores) and without repeats.

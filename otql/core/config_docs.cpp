@@ -199,6 +199,7 @@ const std::map<std::string, std::string>& config_docs() {
       {"bench-sinkhorn:tol", "stopping tolerance on the marginal error (L2, POT's rule)"},
       {"bench-sinkhorn:max_iter", "Sinkhorn iterations at most"},
       {"bench-sinkhorn:check_every", "iterations between marginal checks"},
+      {"bench-sinkhorn:check_phase", "otql checks the marginals at iterations i with i % check_every == check_phase (1: 1, 11, 21, ..., the iterations POT checks; 0: 10, 20, ...)"},
       {"bench-sinkhorn:repeats", "timed repeats per problem"},
       {"bench-sinkhorn:pot", "also time POT's ot.sinkhorn on the same problems"},
       {"bench-sinkhorn:python", "Python with POT and h5py (scripts/bench_pot.py)"},

@@ -288,7 +288,7 @@ struct Problem {
     float err = 0;
   };
 
-  Outcome solve(double tol, int check_every, int max_iter, bool l2_norm) {
+  Outcome solve(double tol, int check_every, int check_phase, int max_iter, bool l2_norm) {
     initialize();
     Outcome out;
     float best_err = std::numeric_limits<float>::infinity();
@@ -299,7 +299,7 @@ struct Problem {
         stabilize_log_domain();
         continue;
       }
-      if (it % check_every == 0 || it == max_iter) {
+      if (it % check_every == check_phase % check_every || it == max_iter) {
         // Column violation of diag(u) K diag(v) (rows are exact after the u update).
         float err = 0;
         for (int j = 0; j < m; ++j) {
@@ -430,7 +430,8 @@ SinkhornResult sinkhorn_cpu(const torch::Tensor& cost, const torch::Tensor& log_
           }
         }
         for (int c = 0; c < mc; ++c) p.log_b[c] = lb_n[c], p.b[c] = std::exp(lb_n[c]);
-        const auto res = p.solve(opt.tol, std::max(1, opt.check_every), std::max(1, opt.max_iter),
+        const auto res = p.solve(opt.tol, std::max(1, opt.check_every), std::max(0, opt.check_phase),
+                                 std::max(1, opt.max_iter),
                                  opt.stop_norm == StopNorm::L2);
 
         // Scatter back to full size; zero-weight points get the soft c-transform potential.
@@ -522,7 +523,8 @@ SinkhornResult sinkhorn_generic(const torch::Tensor& cost, const torch::Tensor& 
     auto Gn = lb - torch::logsumexp(Fn.unsqueeze(2) - S, 1);
     F = torch::where(done.unsqueeze(1), F, Fn);
     G = torch::where(done.unsqueeze(1), G, Gn);
-    if (it % std::max(1, opt.check_every) == 0 || it == opt.max_iter) {
+    const int every = std::max(1, opt.check_every);
+    if (it % every == std::max(0, opt.check_phase) % every || it == opt.max_iter) {
       auto e = row_error();
       auto newly = (~done) & (e <= opt.tol);
       iters = torch::where(newly, torch::full_like(iters, it), iters);

@@ -29,6 +29,8 @@ struct SinkhornOptions {
   double tol = 1e-5;        // on the marginal error (masses sum to 1)
   StopNorm stop_norm = StopNorm::L1;
   int check_every = 10;     // iterations between marginal-error checks
+  int check_phase = 0;      // iteration `it` (1-based) is checked when it % check_every == check_phase
+                            // (0: 10, 20, …; 1: 1, 11, 21, … as POT's ot.sinkhorn checks)
   int max_iter = 1000;
   bool log_plan = false;    // return log Γ instead of Γ (−inf where a weight is zero)
   bool force_generic = false;  // use the tensor-op solver on CPU too (tests, reference)

@@ -69,6 +69,23 @@ TEST_CASE("Sinkhorn meets the marginal tolerance on random batched problems", "[
   }
 }
 
+TEST_CASE("Sinkhorn checks the marginals on the check_phase schedule (POT's: 1, 11, 21, ...)", "[sinkhorn]") {
+  torch::manual_seed(4);
+  auto C = random_costs(3, 32, 32, 3);
+  auto la = torch::log_softmax(torch::randn({3, 32}), 1);
+  auto lb = torch::log_softmax(torch::randn({3, 32}), 1);
+  for (bool generic : {false, true})
+    for (int phase : {0, 1, 3}) {
+      SinkhornOptions o;
+      o.eps = 0.1, o.tol = 1e-4, o.max_iter = 5000, o.check_every = 10, o.check_phase = phase;
+      o.force_generic = generic;
+      const auto r = sinkhorn(C, la, lb, o);
+      INFO("generic " << generic << " phase " << phase);
+      REQUIRE(r.converged.all().item<bool>());
+      for (int64_t b = 0; b < 3; ++b) CHECK(r.iters[b].item<int64_t>() % 10 == phase);
+    }
+}
+
 TEST_CASE("Sinkhorn handles zero weights without NaN", "[sinkhorn]") {
   torch::manual_seed(2);
   auto C = random_costs(3, 30, 30, 2);
