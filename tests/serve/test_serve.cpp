@@ -2,6 +2,7 @@
 // chunks equal agent->act() for the same observation and seed, batching, auth, bad requests
 // named by field, StreamAct (order, errors, a client that hangs up), hot swaps that never mix
 // two policies, and the episode store (durable, nothing half-written when writes fail).
+#include <ATen/CPUGeneratorImpl.h>
 #include <catch2/catch.hpp>
 #include <signal.h>
 #include <sys/resource.h>
@@ -635,4 +636,28 @@ TEST_CASE("serve: a message over serve.max_message_mb is RESOURCE_EXHAUSTED and 
   // The next, well-formed request is answered.
   REQUIRE(c.act(env_obs(p.cfg.task, 2), 3, r).ok());
   CHECK(int64_t(r.actions_size()) == int64_t(r.horizon() * r.action_dim()));
+}
+
+TEST_CASE("serve: the served copy of an agent is its own (training the source changes nothing) and leaves the RNG", "[serve]") {
+  auto p = make_policy({"agent.name=otql", "agent.num_samples=3", "agent.critic.hidden=[16]", "agent.flow.nfe=2"}, 6);
+  torch::manual_seed(21);
+  const auto before = torch::randn({4});
+  torch::manual_seed(21);
+  auto served = std::make_shared<const ServedPolicy>(copy_run_agent(p.cfg, *p.agent), p.cfg, 0, "copy");
+  CHECK(torch::equal(torch::randn({4}), before));  // building the copy drew nothing from the CPU stream
+  const auto obs = env_obs(p.cfg.task, 5);
+  const auto o = torch::from_blob(const_cast<float*>(obs.data()), {1, int64_t(obs.size())}).clone();
+  auto gen = at::detail::createCPUGenerator(0);
+  const auto a = served->act(o, {std::optional<uint64_t>(8)}, gen).clone();
+  {
+    torch::NoGradGuard g;
+    for (auto& t : p.agent->model().parameters()) t.add_(0.5);
+    // As an update would: the update counter moves, so the source's fused snapshot is rebuilt.
+    for (auto& kv : p.agent->model().named_buffers(true))
+      if (kv.key() == "updates" || kv.key().size() > 8 && kv.key().compare(kv.key().size() - 8, 8, ".updates") == 0) kv.value().add_(1);
+  }
+  const auto b = served->act(o, {std::optional<uint64_t>(8)}, gen);
+  CHECK(torch::equal(a, b));
+  CHECK(max_abs_diff(google::protobuf::RepeatedField<float>(a.data_ptr<float>(), a.data_ptr<float>() + a.numel()),
+                     agent_chunk(*p.agent, obs, 8)) > 1e-4);  // the source did change
 }
