@@ -15,6 +15,7 @@ PKGS=(
   python3-torch           # loads `otql export` policies (python/, tests/cli/export_python.sh)
   libgrpc++-dev protobuf-compiler protobuf-compiler-grpc  # otql serve (otql/serve/): gRPC, C++ stubs made at build time
   python3-grpcio python3-protobuf  # the Python client (clients/python/), its stubs from grpc_python_plugin
+  clang-14 libclang-rt-14-dev  # libFuzzer + ASan/UBSan for the serve request decoder (tests/fuzz/serve_decode.sh)
 )
 
 missing=()

@@ -85,3 +85,8 @@ set_tests_properties(serve_cli PROPERTIES TIMEOUT 600)
 # trainer SIGKILLed mid-round and resumed (tests/serve/serve_rounds.sh).
 add_test(NAME serve_rounds COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/serve/serve_rounds.sh $<TARGET_FILE:otql_cli>)
 set_tests_properties(serve_rounds PROPERTIES TIMEOUT 600)
+# The serve request decoder under libFuzzer with ASan + UBSan (clang-14), 30 s from a corpus of
+# valid messages (tests/fuzz/serve_decode.sh).
+add_test(NAME fuzz_serve_decode COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/serve_decode.sh ${PROJECT_SOURCE_DIR}
+         ${PROJECT_BINARY_DIR} 30)
+set_tests_properties(fuzz_serve_decode PROPERTIES TIMEOUT 300)

@@ -12,8 +12,6 @@
 
 namespace otql::serve {
 
-namespace v1 = ::otql::serve::v1;
-
 // Widths, finite values, one image per camera of the right size and dtype, an instruction only
 // for a policy that takes one.
 std::string check_act_request(const v1::ActRequest& r, const PolicySpec& spec);
