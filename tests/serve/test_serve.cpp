@@ -109,7 +109,11 @@ v1::Episode small_episode(int64_t od, int64_t ad, int64_t steps, uint64_t versio
 TEST_CASE("serve: Act equals the in-process agent's act() for the same observation and seed", "[serve]") {
   for (const auto& overrides : std::vector<std::vector<std::string>>{
            {"agent.name=flow_bc", "agent.flow.nfe=4"},
-           {"agent.name=otql", "agent.num_samples=4", "agent.critic.hidden=[16]", "agent.flow.nfe=3"}})
+           {"agent.name=otql", "agent.num_samples=4", "agent.critic.hidden=[16]", "agent.flow.nfe=3"},
+           {"agent.name=fql", "agent.actor_hidden=[32]", "agent.critic.hidden=[16]"},
+           {"agent.name=qc", "agent.num_samples=4", "agent.critic.hidden=[16]", "agent.flow.nfe=2"},
+           {"agent.name=ewfm", "agent.critic.hidden=[16]", "agent.flow.nfe=2"},
+           {"agent.name=dsrl", "agent.actor_hidden=[32]", "agent.critic.hidden=[16]", "agent.noise_critic.hidden=[16]"}})
   for (const std::string backend : {"torchscript", "agent"}) {
     INFO(overrides[0] << ", backend " << backend);
     auto p = make_policy(overrides, 3);
