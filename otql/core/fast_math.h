@@ -9,6 +9,12 @@
 
 namespace otql::fm {
 
+// min / max by value, for `#pragma omp simd` loops: GCC 12 does not vectorize std::min/std::max
+// there (they return a reference: "control flow in loop"), but does this form. NaN handling as
+// std::min(a, b) / std::max(a, b): a NaN in b is ignored, one in a propagates.
+inline float min(float a, float b) { return b < a ? b : a; }
+inline float max(float a, float b) { return a < b ? b : a; }
+
 inline float exp(float x) {
   const float x0 = x;
   x = std::min(std::max(x, -87.3f), 88.0f);

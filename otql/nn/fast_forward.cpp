@@ -54,7 +54,7 @@ OTQL_KERNEL void activate_body(float* v, int64_t n, int code) {
       break;
     case 2:
 #pragma omp simd
-      for (int64_t i = 0; i < n; ++i) v[i] = std::max(v[i], 0.f);
+      for (int64_t i = 0; i < n; ++i) v[i] = fm::max(v[i], 0.f);
       break;
     case 3:
 #pragma omp simd

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "otql/core/fast_math.h"
+#include "otql/ot/sinkhorn_simd.h"
 
 #if defined(__x86_64__) || defined(__SSE2__)
 #include <xmmintrin.h>
@@ -48,7 +49,7 @@ OTQL_MULTIVERSION double cost_scale(EpsMode mode, const float* C, int64_t count)
   if (mode == EpsMode::RelativeMax) {
     float mx = 0;
 #pragma omp simd reduction(max : mx)
-    for (int64_t k = 0; k < count; ++k) mx = std::max(mx, C[k]);
+    for (int64_t k = 0; k < count; ++k) mx = fm::max(mx, C[k]);
     return mx;
   }
   // Mean in blocks of float partial sums, accumulated in double.
@@ -93,7 +94,7 @@ OTQL_MULTIVERSION void logdomain_rows(float* F, const float* C, float inv, const
     const float* Ci = C + int64_t(i) * m;
     float mx = kNegInf;
 #pragma omp simd reduction(max : mx)
-    for (int j = 0; j < m; ++j) mx = std::max(mx, G[j] - inv * Ci[j]);
+    for (int j = 0; j < m; ++j) mx = fm::max(mx, G[j] - inv * Ci[j]);
     float s = 0;
 #pragma omp simd reduction(+ : s)
     for (int j = 0; j < m; ++j) s += fm::exp(G[j] - inv * Ci[j] - mx);
@@ -108,7 +109,7 @@ OTQL_MULTIVERSION void logdomain_cols(float* G, const float* C, float inv, const
   for (int i = 0; i < n; ++i) {
     const float* Ci = C + int64_t(i) * m;
 #pragma omp simd
-    for (int j = 0; j < m; ++j) mx[j] = std::max(mx[j], F[i] - inv * Ci[j]);
+    for (int j = 0; j < m; ++j) mx[j] = fm::max(mx[j], F[i] - inv * Ci[j]);
   }
   for (int i = 0; i < n; ++i) {
     const float* Ci = C + int64_t(i) * m;
@@ -122,7 +123,8 @@ OTQL_MULTIVERSION void logdomain_cols(float* G, const float* C, float inv, const
 // hot in cache. Rows go in blocks of 4 so the four dot products are independent dependency
 // chains (a single-row dot product is latency-bound) and w is loaded/stored once per block.
 // Returns false if a row sum under- or overflowed (the caller then stabilizes in log domain).
-OTQL_MULTIVERSION bool fused_row_pass(const float* K, const float* a, const float* v, float* u, float* w, int n,
+// The portable version; sinkhorn_simd.h holds the intrinsics versions used where the CPU has them.
+OTQL_MULTIVERSION bool fused_row_pass_portable(const float* K, const float* a, const float* v, float* u, float* w, int n,
                                       int m) {
   for (int j = 0; j < m; ++j) w[j] = 0;
   bool ok = true;
@@ -159,22 +161,31 @@ OTQL_MULTIVERSION bool fused_row_pass(const float* K, const float* a, const floa
   return ok;
 }
 
+bool fused_row_pass(const float* K, const float* a, const float* v, float* u, float* w, int n, int m) {
+  static const sinkhorn_simd::FusedRowPass simd = sinkhorn_simd::fused_row_pass();
+  return simd ? simd(K, a, v, u, w, n, m) : fused_row_pass_portable(K, a, v, u, w, n, m);
+}
+
 // Start, in one pass over memory: G = 0, F_i from an exact row update
 // (F_i = log a_i + inv·min_j C_ij − log Σ_j e^{inv(min − C_ij)}), K = e^{F_i − inv·C_ij}
 // (rows sum to a_i), and w = column sums of K. Returns false if C holds NaN/Inf.
 OTQL_MULTIVERSION bool init_rows(float* K, const float* C, float inv, float* F, const float* a, const float* log_a,
                                  float* w, int n, int m) {
   for (int j = 0; j < m; ++j) w[j] = 0;
-  int bad = 0;
+  bool bad = false;
   for (int i = 0; i < n; ++i) {
     const float* Ci = C + int64_t(i) * m;
     float* Ki = K + int64_t(i) * m;
     float mn = std::numeric_limits<float>::max();
-#pragma omp simd reduction(min : mn) reduction(| : bad)
-    for (int j = 0; j < m; ++j) {
-      mn = std::min(mn, Ci[j]);
-      bad |= (Ci[j] - Ci[j]) != 0.f;  // x − x is NaN exactly for NaN and ±Inf
-    }
+    // x − x is NaN exactly for NaN and ±Inf, and a sum holding a NaN stays NaN. Two loops with
+    // fm::min: GCC 12 vectorized neither std::min nor an integer `|` reduction of the comparison
+    // (that scalar loop was 60 % of the call at n = 256).
+#pragma omp simd reduction(min : mn)
+    for (int j = 0; j < m; ++j) mn = fm::min(mn, Ci[j]);
+    float nan_probe = 0;
+#pragma omp simd reduction(+ : nan_probe)
+    for (int j = 0; j < m; ++j) nan_probe += Ci[j] - Ci[j];
+    bad |= nan_probe != 0.f;
     float s = 0;
 #pragma omp simd reduction(+ : s)
     for (int j = 0; j < m; ++j) {
@@ -189,7 +200,7 @@ OTQL_MULTIVERSION bool init_rows(float* K, const float* C, float inv, float* F, 
     }
     F[i] = log_a[i] + inv * mn - std::log(s);
   }
-  return bad == 0;
+  return !bad;
 }
 
 // K_ij *= u_i v_j (the final plan), returning the L1 row error; `w` receives column sums.
@@ -209,6 +220,27 @@ OTQL_MULTIVERSION float scale_plan(float* K, const float* u, const float* v, con
     row_err += std::fabs(s - a[i]);
   }
   return row_err;
+}
+
+// v_j = b_j / w_j and the range of v (the caller absorbs or stabilizes when it leaves
+// [kAbsorbLo, kAbsorbHi]). Vectorized: in scalar code these 2·m divisions and compares were
+// ~10 % of an iteration at n = 256.
+OTQL_MULTIVERSION void update_columns(float* v, const float* b, const float* w, int m, float& vmin, float& vmax) {
+  float lo = std::numeric_limits<float>::max(), hi = 0;
+#pragma omp simd reduction(min : lo) reduction(max : hi)
+  for (int j = 0; j < m; ++j) {
+    const float x = b[j] / w[j];
+    v[j] = x;
+    lo = fm::min(lo, x), hi = fm::max(hi, x);
+  }
+  vmin = lo, vmax = hi;
+}
+
+OTQL_MULTIVERSION void value_range(const float* x, int n, float& lo_out, float& hi_out) {
+  float lo = std::numeric_limits<float>::max(), hi = 0;
+#pragma omp simd reduction(min : lo) reduction(max : hi)
+  for (int i = 0; i < n; ++i) lo = fm::min(lo, x[i]), hi = fm::max(hi, x[i]);
+  lo_out = lo, hi_out = hi;
 }
 
 // Flushes denormals to zero while alive. Converged plans have many entries near the bottom of
@@ -317,12 +349,9 @@ struct Problem {
           break;  // keep v: (u, v) has exact rows and columns within tol
         }
       }
-      float vmin = std::numeric_limits<float>::max(), vmax = 0, umin = vmin, umax = 0;
-      for (int j = 0; j < m; ++j) {
-        v[j] = b[j] / w[j];
-        vmin = std::min(vmin, v[j]), vmax = std::max(vmax, v[j]);
-      }
-      for (int i = 0; i < n; ++i) umin = std::min(umin, u[i]), umax = std::max(umax, u[i]);
+      float vmin, vmax, umin, umax;
+      update_columns(v.data(), b.data(), w.data(), m, vmin, vmax);
+      value_range(u.data(), n, umin, umax);
       if (!(std::isfinite(vmax) && vmin > 0)) {
         stabilize_log_domain();
       } else if (vmax > kAbsorbHi || vmin < kAbsorbLo || umax > kAbsorbHi || umin < kAbsorbLo) {

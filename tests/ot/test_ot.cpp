@@ -12,6 +12,7 @@
 #include "otql/ot/exact_ot.h"
 #include "otql/core/fast_math.h"
 #include "otql/ot/sinkhorn.h"
+#include "otql/ot/sinkhorn_simd.h"
 
 using namespace otql;
 
@@ -39,6 +40,33 @@ TEST_CASE("fast exp matches std::exp to float precision", "[sinkhorn]") {
   CHECK(worst < 5e-7);
   CHECK(fm::exp(-100.f) == 0.0f);
   CHECK(fm::exp(0.f) == Approx(1.0f));
+}
+
+TEST_CASE("the intrinsics Sinkhorn pass computes u = a / Kv and w = K^T u for every tail shape", "[sinkhorn]") {
+  const auto pass = sinkhorn_simd::fused_row_pass();
+  INFO("ISA picked: " << sinkhorn_simd::fused_row_pass_isa());
+  if (!pass) {
+    SUCCEED("this CPU has neither AVX-512 nor AVX2+FMA: the portable loop runs (covered by the solver tests)");
+    return;
+  }
+  torch::manual_seed(7);
+  for (int n : {1, 3, 4, 5, 9, 64}) {
+    for (int m : {1, 7, 8, 15, 16, 17, 31, 33, 40, 256}) {
+      auto K = torch::rand({n, m}) + 0.01, a = torch::rand({n}) + 0.1, v = torch::rand({m}) + 0.1;
+      std::vector<float> u(n), w(m + 1, -7.f);  // one guard element after w
+      REQUIRE(pass(K.data_ptr<float>(), a.data_ptr<float>(), v.data_ptr<float>(), u.data(), w.data(), n, m));
+      auto Kd = K.to(torch::kDouble);
+      auto ud = a.to(torch::kDouble) / Kd.matmul(v.to(torch::kDouble));
+      auto wd = Kd.t().matmul(ud);
+      for (int i = 0; i < n; ++i) REQUIRE(u[i] == Approx(ud[i].item<double>()).epsilon(1e-5));
+      for (int j = 0; j < m; ++j) REQUIRE(w[j] == Approx(wd[j].item<double>()).epsilon(1e-5));
+      REQUIRE(w[m] == -7.f);  // the masked tail wrote nothing past the row
+    }
+  }
+  // A zero row sum (an underflowed row) is reported, as by the portable loop.
+  std::vector<float> K(4 * 16, 1.f), a(4, 0.25f), v(16, 1.f), u(4), w(16);
+  std::fill(K.begin() + 16, K.begin() + 32, 0.f);
+  REQUIRE_FALSE(pass(K.data(), a.data(), v.data(), u.data(), w.data(), 4, 16));
 }
 
 TEST_CASE("Sinkhorn meets the marginal tolerance on random batched problems", "[sinkhorn]") {

@@ -1,0 +1,193 @@
+#include "otql/ot/sinkhorn_simd.h"
+
+#include <cstdint>
+#include <limits>
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define OTQL_SINKHORN_X86 1
+#include <immintrin.h>
+#endif
+
+namespace otql::sinkhorn_simd {
+
+#ifdef OTQL_SINKHORN_X86
+namespace {
+
+constexpr float kFloatMax = std::numeric_limits<float>::max();
+
+// ---- AVX-512: 16 floats per vector, the tail of a row through a mask ------------------------
+// Rows go in blocks of 4 (u_i needs the whole row i before the axpy into w can start); each row's
+// dot product keeps two accumulators, so 8 chains hide the FMA latency.
+__attribute__((target("avx512f"))) bool pass_avx512(const float* K, const float* a, const float* v, float* u,
+                                                    float* w, int n, int m) {
+  const int m16 = m & ~15;
+  const __mmask16 tail = static_cast<__mmask16>((1u << (m - m16)) - 1u);
+  for (int j = 0; j < m; ++j) w[j] = 0;
+  bool ok = true;
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const float* K0 = K + int64_t(i) * m;
+    const float* K1 = K0 + m;
+    const float* K2 = K1 + m;
+    const float* K3 = K2 + m;
+    __m512 s0 = _mm512_setzero_ps(), s1 = s0, s2 = s0, s3 = s0, t0 = s0, t1 = s0, t2 = s0, t3 = s0;
+    int j = 0;
+    for (; j + 32 <= m; j += 32) {
+      const __m512 va = _mm512_loadu_ps(v + j), vb = _mm512_loadu_ps(v + j + 16);
+      s0 = _mm512_fmadd_ps(_mm512_loadu_ps(K0 + j), va, s0), t0 = _mm512_fmadd_ps(_mm512_loadu_ps(K0 + j + 16), vb, t0);
+      s1 = _mm512_fmadd_ps(_mm512_loadu_ps(K1 + j), va, s1), t1 = _mm512_fmadd_ps(_mm512_loadu_ps(K1 + j + 16), vb, t1);
+      s2 = _mm512_fmadd_ps(_mm512_loadu_ps(K2 + j), va, s2), t2 = _mm512_fmadd_ps(_mm512_loadu_ps(K2 + j + 16), vb, t2);
+      s3 = _mm512_fmadd_ps(_mm512_loadu_ps(K3 + j), va, s3), t3 = _mm512_fmadd_ps(_mm512_loadu_ps(K3 + j + 16), vb, t3);
+    }
+    for (; j < m; j += 16) {  // at most one full and one masked chunk (loads only: no stall)
+      const __mmask16 mk = j + 16 <= m ? __mmask16(0xFFFF) : tail;
+      const __m512 va = _mm512_maskz_loadu_ps(mk, v + j);
+      s0 = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(mk, K0 + j), va, s0);
+      s1 = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(mk, K1 + j), va, s1);
+      s2 = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(mk, K2 + j), va, s2);
+      s3 = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(mk, K3 + j), va, s3);
+    }
+    const float d0 = _mm512_reduce_add_ps(_mm512_add_ps(s0, t0)), d1 = _mm512_reduce_add_ps(_mm512_add_ps(s1, t1));
+    const float d2 = _mm512_reduce_add_ps(_mm512_add_ps(s2, t2)), d3 = _mm512_reduce_add_ps(_mm512_add_ps(s3, t3));
+    const float u0 = a[i] / d0, u1 = a[i + 1] / d1, u2 = a[i + 2] / d2, u3 = a[i + 3] / d3;
+    ok &= (d0 > 0) & (d1 > 0) & (d2 > 0) & (d3 > 0) & (u0 <= kFloatMax) & (u1 <= kFloatMax) & (u2 <= kFloatMax) &
+          (u3 <= kFloatMax);
+    u[i] = u0, u[i + 1] = u1, u[i + 2] = u2, u[i + 3] = u3;
+    const __m512 U0 = _mm512_set1_ps(u0), U1 = _mm512_set1_ps(u1), U2 = _mm512_set1_ps(u2), U3 = _mm512_set1_ps(u3);
+    // Full chunks with plain loads and stores: a masked store to w followed by the next block's
+    // load of it defeats store-to-load forwarding (13 % of the pass when every chunk was masked).
+    for (j = 0; j < m16; j += 16) {
+      __m512 x = _mm512_mul_ps(U0, _mm512_loadu_ps(K0 + j));
+      __m512 y = _mm512_mul_ps(U1, _mm512_loadu_ps(K1 + j));
+      x = _mm512_fmadd_ps(U2, _mm512_loadu_ps(K2 + j), x);
+      y = _mm512_fmadd_ps(U3, _mm512_loadu_ps(K3 + j), y);
+      _mm512_storeu_ps(w + j, _mm512_add_ps(_mm512_loadu_ps(w + j), _mm512_add_ps(x, y)));
+    }
+    if (m16 < m) {
+      __m512 x = _mm512_mul_ps(U0, _mm512_maskz_loadu_ps(tail, K0 + m16));
+      __m512 y = _mm512_mul_ps(U1, _mm512_maskz_loadu_ps(tail, K1 + m16));
+      x = _mm512_fmadd_ps(U2, _mm512_maskz_loadu_ps(tail, K2 + m16), x);
+      y = _mm512_fmadd_ps(U3, _mm512_maskz_loadu_ps(tail, K3 + m16), y);
+      _mm512_mask_storeu_ps(w + m16, tail, _mm512_add_ps(_mm512_maskz_loadu_ps(tail, w + m16), _mm512_add_ps(x, y)));
+    }
+  }
+  for (; i < n; ++i) {  // the last n % 4 rows, one at a time
+    const float* Ki = K + int64_t(i) * m;
+    __m512 s = _mm512_setzero_ps();
+    for (int j = 0; j < m; j += 16) {
+      const __mmask16 mk = j + 16 <= m ? __mmask16(0xFFFF) : tail;
+      s = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(mk, Ki + j), _mm512_maskz_loadu_ps(mk, v + j), s);
+    }
+    const float d = _mm512_reduce_add_ps(s);
+    const float ui = a[i] / d;
+    ok &= (d > 0) & (ui <= kFloatMax);
+    u[i] = ui;
+    const __m512 U = _mm512_set1_ps(ui);
+    for (int j = 0; j < m16; j += 16)
+      _mm512_storeu_ps(w + j, _mm512_fmadd_ps(U, _mm512_loadu_ps(Ki + j), _mm512_loadu_ps(w + j)));
+    if (m16 < m)
+      _mm512_mask_storeu_ps(w + m16, tail,
+                            _mm512_fmadd_ps(U, _mm512_maskz_loadu_ps(tail, Ki + m16), _mm512_maskz_loadu_ps(tail, w + m16)));
+  }
+  return ok;
+}
+
+// ---- AVX2 + FMA: 8 floats per vector, the tail of a row in scalar code ----------------------
+__attribute__((target("avx2,fma"))) inline float hsum256(__m256 x) {
+  const __m128 s = _mm_add_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1));
+  const __m128 t = _mm_add_ps(s, _mm_movehl_ps(s, s));
+  return _mm_cvtss_f32(_mm_add_ss(t, _mm_shuffle_ps(t, t, 1)));
+}
+
+__attribute__((target("avx2,fma"))) bool pass_avx2(const float* K, const float* a, const float* v, float* u,
+                                                  float* w, int n, int m) {
+  const int m8 = m & ~7;
+  for (int j = 0; j < m; ++j) w[j] = 0;
+  bool ok = true;
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const float* K0 = K + int64_t(i) * m;
+    const float* K1 = K0 + m;
+    const float* K2 = K1 + m;
+    const float* K3 = K2 + m;
+    __m256 s0 = _mm256_setzero_ps(), s1 = s0, s2 = s0, s3 = s0, t0 = s0, t1 = s0, t2 = s0, t3 = s0;
+    int j = 0;
+    for (; j + 16 <= m; j += 16) {
+      const __m256 va = _mm256_loadu_ps(v + j), vb = _mm256_loadu_ps(v + j + 8);
+      s0 = _mm256_fmadd_ps(_mm256_loadu_ps(K0 + j), va, s0), t0 = _mm256_fmadd_ps(_mm256_loadu_ps(K0 + j + 8), vb, t0);
+      s1 = _mm256_fmadd_ps(_mm256_loadu_ps(K1 + j), va, s1), t1 = _mm256_fmadd_ps(_mm256_loadu_ps(K1 + j + 8), vb, t1);
+      s2 = _mm256_fmadd_ps(_mm256_loadu_ps(K2 + j), va, s2), t2 = _mm256_fmadd_ps(_mm256_loadu_ps(K2 + j + 8), vb, t2);
+      s3 = _mm256_fmadd_ps(_mm256_loadu_ps(K3 + j), va, s3), t3 = _mm256_fmadd_ps(_mm256_loadu_ps(K3 + j + 8), vb, t3);
+    }
+    for (; j < m8; j += 8) {
+      const __m256 va = _mm256_loadu_ps(v + j);
+      s0 = _mm256_fmadd_ps(_mm256_loadu_ps(K0 + j), va, s0);
+      s1 = _mm256_fmadd_ps(_mm256_loadu_ps(K1 + j), va, s1);
+      s2 = _mm256_fmadd_ps(_mm256_loadu_ps(K2 + j), va, s2);
+      s3 = _mm256_fmadd_ps(_mm256_loadu_ps(K3 + j), va, s3);
+    }
+    float d0 = hsum256(_mm256_add_ps(s0, t0)), d1 = hsum256(_mm256_add_ps(s1, t1));
+    float d2 = hsum256(_mm256_add_ps(s2, t2)), d3 = hsum256(_mm256_add_ps(s3, t3));
+    for (; j < m; ++j) d0 += K0[j] * v[j], d1 += K1[j] * v[j], d2 += K2[j] * v[j], d3 += K3[j] * v[j];
+    const float u0 = a[i] / d0, u1 = a[i + 1] / d1, u2 = a[i + 2] / d2, u3 = a[i + 3] / d3;
+    ok &= (d0 > 0) & (d1 > 0) & (d2 > 0) & (d3 > 0) & (u0 <= kFloatMax) & (u1 <= kFloatMax) & (u2 <= kFloatMax) &
+          (u3 <= kFloatMax);
+    u[i] = u0, u[i + 1] = u1, u[i + 2] = u2, u[i + 3] = u3;
+    const __m256 U0 = _mm256_set1_ps(u0), U1 = _mm256_set1_ps(u1), U2 = _mm256_set1_ps(u2), U3 = _mm256_set1_ps(u3);
+    for (j = 0; j < m8; j += 8) {
+      __m256 x = _mm256_mul_ps(U0, _mm256_loadu_ps(K0 + j));
+      __m256 y = _mm256_mul_ps(U1, _mm256_loadu_ps(K1 + j));
+      x = _mm256_fmadd_ps(U2, _mm256_loadu_ps(K2 + j), x);
+      y = _mm256_fmadd_ps(U3, _mm256_loadu_ps(K3 + j), y);
+      _mm256_storeu_ps(w + j, _mm256_add_ps(_mm256_loadu_ps(w + j), _mm256_add_ps(x, y)));
+    }
+    for (; j < m; ++j) w[j] += (u0 * K0[j] + u1 * K1[j]) + (u2 * K2[j] + u3 * K3[j]);
+  }
+  for (; i < n; ++i) {
+    const float* Ki = K + int64_t(i) * m;
+    __m256 s = _mm256_setzero_ps();
+    int j = 0;
+    for (; j < m8; j += 8) s = _mm256_fmadd_ps(_mm256_loadu_ps(Ki + j), _mm256_loadu_ps(v + j), s);
+    float d = hsum256(s);
+    for (; j < m; ++j) d += Ki[j] * v[j];
+    const float ui = a[i] / d;
+    ok &= (d > 0) & (ui <= kFloatMax);
+    u[i] = ui;
+    const __m256 U = _mm256_set1_ps(ui);
+    for (j = 0; j < m8; j += 8)
+      _mm256_storeu_ps(w + j, _mm256_fmadd_ps(U, _mm256_loadu_ps(Ki + j), _mm256_loadu_ps(w + j)));
+    for (; j < m; ++j) w[j] += ui * Ki[j];
+  }
+  return ok;
+}
+
+struct Choice {
+  FusedRowPass pass = nullptr;
+  const char* isa = "portable";
+};
+
+Choice choose() {
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f")) return {pass_avx512, "avx512"};
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return {pass_avx2, "avx2"};
+  return {};
+}
+
+const Choice& chosen() {
+  static const Choice c = choose();
+  return c;
+}
+
+}  // namespace
+
+FusedRowPass fused_row_pass() { return chosen().pass; }
+const char* fused_row_pass_isa() { return chosen().isa; }
+
+#else
+
+FusedRowPass fused_row_pass() { return nullptr; }
+const char* fused_row_pass_isa() { return "portable"; }
+
+#endif
+
+}  // namespace otql::sinkhorn_simd

@@ -1,0 +1,22 @@
+// The Sinkhorn solver's hot pass, written with x86 intrinsics (AVX-512 and AVX2+FMA), picked
+// once at run time; the portable loop in sinkhorn.cpp is the fallback and the reference.
+//
+// Why intrinsics: the pass is bound by FMA latency in its row dot products. GCC's
+// `#pragma omp simd reduction` keeps one vector accumulator per row (4 dependency chains for
+// a block of 4 rows), where two per row keep both FMA pipes busy: 5.0 → 3.5 µs per pass for a
+// 256 × 256 kernel on the AMD EPYC of BENCHMARKS.md (a standalone loop, measured 2026-12-18).
+// No torch here: this file compiles in a second.
+#pragma once
+
+namespace otql::sinkhorn_simd {
+
+// One fused Sinkhorn iteration over the row-major n×m kernel K: u_i = a_i / (K v)_i, then
+// w = Kᵀ u. Returns false if a row sum was not positive or a u_i overflowed. Null when this
+// CPU (or the compiler) has neither AVX-512 nor AVX2+FMA.
+using FusedRowPass = bool (*)(const float* K, const float* a, const float* v, float* u, float* w, int n, int m);
+FusedRowPass fused_row_pass();
+
+// "avx512", "avx2" or "portable": what fused_row_pass() picked (for the machine line and tests).
+const char* fused_row_pass_isa();
+
+}  // namespace otql::sinkhorn_simd
