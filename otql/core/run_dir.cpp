@@ -32,11 +32,26 @@ std::string timestamp() {
   std::strftime(buf, sizeof buf, "%Y%m%d-%H%M%S", std::localtime(&t));
   return buf;
 }
+
+// runs/<name>-<timestamp>, or -2, -3, … when another process took that name in the same second
+// (two collects started together by a script did): mkdir is atomic, so the first to create a
+// name owns it.
+std::string claim_default_path(const std::string& name) {
+  const std::string base = "runs/" + name + "-" + timestamp();
+  std::error_code ec;
+  fs::create_directories("runs", ec);
+  for (int k = 1; k <= 1000; ++k) {
+    const std::string path = k == 1 ? base : base + "-" + std::to_string(k);
+    if (fs::create_directory(path, ec)) return path;
+    if (ec) break;  // not "exists": let the caller report the real error on `base`
+  }
+  return base;
+}
 }  // namespace
 
 RunDir::RunDir(const RunDirOptions& opt, const std::string& resolved_config_yaml)
     : start_(std::chrono::steady_clock::now()) {
-  path_ = opt.out.empty() ? "runs/" + opt.name + "-" + timestamp() : opt.out;
+  path_ = opt.out.empty() ? claim_default_path(opt.name) : opt.out;
   if (opt.resume) {
     if (!fs::exists(file("config.yaml")))
       throw std::invalid_argument(path_ + ": nothing to resume (no config.yaml; was the run started?)");

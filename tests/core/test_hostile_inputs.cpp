@@ -5,7 +5,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <memory>
 #include <fstream>
 
 #include "otql/core/config.h"
@@ -60,6 +62,27 @@ TEST_CASE("thread counts far above the cores are a config error", "[hostile]") {
   CHECK_THROWS_WITH(apply_runtime(rt, "x.yaml"), Catch::Contains("blas_threads: 5000"));
   rt.blas_threads = 0;
   CHECK_NOTHROW(apply_runtime(rt, "x.yaml"));
+}
+
+TEST_CASE("runs started in the same second get distinct default directories", "[hostile]") {
+  // Two `otql collect` started together by a script once chose the same runs/<name>-<time>, and
+  // the second stopped on the first one's lock.
+  const auto dir = scratch("default_names");
+  fs::create_directories(dir);
+  const auto cwd = fs::current_path();
+  fs::current_path(dir);
+  std::vector<std::string> paths;
+  {
+    std::vector<std::unique_ptr<RunDir>> runs;
+    for (int k = 0; k < 3; ++k) {
+      runs.push_back(std::make_unique<RunDir>(RunDirOptions{"", "same", false, false}, "k: 1\n"));
+      paths.push_back(runs.back()->path());
+    }
+  }
+  fs::current_path(cwd);
+  std::sort(paths.begin(), paths.end());
+  CHECK(std::unique(paths.begin(), paths.end()) == paths.end());
+  for (const auto& p : paths) CHECK(fs::exists(dir + "/" + p + "/config.yaml"));
 }
 
 TEST_CASE("a run directory is locked for its run: a second run on it is refused naming the PID", "[hostile]") {
