@@ -42,6 +42,9 @@ set_tests_properties(layers PROPERTIES TIMEOUT 60)
 # scripts/aggregate: last-3-evaluation headline, mean ± std over seeds, unfinished runs counted.
 add_test(NAME aggregate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/aggregate.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(aggregate PROPERTIES TIMEOUT 60)
+# scripts/archive_results: finished runs' small files kept in the repository (docs/results/).
+add_test(NAME archive_results COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/archive_results.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(archive_results PROPERTIES TIMEOUT 60)
 # scripts/family_table.py: the paper's Table 1 layout per task family from aggregate's CSV.
 add_test(NAME family_table COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/family_table.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(family_table PROPERTIES TIMEOUT 60)
