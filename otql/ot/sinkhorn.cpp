@@ -169,8 +169,8 @@ bool fused_row_pass(const float* K, const float* a, const float* v, float* u, fl
 // Start, in one pass over memory: G = 0, F_i from an exact row update
 // (F_i = log a_i + inv·min_j C_ij − log Σ_j e^{inv(min − C_ij)}), K = e^{F_i − inv·C_ij}
 // (rows sum to a_i), and w = column sums of K. Returns false if C holds NaN/Inf.
-OTQL_MULTIVERSION bool init_rows(float* K, const float* C, float inv, float* F, const float* a, const float* log_a,
-                                 float* w, int n, int m) {
+OTQL_MULTIVERSION bool init_rows_portable(float* K, const float* C, float inv, float* F, const float* a,
+                                          const float* log_a, float* w, int n, int m) {
   for (int j = 0; j < m; ++j) w[j] = 0;
   bool bad = false;
   for (int i = 0; i < n; ++i) {
@@ -201,6 +201,12 @@ OTQL_MULTIVERSION bool init_rows(float* K, const float* C, float inv, float* F, 
     F[i] = log_a[i] + inv * mn - std::log(s);
   }
   return !bad;
+}
+
+bool init_rows(float* K, const float* C, float inv, float* F, const float* a, const float* log_a, float* w, int n,
+               int m) {
+  static const sinkhorn_simd::InitRows simd = sinkhorn_simd::init_rows();
+  return simd ? simd(K, C, inv, F, a, log_a, w, n, m) : init_rows_portable(K, C, inv, F, a, log_a, w, n, m);
 }
 
 // K_ij *= u_i v_j (the final plan), returning the L1 row error; `w` receives column sums.

@@ -1,5 +1,6 @@
 #include "otql/ot/sinkhorn_simd.h"
 
+#include <cmath>
 #include <cstdint>
 #include <limits>
 
@@ -92,6 +93,77 @@ __attribute__((target("avx512f"))) bool pass_avx512(const float* K, const float*
   return ok;
 }
 
+// e^x for x <= 0 (the caller guarantees it): fm::exp's Cody-Waite reduction and polynomial, with
+// 2^k applied by scalef (no clamp-and-select, no bit tricks). Below −104 the result is 0 (a
+// float denormal at most, flushed by the solver's FTZ mode).
+__attribute__((target("avx512f"))) inline __m512 exp_nonpositive(__m512 x) {
+  x = _mm512_max_ps(x, _mm512_set1_ps(-104.f));
+  const __m512 kf = _mm512_roundscale_ps(_mm512_mul_ps(x, _mm512_set1_ps(1.44269504088896341f)),
+                                         _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+  __m512 r = _mm512_fnmadd_ps(kf, _mm512_set1_ps(0.693359375f), x);
+  r = _mm512_fnmadd_ps(kf, _mm512_set1_ps(-2.12194440e-4f), r);
+  __m512 p = _mm512_set1_ps(1.9875691500e-4f);
+  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(1.3981999507e-3f));
+  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(8.3334519073e-3f));
+  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(4.1665795894e-2f));
+  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(1.6666665459e-1f));
+  p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(5.0000001201e-1f));
+  p = _mm512_fmadd_ps(p, _mm512_mul_ps(r, r), _mm512_add_ps(r, _mm512_set1_ps(1.f)));
+  return _mm512_scalef_ps(p, kf);
+}
+
+__attribute__((target("avx512f"))) bool init_avx512(float* K, const float* C, float inv, float* F, const float* a,
+                                                    const float* log_a, float* w, int n, int m) {
+  const int m16 = m & ~15;
+  const __mmask16 tail = static_cast<__mmask16>((1u << (m - m16)) - 1u);
+  for (int j = 0; j < m; ++j) w[j] = 0;
+  __m512 probe = _mm512_setzero_ps();  // sums x − x: NaN exactly when C holds a NaN or ±Inf
+  const __m512 vinv = _mm512_set1_ps(inv);
+  for (int i = 0; i < n; ++i) {
+    const float* Ci = C + int64_t(i) * m;
+    float* Ki = K + int64_t(i) * m;
+    __m512 mnv = _mm512_set1_ps(kFloatMax);
+    for (int j = 0; j < m16; j += 16) {
+      const __m512 c = _mm512_loadu_ps(Ci + j);
+      mnv = _mm512_min_ps(mnv, c);
+      probe = _mm512_add_ps(probe, _mm512_sub_ps(c, c));
+    }
+    if (m16 < m) {
+      const __m512 c = _mm512_maskz_loadu_ps(tail, Ci + m16);
+      mnv = _mm512_mask_min_ps(mnv, tail, mnv, c);
+      probe = _mm512_add_ps(probe, _mm512_sub_ps(c, c));
+    }
+    const float mn = _mm512_reduce_min_ps(mnv);
+    const __m512 vmn = _mm512_set1_ps(mn);
+    __m512 s = _mm512_setzero_ps();
+    for (int j = 0; j < m16; j += 16) {
+      const __m512 e = exp_nonpositive(_mm512_mul_ps(vinv, _mm512_sub_ps(vmn, _mm512_loadu_ps(Ci + j))));
+      _mm512_storeu_ps(Ki + j, e);
+      s = _mm512_add_ps(s, e);
+    }
+    if (m16 < m) {
+      const __m512 x = _mm512_mul_ps(vinv, _mm512_sub_ps(vmn, _mm512_maskz_loadu_ps(tail, Ci + m16)));
+      const __m512 e = _mm512_maskz_mov_ps(tail, exp_nonpositive(x));
+      _mm512_mask_storeu_ps(Ki + m16, tail, e);
+      s = _mm512_add_ps(s, e);
+    }
+    const float sum = _mm512_reduce_add_ps(s);
+    const __m512 scale = _mm512_set1_ps(a[i] / sum);
+    for (int j = 0; j < m16; j += 16) {
+      const __m512 k = _mm512_mul_ps(scale, _mm512_loadu_ps(Ki + j));
+      _mm512_storeu_ps(Ki + j, k);
+      _mm512_storeu_ps(w + j, _mm512_add_ps(_mm512_loadu_ps(w + j), k));
+    }
+    if (m16 < m) {
+      const __m512 k = _mm512_mul_ps(scale, _mm512_maskz_loadu_ps(tail, Ki + m16));
+      _mm512_mask_storeu_ps(Ki + m16, tail, k);
+      _mm512_mask_storeu_ps(w + m16, tail, _mm512_add_ps(_mm512_maskz_loadu_ps(tail, w + m16), k));
+    }
+    F[i] = log_a[i] + inv * mn - std::log(sum);
+  }
+  return _mm512_reduce_add_ps(probe) == 0.f;
+}
+
 // ---- AVX2 + FMA: 8 floats per vector, the tail of a row in scalar code ----------------------
 __attribute__((target("avx2,fma"))) inline float hsum256(__m256 x) {
   const __m128 s = _mm_add_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1));
@@ -163,13 +235,14 @@ __attribute__((target("avx2,fma"))) bool pass_avx2(const float* K, const float* 
 
 struct Choice {
   FusedRowPass pass = nullptr;
+  InitRows init = nullptr;
   const char* isa = "portable";
 };
 
 Choice choose() {
   __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512f")) return {pass_avx512, "avx512"};
-  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return {pass_avx2, "avx2"};
+  if (__builtin_cpu_supports("avx512f")) return {pass_avx512, init_avx512, "avx512"};
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return {pass_avx2, nullptr, "avx2"};
   return {};
 }
 
@@ -181,11 +254,13 @@ const Choice& chosen() {
 }  // namespace
 
 FusedRowPass fused_row_pass() { return chosen().pass; }
+InitRows init_rows() { return chosen().init; }
 const char* fused_row_pass_isa() { return chosen().isa; }
 
 #else
 
 FusedRowPass fused_row_pass() { return nullptr; }
+InitRows init_rows() { return nullptr; }
 const char* fused_row_pass_isa() { return "portable"; }
 
 #endif

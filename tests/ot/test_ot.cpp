@@ -69,6 +69,44 @@ TEST_CASE("the intrinsics Sinkhorn pass computes u = a / Kv and w = K^T u for ev
   REQUIRE_FALSE(pass(K.data(), a.data(), v.data(), u.data(), w.data(), 4, 16));
 }
 
+TEST_CASE("the intrinsics Sinkhorn start matches its definition for every tail shape", "[sinkhorn]") {
+  const auto init = sinkhorn_simd::init_rows();
+  if (!init) {
+    SUCCEED("no AVX-512 here: the portable start runs (covered by the solver tests)");
+    return;
+  }
+  torch::manual_seed(8);
+  for (int n : {1, 5, 64}) {
+    for (int m : {1, 15, 16, 17, 40, 256}) {
+      auto C = (torch::rand({n, m}) * 30).contiguous();
+      auto la = torch::log_softmax(torch::randn({n}), 0), a = la.exp();
+      const float inv = 0.7f;
+      std::vector<float> K(size_t(n) * m + 1, -7.f), F(n), w(m + 1, -7.f);
+      REQUIRE(init(K.data(), C.data_ptr<float>(), inv, F.data(), a.data_ptr<float>(), la.data_ptr<float>(), w.data(), n, m));
+      auto Cd = C.to(torch::kDouble);
+      auto mn = std::get<0>(Cd.min(1, true));
+      auto E = (double(inv) * (mn - Cd)).exp();
+      auto s = E.sum(1, true);
+      auto Kd = E / s * a.to(torch::kDouble).unsqueeze(1);
+      auto Fd = la.to(torch::kDouble) + double(inv) * mn.squeeze(1) - s.squeeze(1).log();
+      auto wd = Kd.sum(0);
+      for (int i = 0; i < n; ++i) {
+        REQUIRE(F[i] == Approx(Fd[i].item<double>()).margin(1e-5));
+        for (int j = 0; j < m; ++j)
+          REQUIRE(K[size_t(i) * m + j] == Approx(Kd[i][j].item<double>()).epsilon(2e-6).margin(1e-30));
+      }
+      for (int j = 0; j < m; ++j) REQUIRE(w[j] == Approx(wd[j].item<double>()).epsilon(1e-5));
+      REQUIRE(K[size_t(n) * m] == -7.f);
+      REQUIRE(w[m] == -7.f);
+    }
+  }
+  std::vector<float> C(3 * 17, 1.f), K(3 * 17), F(3), a(3, 1.f / 3), la(3, -std::log(3.f)), w(17);
+  for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+    C[2 * 17 + 16] = bad;  // in the masked tail of the last row
+    REQUIRE_FALSE(init(K.data(), C.data(), 1.f, F.data(), a.data(), la.data(), w.data(), 3, 17));
+  }
+}
+
 TEST_CASE("Sinkhorn meets the marginal tolerance on random batched problems", "[sinkhorn]") {
   torch::manual_seed(1);
   for (double eps : {0.1, 0.01, 0.001}) {
