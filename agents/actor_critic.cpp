@@ -9,14 +9,19 @@
 namespace otql {
 
 torch::Tensor td_target(CriticEnsemble& target, const ChunkBatch& b, const torch::Tensor& s_next,
-                        const torch::Tensor& a_next, double rho) {
+                        const torch::Tensor& a_next, double rho, bool fused) {
   ScopedPhase phase("target");
   torch::NoGradGuard g;
-  // Q̄ as [B, K] row blocks (map_row_blocks concatenates along rows), then back to [K, B].
-  auto q_next = map_row_blocks(s_next.size(0), s_next.device(), [&](int64_t lo, int64_t hi) {
-    return target->forward(s_next.slice(0, lo, hi), a_next.slice(0, lo, hi)).t();
-  });
-  auto y = b.reward + b.discount * b.bootstrap * pessimistic_value(q_next.t(), rho);
+  torch::Tensor q_next;  // [K, B]
+  if (fused && s_next.is_cpu()) {
+    q_next = FastCritic(*target).forward(s_next, a_next);
+  } else {
+    // Q̄ as [B, K] row blocks (map_row_blocks concatenates along rows), then back to [K, B].
+    q_next = map_row_blocks(s_next.size(0), s_next.device(), [&](int64_t lo, int64_t hi) {
+               return target->forward(s_next.slice(0, lo, hi), a_next.slice(0, lo, hi)).t();
+             }).t();
+  }
+  auto y = b.reward + b.discount * b.bootstrap * pessimistic_value(q_next, rho);
   TensorTrace::record("td_target.y", y);
   return y;
 }
@@ -88,12 +93,13 @@ std::pair<torch::Tensor, double> advantage(CriticEnsemble& critic, FlowPolicy& p
   auto z = policy->noise(s.size(0) * kv, s);
   TensorTrace::record("advantage.noise", z);
   if (can_fuse(fused, policy->field, s)) {
-    // The kv samples of every state in one fused pass, then the critic on LibTorch's GEMMs.
+    // The kv samples of every state in one fused pass, then both critic evaluations fused.
     auto s_rep = s.repeat_interleave(kv, 0);
     const auto& fc = policy->cfg;
     auto a_hat = FastBestOfN(*policy->field, fc.activation, nfe, fc.clip, fc.clip_value).sample_from(s_rep, z, 1);
-    auto q_data = critic->forward(s, actions).mean(0);
-    auto v_hat = critic->forward(s_rep, a_hat).mean(0).view({s.size(0), kv}).mean(1);
+    FastCritic q(*critic);
+    auto q_data = q.forward(s, actions).mean(0);
+    auto v_hat = q.forward(s_rep, a_hat).mean(0).view({s.size(0), kv}).mean(1);
     TensorTrace::record("advantage.adv", q_data - v_hat);
     return {q_data - v_hat, v_hat.mean().item<double>()};
   }

@@ -9,9 +9,10 @@
 namespace otql {
 
 // y = R + γ^k·m·(mean_k Q̄_k − ρ·std_k Q̄_k)(s′, a′)  (OTQL eq. 6; k = valid chunk length,
-// m = 0 after a terminal). Computed without gradient. s_next normalized.
+// m = 0 after a terminal). Computed without gradient. s_next normalized. `fused`: Q̄ through
+// the fused CPU forward (FastCritic) where it can run, as for the sampling below.
 torch::Tensor td_target(CriticEnsemble& target, const ChunkBatch& b, const torch::Tensor& s_next,
-                        const torch::Tensor& a_next, double rho);
+                        const torch::Tensor& a_next, double rho, bool fused = false);
 
 // One step on L_Q = Σ_k mean_j (Q_k(s_j, a_j) − y_j)²; returns {critic_loss, q_mean}.
 Metrics critic_step(CriticEnsemble& critic, torch::optim::Optimizer& opt, const torch::Tensor& s,
@@ -36,7 +37,8 @@ torch::Tensor integrate_noise(VectorField& field, const FlowConfig& cfg, const t
                               int64_t nfe, bool clip, double clip_value, bool fused = false);
 
 // A_j = mean_k Q_k(s_j, a_j) − V̂(s_j), V̂(s) = mean over kv samples â ~ π_θ(·|s) of
-// mean_k Q_k(s, â). No gradient. Also returns mean V̂ (a diagnostic).
+// mean_k Q_k(s, â). No gradient. Also returns mean V̂ (a diagnostic). `fused`: the samples and
+// both critic evaluations through the fused CPU forward.
 std::pair<torch::Tensor, double> advantage(CriticEnsemble& critic, FlowPolicy& policy, const torch::Tensor& s,
                                            const torch::Tensor& actions, int64_t kv, int64_t nfe, bool fused = false);
 

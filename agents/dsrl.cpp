@@ -90,7 +90,7 @@ Metrics DSRLAgent::update(const ChunkBatch& b) {
   {
     torch::NoGradGuard g;
     auto a_next = model_->decode(s_next, model_->sample_noise(s_next).first);
-    y = td_target(model_->target_q_a, b, s_next, a_next, cfg_.critic.rho);
+    y = td_target(model_->target_q_a, b, s_next, a_next, cfg_.critic.rho, cfg_.fast_sampling);
     w0 = torch::randn({B, D}, s.options());                           // N(0, I), unclipped (qam)
     qw_target = model_->q_a->forward(s, model_->decode(s, w0));      // [K, B]: head k for head k
   }

@@ -14,7 +14,7 @@ Metrics EWFMAgent::update(const ChunkBatch& b) {
   // 1. Critic, as OTQL.
   auto a_next = best_of_n(flow, model_->critic, s_next, cfg_.num_samples, cfg_.flow.nfe, cfg_.fast_sampling);
   auto m = critic_step(model_->critic, critic_opt_, s, b.actions,
-                       td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.rho));
+                       td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.rho, cfg_.fast_sampling));
   // 2–3. Advantage and the energy weights.
   auto [adv, v_mean] = advantage(model_->critic, flow, s, b.actions, cfg_.num_value_samples, cfg_.flow.nfe,
                                    cfg_.fast_sampling);

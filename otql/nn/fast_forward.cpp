@@ -359,11 +359,59 @@ void FastMLP::forward(const float* x, int64_t rows, float* y, std::vector<float>
     const auto& L = layers_[l];
     float* dst = l + 1 == layers_.size() ? y : (cur == a ? b : a);
     dense(isa_, L, cur, rows, dst);
-    if (L.activation) activate(isa_, dst, rows * L.out, L.activation);
+    // Row by row: a vector loop's scalar remainder can round differently from its lanes, so
+    // over the whole block a row's values would depend on where the block starts (1 vs 2 threads
+    // gave results 3e-7 apart with GELU on 33-wide layers).
+    if (L.activation)
+      for (int64_t r = 0; r < rows; ++r) activate(isa_, dst + r * L.out, L.out, L.activation);
     if (L.layer_norm)
       for (int64_t r = 0; r < rows; ++r) layer_norm(isa_, dst + r * L.out, L.out, L);
     cur = dst;
   }
+}
+
+FastCritic::FastCritic(CriticEnsembleImpl& critic, FastIsa isa) {
+  for (int64_t k = 0; k < critic.num_critics(); ++k)
+    heads_.push_back(FastMLP::from_critic_head(critic, k, critic.activation(), critic.layer_norm(), isa));
+}
+
+torch::Tensor FastCritic::forward(const torch::Tensor& s_in, const torch::Tensor& a_in) {
+  TORCH_CHECK(s_in.dim() == 2 && a_in.dim() == 2 && s_in.size(0) == a_in.size(0),
+              "fast critic: s and a must be [R, ds] and [R, da]");
+  auto s = s_in.to(torch::kCPU, torch::kFloat).contiguous();
+  auto a = a_in.to(torch::kCPU, torch::kFloat).contiguous();
+  const int64_t R = s.size(0), ds = s.size(1), da = a.size(1), din = ds + da, K = int64_t(heads_.size());
+  TORCH_CHECK(K > 0 && heads_.front().in() == din, "fast critic: input width ", din, " does not match the critic's ",
+              K > 0 ? heads_.front().in() : 0);
+  auto out = torch::empty({K, R});
+  const float *sp = s.data_ptr<float>(), *ap = a.data_ptr<float>();
+  float* op = out.data_ptr<float>();
+  const auto run = [&](int64_t lo, int64_t hi, Workspace& w) {
+    const int64_t rows = hi - lo;
+    w.cin.resize(size_t(rows * din)), w.q.resize(size_t(rows));
+    for (int64_t r = 0; r < rows; ++r) {  // [s, a], as CriticEnsemble::forward concatenates
+      std::copy(sp + (lo + r) * ds, sp + (lo + r + 1) * ds, w.cin.data() + r * din);
+      std::copy(ap + (lo + r) * da, ap + (lo + r + 1) * da, w.cin.data() + r * din + ds);
+    }
+    for (int64_t k = 0; k < K; ++k) {
+      heads_[size_t(k)].forward(w.cin.data(), rows, w.q.data(), w.scratch);
+      std::copy(w.q.begin(), w.q.end(), op + k * R + lo);
+    }
+  };
+  const int64_t blocks = at::in_parallel_region() ? 1 : std::max<int64_t>(1, std::min<int64_t>(at::get_num_threads(), R / 16));
+  if (int64_t(work_.size()) < blocks) work_.resize(size_t(blocks));
+  if (blocks < 2) {
+    run(0, R, work_[0]);
+    return out;
+  }
+  const int64_t per = (R + blocks - 1) / blocks;
+  at::parallel_for(0, blocks, 1, [&](int64_t b0, int64_t b1) {
+    for (int64_t b = b0; b < b1; ++b) {
+      const int64_t lo = b * per, hi = std::min(R, lo + per);
+      if (lo < hi) run(lo, hi, work_[size_t(b)]);
+    }
+  });
+  return out;
 }
 
 FastBestOfN::FastBestOfN(VectorFieldImpl& field, const std::string& flow_activation, CriticEnsembleImpl& critic,

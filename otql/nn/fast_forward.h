@@ -58,6 +58,25 @@ class FastMLP {
   FastIsa isa_ = FastIsa::generic;
 };
 
+// Every head of a critic ensemble on raw floats: the fused counterpart of CriticEnsemble's
+// forward for the no-grad evaluations of training (TD targets, V̂ samples). The LibTorch path
+// runs them through OpenBLAS at the kernel the machine allows (Haswell here, ~110 GFLOP/s on
+// one core); the packed AVX-512 tiles reach ~225 GFLOP/s on a 256-wide layer.
+class FastCritic {
+ public:
+  FastCritic(CriticEnsembleImpl& critic, FastIsa isa = best_fast_isa());
+  // Q_k(s, a) for every head k: s [R, ds], a [R, da] on the CPU → [K, R]. Row blocks run on
+  // the intra-op threads; a row's value does not depend on its block.
+  torch::Tensor forward(const torch::Tensor& s, const torch::Tensor& a);
+
+ private:
+  struct Workspace {
+    std::vector<float> cin, q, scratch;
+  };
+  std::vector<FastMLP> heads_;
+  std::vector<Workspace> work_;
+};
+
 // Best-of-N Euler sampling of a flow ranked by the mean of a critic ensemble, on raw floats:
 // the fused counterpart of agents/actor_critic.h's best_of_n for small batches. Noise comes
 // from torch's generator as in the LibTorch path, so both give the same samples.

@@ -80,7 +80,8 @@ void FastVLAEncoder::forward(const uint8_t* frames, const int64_t* words, const 
   qkv_.resize(size_t(T * 3 * d)), att_.resize(size_t(T * d)), scores_.resize(size_t(T));
   std::vector<float>& patches = patches_;
   patches.resize(size_t(C_ * P_ * pp));
-  std::vector<uint8_t> masked(static_cast<size_t>(T));
+  masked_.resize(static_cast<size_t>(T));
+  std::vector<uint8_t>& masked = masked_;
   for (int64_t b = 0; b < B; ++b) {
     const uint8_t* fb = frames + b * C_ * S_ * S_ * 3;
     // Image tokens: each patch's values in the conv weight's (channel, ky, kx) order, in

@@ -37,6 +37,7 @@ class FastVLAEncoder {
   int64_t vocab_ = 0;
   std::vector<Layer> layers_;
   mutable std::vector<float> x_, a_, b_, qkv_, att_, scores_, patches_, ws_;  // reused buffers (one caller at a time)
+  mutable std::vector<uint8_t> masked_;  // the PAD mask of the current row, reused like the buffers above
 };
 
 }  // namespace otql

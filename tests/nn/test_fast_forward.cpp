@@ -110,3 +110,44 @@ TEST_CASE("training's fused no-grad sampling matches LibTorch's: best-of-N, V-ha
   CHECK(torch::allclose(integrate_noise(policy->field, fc, z, c, 4, true, 1.0, true),
                         euler_sample(policy->field, z, c, 4, true, 1.0), 1e-4, 1e-5));
 }
+
+TEST_CASE("the fused critic gives every head's Q as CriticEnsemble does, on 1 and 2 threads", "[fast]") {
+  torch::manual_seed(6);
+  for (bool ln : {true, false}) {
+    CriticConfig cc;
+    cc.hidden = {40, 33, 48}, cc.num_critics = 3, cc.layer_norm = ln, cc.activation = ln ? "relu" : "gelu";
+    CriticEnsemble critic(5, 7, cc);
+    {
+      torch::NoGradGuard g;
+      for (auto& p : critic->parameters()) p.add_(torch::randn_like(p) * 0.1);
+    }
+    FastCritic fast(*critic);
+    for (int64_t R : {1, 17, 300}) {
+      auto s = torch::randn({R, 5}), a = torch::rand({R, 7}) * 2 - 1;
+      torch::Tensor ref;
+      {
+        torch::NoGradGuard g;
+        ref = critic->forward(s, a);
+      }
+      const int before = at::get_num_threads();
+      at::set_num_threads(1);
+      auto one = fast.forward(s, a);
+      at::set_num_threads(2);
+      auto two = fast.forward(s, a);  // 300 rows: two blocks
+      at::set_num_threads(before);
+      INFO("layer_norm " << ln << ", R " << R << ": max |fast - torch| = " << (one - ref).abs().max().item<float>());
+      REQUIRE(one.sizes() == ref.sizes());
+      CHECK(torch::allclose(one, ref, 1e-4, 1e-5));
+      CHECK(torch::equal(one, two));
+    }
+  }
+  // A TD target through the fused critic equals LibTorch's.
+  CriticConfig cc;
+  cc.hidden = {32, 32}, cc.num_critics = 2;
+  CriticEnsemble target(3, 4, cc);
+  ChunkBatch b;
+  b.reward = torch::randn({20}), b.discount = torch::full({20}, 0.95), b.bootstrap = torch::ones({20});
+  auto s_next = torch::randn({20, 3}), a_next = torch::rand({20, 4});
+  CHECK(torch::allclose(td_target(target, b, s_next, a_next, 0.5, true), td_target(target, b, s_next, a_next, 0.5, false),
+                        1e-4, 1e-5));
+}
