@@ -27,6 +27,16 @@ file(GLOB OTQL_CORE_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/otql/core/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/otql/ot/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/otql/nn/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/otql/data/*.cpp)
 add_library(otql_core STATIC ${OTQL_CORE_SOURCES})
+# The source revision for machine lines and reports (otql/core/build_info.h), refreshed at every
+# build; the header is rewritten only when it changes, so nothing recompiles otherwise.
+set(OTQL_BUILD_INFO_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/otql_build_info.h)
+add_custom_target(otql_build_info
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_CURRENT_SOURCE_DIR} -DOUT=${OTQL_BUILD_INFO_HEADER}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/build_info.cmake
+  BYPRODUCTS ${OTQL_BUILD_INFO_HEADER}
+  COMMENT "otql: source revision")
+add_dependencies(otql_core otql_build_info)
+target_include_directories(otql_core PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_include_directories(otql_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(otql_core SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_link_libraries(otql_core PUBLIC ${TORCH_LIBRARIES} ${OTQL_YAML_TARGET} spdlog::spdlog
@@ -55,7 +65,7 @@ endif()
 # such a file takes to compile (~3 s).
 set_source_files_properties(
   otql/core/config.cpp otql/core/config_describe.cpp otql/core/config_docs.cpp otql/core/json.cpp otql/core/files.cpp otql/core/run_dir.cpp otql/data/h5.cpp otql/core/profile.cpp otql/core/process_setup.cpp
-  otql/ot/sinkhorn_simd.cpp
+  otql/ot/sinkhorn_simd.cpp otql/core/build_info.cpp
   otql/cli/main.cpp otql/cli/common.cpp otql/cli/list.cpp otql/cli/collect.cpp envs/env.cpp envs/mujoco_model.cpp envs/registry.cpp
   envs/pointmaze/maze.cpp envs/pointmaze/pointmaze_env.cpp envs/pointmaze/collect.cpp otql/data/dataset.cpp envs/vec_env.cpp
   envs/render/offscreen.cpp envs/render/png.cpp otql/cli/render.cpp

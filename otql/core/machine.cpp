@@ -1,5 +1,7 @@
 #include "otql/core/machine.h"
 
+#include "otql/core/build_info.h"
+
 #include <torch/torch.h>
 #include <torch/version.h>
 
@@ -127,6 +129,7 @@ Json machine_info() {
   j.set("threads", at::get_num_threads());
   j.set("blas", blas_description());
   j.set("libtorch", std::string(TORCH_VERSION));
+  j.set("otql", build_revision());
   j.set("cuda_available", torch::cuda::is_available());
   return j;
 }
@@ -135,7 +138,8 @@ std::string machine_line() {
   const int cores = int(std::thread::hardware_concurrency()), usable = usable_cores();
   return cpu_model() + ", " + std::to_string(cores) + " cores" +
          (usable != cores ? " (" + std::to_string(usable) + " usable)" : "") + ", " + std::to_string(at::get_num_threads()) +
-         " threads (" + openmp_wait_description() + "), " + blas_description() + ", LibTorch " + TORCH_VERSION;
+         " threads (" + openmp_wait_description() + "), " + blas_description() + ", LibTorch " + TORCH_VERSION +
+         ", otql " + build_revision();
 }
 
 void write_report_json(const std::string& path, const Json& rows, const Json& settings) {

@@ -4,8 +4,11 @@
 
 #include <sched.h>
 
+#include <regex>
 #include <thread>
 
+#include "otql/core/build_info.h"
+#include "otql/core/machine.h"
 #include "otql/core/process_setup.h"
 
 using namespace otql;
@@ -56,4 +59,16 @@ TEST_CASE("usable cores follow the affinity mask", "[machine]") {
   const int pinned = usable_cores();
   sched_setaffinity(0, sizeof saved, &saved);
   CHECK(pinned == 1);
+}
+
+TEST_CASE("every machine line and report names the source revision the binary was built from", "[machine]") {
+  const std::string rev = build_revision();
+  INFO("build_revision() = " << rev);
+  CHECK((std::regex_match(rev, std::regex("[0-9a-f]{12}(\\+dirty)?")) || rev == "unknown"));
+  const std::string line = machine_line();
+  CHECK(line.size() > rev.size());
+  CHECK(line.substr(line.size() - rev.size() - 7) == ", otql " + rev);
+  const auto info = machine_info();
+  REQUIRE(info.get("otql") != nullptr);
+  CHECK(info.get("otql")->string() == rev);
 }
