@@ -1,0 +1,80 @@
+#!/usr/bin/env bash
+# The manipulation-suite experiments of the README (issue 12), each stage one resumable sweep:
+# finished runs are skipped, killed ones resumed, so the script can be run again after any stop
+# (or in pieces, one stage at a time, on several machines sharing runs/ through the sweep locks).
+#   scripts/manip_experiments.sh [--seeds "0 1 2"] [--jobs J] [--dry-run] STAGE...
+# Stages:
+#   datasets  the play datasets of cube-single/cube-double/scene/puzzle-3x3 and the demos
+#   offline   six agents on cube-double/scene/puzzle-3x3 task1 (10k steps) + cube-single control
+#   online    open-microwave: flow_bc base on the 10 demos, then otql/fql/ewfm/qc online
+#   nfe       training-NFE ablation: OTQL at NFE 1, 2, 3, 5, 10 on scene-task1 and open-microwave
+#   report    aggregate, family tables, learning curves, archive under docs/results
+#   all       every stage in this order
+# Equal gradient steps, data, networks and batch per table (configs/manip/). Exit status: that
+# of the first failing sweep (1 a run failed, 2 bad arguments or a missing dataset).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+OTQL=${OTQL:-build/otql}
+seeds="0 1 2" jobs=1 dry=()
+usage() { sed -n 2,15p "$0" | sed 's/^# \{0,1\}//'; }
+stages=()
+while [ $# -gt 0 ]; do
+  case $1 in
+    --seeds) seeds=${2:?--seeds needs values}; shift 2 ;;
+    --jobs) jobs=${2:?--jobs needs a number}; shift 2 ;;
+    --dry-run) dry=(--dry-run); shift ;;
+    -h|--help) usage; exit 0 ;;
+    datasets|offline|online|nfe|report|all) stages+=("$1"); shift ;;
+    *) echo "manip_experiments.sh: unknown argument '$1'" >&2; usage >&2; exit 2 ;;
+  esac
+done
+[ ${#stages[@]} -gt 0 ] || { usage >&2; exit 2; }
+[[ $jobs =~ ^[1-9][0-9]*$ ]] || { echo "manip_experiments.sh: --jobs must be a positive integer" >&2; exit 2; }
+for s in $seeds; do [[ $s =~ ^[0-9]+$ ]] || { echo "manip_experiments.sh: --seeds: '$s' is not a seed" >&2; exit 2; }; done
+[[ " ${stages[*]} " == *" all "* ]] && stages=(datasets offline online nfe report)
+
+sweep() { scripts/sweep.sh --jobs "$jobs" --threads 1 --seeds "$seeds" "${dry[@]}" "$@"; }
+online_base="agent.base_checkpoint=runs/manip-online/open-microwave/flow_bc/seed{seed}/checkpoints/step_3000.pt"
+
+for stage in "${stages[@]}"; do
+  echo "== $stage"
+  case $stage in
+    datasets)
+      for f in cube-single cube-double scene puzzle-3x3; do
+        [ -f "datasets/$f-play.h5" ] || { [ ${#dry[@]} -gt 0 ] && echo "would collect datasets/$f-play.h5"; } ||
+          "$OTQL" collect --config "configs/manip/collect_${f}_play.yaml"
+      done
+      for f in open-microwave arrange-boxes; do
+        [ -f "datasets/$f-demos.h5" ] || { [ ${#dry[@]} -gt 0 ] && echo "would collect datasets/$f-demos.h5"; } ||
+          "$OTQL" collect --config "configs/manip/collect_${f}_demos.yaml"
+      done ;;
+    offline)
+      # QC last in each family: N 32 x NFE 10 candidates per target make it 3-4x slower.
+      sweep --name manip-offline --agents "otql fql ewfm flow_bc dsrl qc" \
+        --tasks "scene-task1 puzzle-3x3-task1 cube-double-task1" --configs 'configs/manip/{task}_{agent}.yaml'
+      sweep --name manip-offline --agents "flow_bc otql" --tasks cube-single-task1 \
+        --configs 'configs/manip/{task}_{agent}.yaml' ;;
+    online)
+      sweep --name manip-online --agents flow_bc --tasks open-microwave --configs 'configs/manip/{task}_{agent}.yaml'
+      sweep --name manip-online --agents "otql fql ewfm qc" --tasks open-microwave \
+        --configs 'configs/manip/{task}_{agent}_online.yaml' --set "$online_base"
+      sweep --name manip-online --agents otql --tasks open-microwave --vary agent.coupling.alpha=3 \
+        --configs 'configs/manip/{task}_{agent}_online.yaml' --set "$online_base" ;;
+    nfe)
+      sweep --name manip-nfe --agents otql --tasks scene-task1 --vary agent.flow.nfe=1,2,3,5,10 \
+        --configs 'configs/manip/{task}_{agent}.yaml'
+      sweep --name manip-online --agents flow_bc --tasks open-microwave --configs 'configs/manip/{task}_{agent}.yaml'
+      sweep --name manip-nfe --agents otql --tasks open-microwave --vary agent.flow.nfe=1,2,3,5,10 \
+        --configs 'configs/manip/{task}_{agent}_online.yaml' --set "$online_base agent.coupling.alpha=3" ;;
+    report)
+      [ ${#dry[@]} -gt 0 ] && { echo "would aggregate, plot and archive runs/manip-{offline,online,nfe}"; continue; }
+      for name in manip-offline manip-online manip-nfe; do
+        [ -d "runs/$name" ] || { echo "runs/$name: not run yet"; continue; }
+        scripts/aggregate "runs/$name" --csv "runs/$name/aggregate.csv" --md "runs/$name/aggregate.md"
+        scripts/plot.py "runs/$name" --out "docs/plots/$name" $([ "$name" = manip-online ] && echo --x env_steps)
+        scripts/archive_results "runs/$name" --dest docs/results
+      done
+      [ -f runs/manip-offline/aggregate.csv ] &&
+        scripts/family_table.py runs/manip-offline/aggregate.csv --paper docs/paper-offline.csv ;;
+  esac
+done
