@@ -258,12 +258,16 @@ void pack(FastLayer& L, int P) {
   const int64_t panels = (L.out + P - 1) / P;
   L.packed.assign(size_t(panels * L.in * P), 0.f);
   L.packed_b.assign(size_t(panels * P), 0.f);
-  for (int64_t p = 0; p < panels; ++p)
-    for (int64_t j = 0; j < P && p * P + j < L.out; ++j) {
-      L.packed_b[size_t(p * P + j)] = L.b[size_t(p * P + j)];
-      for (int64_t i = 0; i < L.in; ++i)
-        L.packed[size_t((p * L.in + i) * P + j)] = L.w[size_t(i * L.out + p * P + j)];
-    }
+  // Rows of w outer, the panel's columns inner: both sides contiguous. (Columns outer read and
+  // wrote with strides of `out` and P floats: packing was 2.7 % of a training step, since the
+  // weights are packed afresh at every update.)
+  for (int64_t p = 0; p < panels; ++p) {
+    const int64_t width = std::min<int64_t>(P, L.out - p * P);
+    std::copy(L.b.begin() + p * P, L.b.begin() + p * P + width, L.packed_b.begin() + p * P);
+    for (int64_t i = 0; i < L.in; ++i)
+      std::copy(L.w.begin() + i * L.out + p * P, L.w.begin() + i * L.out + p * P + width,
+                L.packed.begin() + (p * L.in + i) * P);
+  }
 }
 
 void dense(FastIsa isa, const FastLayer& L, const float* x, int64_t rows, float* y) {
