@@ -25,6 +25,7 @@
 #include "otql/core/process_setup.h"
 #include "otql/core/profile.h"
 #include "otql/core/tensor_trace.h"
+#include "otql/nn/fast_forward.h"
 
 namespace otql::cli {
 
@@ -62,6 +63,43 @@ double gemm_gflops(int64_t m, int64_t k, int64_t n, const torch::Device& dev) {
     const auto t0 = Clock::now();
     for (int i = 0; i < reps; ++i) c = torch::mm(a, b);
     if (dev.is_cuda()) c.cpu();
+    best = std::min(best, seconds_since(t0) / reps);
+  }
+  return 2.0 * double(m * k * n) / best / 1e9;
+}
+
+// The same GEMM through otql's packed tiles (otql/nn/fast_forward.h: one k→n layer, no
+// activation) on row blocks over the intra-op threads, best of a few repeats: the other rate
+// this CPU reaches when OpenBLAS runs a narrower kernel than the CPU has (this machine's
+// OPENBLAS_CORETYPE=Haswell on an AVX-512 part). 0 off the CPU.
+double fast_gemm_gflops(int64_t m, int64_t k, int64_t n, const torch::Device& dev) {
+  if (!dev.is_cpu()) return 0;
+  FastLayer L;
+  L.in = k, L.out = n;
+  std::mt19937 rng(3);
+  std::normal_distribution<float> g(0.f, 0.05f);
+  L.w.resize(size_t(k * n)), L.b.assign(size_t(n), 0.f);
+  for (auto& w : L.w) w = g(rng);
+  const auto mlp = FastMLP::from_layers({L});
+  std::vector<float> x(size_t(m * k)), y(size_t(m * n));
+  for (auto& v : x) v = g(rng);
+  const int64_t blocks = std::max<int64_t>(1, std::min<int64_t>(at::get_num_threads(), m / 16));
+  const int64_t per = (m + blocks - 1) / blocks;
+  std::vector<std::vector<float>> scratch(static_cast<size_t>(blocks));
+  const auto once = [&] {
+    at::parallel_for(0, blocks, 1, [&](int64_t b0, int64_t b1) {
+      for (int64_t b = b0; b < b1; ++b) {
+        const int64_t lo = b * per, hi = std::min(m, lo + per);
+        if (lo < hi) mlp.forward(x.data() + lo * k, hi - lo, y.data() + lo * n, scratch[size_t(b)]);
+      }
+    });
+  };
+  once();
+  double best = 1e9;
+  for (int r = 0; r < 5; ++r) {
+    const int reps = 20;
+    const auto t0 = Clock::now();
+    for (int i = 0; i < reps; ++i) once();
     best = std::min(best, seconds_since(t0) / reps);
   }
   return 2.0 * double(m * k * n) / best / 1e9;
@@ -138,7 +176,7 @@ int run_update() {
   const bool peers = peers_apply(cfg.peers, dev);
   auto& table = bench.report.table();
   table << "agent " << cfg.agent.name << ", batch " << cfg.batch << ", chunk " << cfg.horizon << "x" << cfg.act_dim
-        << "\n threads  steps/s  ms/step  GFLOP/step  GFLOP/s  GEMM GFLOP/s  ratio   phases (ms/step, share)\n";
+        << "\n threads  steps/s  ms/step  GFLOP/step  GFLOP/s  GEMM GFLOP/s  ratio  fast GEMM  ratio   phases (ms/step, share)\n";
   std::ostringstream peer_table;
   Json settings = Json::object();
   double sps1 = 0;
@@ -167,6 +205,8 @@ int run_update() {
     const double gflop = 2.0 * macs / 1e9;
     const int64_t n_samples = std::max<int64_t>(1, cfg.batch * 5);  // rows of the widest GEMMs (B·N)
     const double gemm = gemm_gflops(n_samples, cfg.gemm_width, cfg.gemm_width, dev);
+    const double fast_gemm = fast_gemm_gflops(n_samples, cfg.gemm_width, cfg.gemm_width, dev);
+    const double best_gemm = std::max(gemm, fast_gemm);
     Json row = Json::object();
     row.set("agent", cfg.agent.name);
     row.set("threads", T);
@@ -187,11 +227,13 @@ int run_update() {
     }
     row.set("phases", phases);
     row.set("gemm_gflops", gemm);
+    row.set("fast_gemm_gflops", fast_gemm);
     row.set("gemm_shape", fmt::format("{}x{}x{}", n_samples, cfg.gemm_width, cfg.gemm_width));
     if (macs > 0) {
       row.set("gflop_per_step", gflop);
       row.set("gflops", gflop / step_s);
       row.set("fraction_of_gemm", gflop / step_s / gemm);
+      row.set("fraction_of_best_gemm", gflop / step_s / best_gemm);  // the faster of the two references
     }
     if (T == cfg.thread_counts.front()) sps1 = 1.0 / step_s;
     row.set("speedup_vs_first", (1.0 / step_s) / sps1);
@@ -216,8 +258,9 @@ int run_update() {
       row.set("peers", list);
     }
     bench.report.add(row);
-    table << fmt::format(" {:7d}  {:7.1f}  {:7.2f}  {:10.3f}  {:7.1f}  {:12.1f}  {:5.2f} ", T, 1.0 / step_s, 1e3 * step_s,
-                         gflop, macs > 0 ? gflop / step_s : 0.0, gemm, macs > 0 ? gflop / step_s / gemm : 0.0)
+    table << fmt::format(" {:7d}  {:7.1f}  {:7.2f}  {:10.3f}  {:7.1f}  {:12.1f}  {:5.2f}  {:9.1f}  {:5.2f} ", T, 1.0 / step_s,
+                         1e3 * step_s, gflop, macs > 0 ? gflop / step_s : 0.0, gemm, macs > 0 ? gflop / step_s / gemm : 0.0,
+                         fast_gemm, macs > 0 && fast_gemm > 0 ? gflop / step_s / fast_gemm : 0.0)
           << ph.str() << "\n";
   }
   if (peers)

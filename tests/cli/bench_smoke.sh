@@ -18,7 +18,7 @@ check() {  # check FILE KEY...: every key appears in the JSON report
 }
 "$otql" bench update --config "$src/configs/bench/update.yaml" --out "$tmp/u" --json "$tmp/u.json" steps=2 warmup=1 \
   peers.enabled=false thread_counts=[1] "agent.flow.hidden=[16]" "agent.critic.hidden=[16]" batch=16 >/dev/null 2>&1 || { echo "FAIL: bench update"; fail=1; }
-check "$tmp/u.json" machine steps_per_s ms_per_step phases coupling critic_update gflop_per_step gemm_gflops fraction_of_gemm
+check "$tmp/u.json" machine steps_per_s ms_per_step phases coupling critic_update gflop_per_step gemm_gflops fraction_of_gemm fast_gemm_gflops fraction_of_best_gemm
 "$otql" bench act --config "$src/configs/bench/act.yaml" --out "$tmp/a" --json "$tmp/a.json" nfes=[1,2] samples=[1,5] \
   batches=[1,3] thread_counts=[1] seconds_per_setting=0.01 min_repeats=2 peers.enabled=false "agent.flow.hidden=[16]" "agent.critic.hidden=[16]" \
   >/dev/null 2>&1 || { echo "FAIL: bench act"; fail=1; }
