@@ -46,6 +46,11 @@ class Env {
   // The single-task reward of a stored observation ("pre" timing; dataset relabelling). The
   // default is OGBench's binary form, success − 1; multi-subtask tasks count subtasks.
   virtual double reward_from_obs(const float* obs) const { return success_from_obs(obs) ? 0.0 : -1.0; }
+  // How much of the task a stored observation has done, in [0, 1] (a diagnostic next to the
+  // success rate: it moves before success does). Default: 1 on success, else 0; the
+  // manipulation tasks give the share of their subtasks (cubes at their goals, buttons right,
+  // boxes on their pads).
+  virtual double progress_from_obs(const float* obs) const { return success_from_obs(obs) ? 1.0 : 0.0; }
   // The simulator behind a MuJoCo task (for rendering); null for tasks without one.
   virtual const mjModel_* mj_model() const { return nullptr; }
   virtual const mjData_* mj_data() const { return nullptr; }

@@ -168,6 +168,8 @@ bool ManipEnv::success_from_obs(const float* obs) const { return solved_from_obs
 
 double ManipEnv::reward_from_obs(const float* obs) const { return double(solved_from_obs(obs) - num_subtasks()); }
 
+double ManipEnv::progress_from_obs(const float* obs) const { return double(solved_from_obs(obs)) / num_subtasks(); }
+
 // Everything that decides the future: positions, velocities, the solver's warm start, the
 // servo targets and applied forces, mocap poses (goal markers, the microwave's cabinet: a
 // reset of mjData would put them back at the model's defaults), time, the step counter, and

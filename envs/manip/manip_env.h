@@ -59,6 +59,7 @@ class ManipEnv : public Env {
   StepResult step(const float* action, float* obs) override;
   bool success_from_obs(const float* obs) const override;
   double reward_from_obs(const float* obs) const override;
+  double progress_from_obs(const float* obs) const override;
   std::vector<double> get_state() const override;
   void set_state(const std::vector<double>& state) override;
   const mjModel* mj_model() const override { return model_.get(); }

@@ -14,6 +14,8 @@
 
 #include "otql/core/errors.h"
 
+#include <limits>
+
 #include "otql/core/archive.h"
 
 namespace fs = std::filesystem;
@@ -25,7 +27,7 @@ namespace {
 torch::Tensor eval_row_tensor(const EvalRow& e) {
   const auto& r = e.r;
   return torch::tensor({double(e.step), double(e.env_steps), double(e.episodes), r.success_rate, r.mean_return,
-                        r.mean_length, r.nfe_per_action, r.ms_per_chunk, double(r.unstable)},
+                        r.mean_length, r.nfe_per_action, r.ms_per_chunk, double(r.unstable), r.mean_progress},
                        torch::kDouble);
 }
 
@@ -34,6 +36,8 @@ EvalRow eval_row_from(const torch::Tensor& t) {
   EvalRow e;
   e.step = int64_t(p[0]), e.env_steps = int64_t(p[1]), e.episodes = int64_t(p[2]);
   e.r = {p[3], p[4], p[5], p[6], p[7], int64_t(p[8])};
+  // Checkpoints written before mean_progress existed hold 9 values.
+  e.r.mean_progress = t.numel() > 9 ? p[9] : std::numeric_limits<double>::quiet_NaN();
   return e;
 }
 

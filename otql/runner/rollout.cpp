@@ -86,7 +86,7 @@ EvalResult rollout_episodes(Agent& agent, const std::string& task, const Rollout
   for (int64_t first = 0; first < opt.episodes; first += E) {
     const int64_t n = std::min(E, opt.episodes - first);
     std::vector<char> active(size_t(E), 0), success(size_t(E), 0);
-    std::vector<double> ret(size_t(E), 0), len(size_t(E), 0);
+    std::vector<double> ret(size_t(E), 0), len(size_t(E), 0), progress(size_t(E), 0);
     std::vector<Trace> episode(static_cast<size_t>(E));
     for (int64_t e = 0; e < n; ++e) {
       vec.env(e).reset(opt.seed * 100003 + uint64_t(first + e), obs.data() + e * od);
@@ -114,6 +114,8 @@ EvalResult rollout_episodes(Agent& agent, const std::string& task, const Rollout
         if (record) episode[size_t(e)].append(traces[size_t(e)]);
         if (cr.terminated || cr.truncated) {
           active[size_t(e)] = 0;
+          // obs holds the episode's last observation (no auto-reset).
+          progress[size_t(e)] = success[size_t(e)] ? 1.0 : vec.env(e).progress_from_obs(obs.data() + e * od);
           if (record) add_episode(*record, episode[size_t(e)]);
         }
       }
@@ -122,6 +124,7 @@ EvalResult rollout_episodes(Agent& agent, const std::string& task, const Rollout
       r.success_rate += success[size_t(e)] / double(opt.episodes);
       r.mean_return += ret[size_t(e)] / double(opt.episodes);
       r.mean_length += len[size_t(e)] / double(opt.episodes);
+      r.mean_progress += progress[size_t(e)] / double(opt.episodes);
     }
   }
   r.nfe_per_action = double(agent.nfe_per_chunk()) / double(opt.horizon);

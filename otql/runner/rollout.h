@@ -21,6 +21,10 @@ std::vector<c10::Device> random_devices(const torch::Device& device);
 struct EvalResult {
   double success_rate = 0, mean_return = 0, mean_length = 0, nfe_per_action = 0, ms_per_chunk = 0;
   int64_t unstable = 0;
+  // Mean over episodes of the task's progress (Env::progress_from_obs) at the episode's end, 1
+  // for an episode that succeeded at any step. NaN in rows read from checkpoints written before
+  // it existed.
+  double mean_progress = 0;
 };
 
 struct RolloutOptions {

@@ -28,6 +28,7 @@ void add_eval_fields(Json& j, const EvalResult& r) {
   j.set("nfe_per_action", r.nfe_per_action);
   j.set("ms_per_chunk", r.ms_per_chunk);
   j.set("unstable_episodes", r.unstable);
+  j.set("progress", r.mean_progress);
 }
 
 RolloutOptions eval_options(const TrainConfig& cfg, uint64_t seed) {
@@ -532,18 +533,28 @@ class Trainer {
   void evaluate_now() {
     const auto r = evaluate(*agent_, cfg_.task, eval_options(cfg_, uint64_t(cfg_.runtime.seed) + 1), device_);
     const bool fresh = !fs::exists(run_dir_.file("eval.csv"));
+    // A run resumed from before the progress column existed keeps its file's columns.
+    bool with_progress = true;
+    if (!fresh) {
+      std::ifstream in(run_dir_.file("eval.csv"));
+      std::string header;
+      std::getline(in, header);
+      with_progress = header.find(",progress") != std::string::npos;
+    }
     std::ofstream csv(run_dir_.file("eval.csv"), std::ios::app);
     if (fresh)
       csv << "step,env_steps,episodes,wall_time_s,success_rate,mean_return,mean_length,nfe_per_action,ms_per_chunk,"
-             "unstable\n";
+             "unstable,progress\n";
     csv << st_.step << "," << st_.env_steps << "," << st_.episodes << "," << run_dir_.elapsed_s() << ","
         << r.success_rate << "," << r.mean_return << "," << r.mean_length << "," << r.nfe_per_action << ","
-        << r.ms_per_chunk << "," << r.unstable << "\n";
+        << r.ms_per_chunk << "," << r.unstable;
+    if (with_progress) csv << "," << r.mean_progress;
+    csv << "\n";
     csv.flush();
     if (!csv) throw IoError(run_dir_.file("eval.csv") + ": the evaluation of step " + std::to_string(st_.step) +
                             " could not be written (disk full?); earlier rows are intact");
-    spdlog::info("eval step {}: success {:.2f}, return {:.1f}, length {:.0f}, {:.2f} ms/chunk", st_.step,
-                 r.success_rate, r.mean_return, r.mean_length, r.ms_per_chunk);
+    spdlog::info("eval step {}: success {:.2f}, progress {:.2f}, return {:.1f}, length {:.0f}, {:.2f} ms/chunk", st_.step,
+                 r.success_rate, r.mean_progress, r.mean_return, r.mean_length, r.ms_per_chunk);
     last_console_ = std::chrono::steady_clock::now();
     st_.last = EvalRow{st_.step, st_.env_steps, st_.episodes, r};
     if (!st_.best || r.success_rate > st_.best->r.success_rate) st_.best = st_.last;

@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -131,6 +132,39 @@ TEST_CASE("a run resumed from a middle checkpoint ends like the uninterrupted ru
   CHECK(a == b);
   CHECK(rows_without_timing((kDir / "full" / "metrics.csv").string()) ==
         rows_without_timing((cut / "metrics.csv").string()));
+
+  // A run started before eval.csv had its progress column is resumed by this binary: the file
+  // keeps its columns (every row as wide as its header), and a checkpoint's 9-value eval rows load.
+  const auto old = kDir / "old_columns";
+  fs::remove_all(old);
+  fs::copy(cut, old, fs::copy_options::recursive);
+  {
+    std::ifstream in(old / "eval.csv");
+    std::string l, out;
+    while (std::getline(in, l)) {
+      const auto k = l.rfind(',');
+      l = l.substr(0, k);  // drop the last field (progress)
+      const auto step = l.substr(0, l.find(','));
+      if (step == "step" || std::stoll(step) <= 30) out += l + "\n";
+    }
+    in.close();
+    std::ofstream(old / "eval.csv") << out;
+  }
+  for (const auto& f : fs::directory_iterator(old / "checkpoints"))
+    if (f.path().filename().string().rfind("step_30.pt", 0) != 0) fs::remove(f.path());
+  std::ofstream(old / "checkpoints" / "last") << "step_30.pt\n";
+  fs::remove(old / "summary.json");
+  train("old_columns", {}, true);
+  std::ifstream in(old / "eval.csv");
+  std::string header, row;
+  std::getline(in, header);
+  CHECK(header.find("progress") == std::string::npos);
+  int rows = 0;
+  while (std::getline(in, row)) {
+    ++rows;
+    CHECK(std::count(row.begin(), row.end(), ',') == std::count(header.begin(), header.end(), ','));
+  }
+  CHECK(rows == int(a.size()));
 }
 
 TEST_CASE("damaged or foreign checkpoints are refused before LibTorch parses them, naming what differs",

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -54,8 +55,22 @@ TEST_CASE("every registered agent trains and evaluates on a point-maze task", "[
     CHECK(line == "step_6.pt");
     std::ifstream eval(out + "/eval.csv");
     int rows = 0;
-    while (std::getline(eval, line)) ++rows;
+    std::string header, row;
+    while (std::getline(eval, line)) (rows++ == 0 ? header : row) = line;
     CHECK(rows == 2);  // header + one evaluation
+    const auto fields = [](const std::string& l) {
+      std::vector<std::string> f;
+      std::stringstream ss(l);
+      for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+      return f;
+    };
+    const auto names = fields(header), values = fields(row);
+    REQUIRE(names.size() == values.size());
+    REQUIRE(names.back() == "progress");
+    const double progress = std::stod(values.back());
+    const double success = std::stod(values[size_t(std::find(names.begin(), names.end(), "success_rate") - names.begin())]);
+    CHECK(progress >= success);  // a successful episode counts as done; the point maze has no partial progress
+    CHECK(progress <= 1.0);
     // `otql eval` path: the run directory alone re-creates the agent and its checkpoint.
     TrainConfig back;
     auto agent = load_run_agent(out, "", back, torch::kCPU);

@@ -68,15 +68,22 @@ bool ArrangeBoxesEnv::box_placed(int i, double tolerance) const {
   return std::hypot(p[0] - c[0], p[1] - c[1], p[2] - c[2]) < tolerance;
 }
 
-int ArrangeBoxesEnv::solved_from_obs(const float* obs) const {
+namespace {
+int boxes_on_pads(const float* obs) {
+  int placed = 0;
   for (int i = 0; i < kArrangeBoxes; ++i) {
     double p[3];
     read_obs_position(obs + kRobotObs + 9 * i, p);
     const auto c = pad_centre(i);
-    if (!(std::hypot(p[0] - c[0], p[1] - c[1], p[2] - c[2]) < kPadTolerance)) return 0;
+    placed += std::hypot(p[0] - c[0], p[1] - c[1], p[2] - c[2]) < kPadTolerance;
   }
-  return 1;
+  return placed;
 }
+}  // namespace
+
+int ArrangeBoxesEnv::solved_from_obs(const float* obs) const { return boxes_on_pads(obs) == kArrangeBoxes ? 1 : 0; }
+
+double ArrangeBoxesEnv::progress_from_obs(const float* obs) const { return double(boxes_on_pads(obs)) / kArrangeBoxes; }
 
 bool ArrangeBoxesEnv::objects_in_bounds() const {
   for (int i = 0; i < kArrangeBoxes; ++i) {

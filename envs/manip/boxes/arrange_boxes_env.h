@@ -29,6 +29,8 @@ class ArrangeBoxesEnv : public ManipEnv {
 
   int num_subtasks() const override { return 1; }  // all boxes placed: one sparse success
   int solved_from_obs(const float* obs) const override;
+  // The boxes on their pads out of kArrangeBoxes (the reward stays sparse: one subtask).
+  double progress_from_obs(const float* obs) const override;
   int box_qpos(int i) const { return qpos_[size_t(i)]; }
   int box_body(int i) const { return body_[size_t(i)]; }
   void box_position(int i, double pos[3]) const;

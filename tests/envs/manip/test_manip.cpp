@@ -211,6 +211,7 @@ TEST_CASE("manipulation rewards count subtasks with 'pre' timing, as the relabel
   std::vector<float> obs(25), prev;
   env->reset(4, obs.data());
   CHECK(env->reward_from_obs(obs.data()) == -1.0);
+  CHECK(env->progress_from_obs(obs.data()) == 0.5);  // one of the two cubes on its goal
   CubeOracle oracle(ce);
   oracle.set_goals(ce.task().goal);
   bool done = false;
@@ -226,6 +227,7 @@ TEST_CASE("manipulation rewards count subtasks with 'pre' timing, as the relabel
     if (done) CHECK(r.reward == 0.0);
   }
   CHECK(done);
+  CHECK(env->progress_from_obs(obs.data()) == 1.0);
 }
 
 TEST_CASE("play data and demonstrations: valid, deterministic, and the demos succeed", "[manip]") {
@@ -274,10 +276,13 @@ TEST_CASE("LeRobot-style tasks: 10 Hz, 4-D actions, sparse success of the whole 
     placed[size_t(kRobotObs + 9 * i + 1)] = float(c[1] * 10);
     placed[size_t(kRobotObs + 9 * i + 2)] = float(0.02 * 10);
   };
+  CHECK(boxes->progress_from_obs(placed.data()) == 0.0);
   put(0);
   CHECK(boxes->reward_from_obs(placed.data()) == -1.0);
+  CHECK(boxes->progress_from_obs(placed.data()) == 0.5);  // the diagnostic counts boxes; the reward does not
   put(1);
   CHECK(boxes->reward_from_obs(placed.data()) == 0.0);
+  CHECK(boxes->progress_from_obs(placed.data()) == 1.0);
   // The yaw is held: a 4-D action never turns the hand.
   const float turn[4] = {0.5f, -0.5f, 0.2f, 1.f};
   const double yaw0 = be.robot_state().yaw;
