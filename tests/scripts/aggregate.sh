@@ -37,6 +37,14 @@ for d in collect-x bench-y; do
   [ "$(grep -c "^aggregate: skipped $tmp/sweep/$d (not a training run" "$tmp/err")" = 1 ] || { echo "FAIL: no skip line for $d"; exit 1; }
 done
 [ "$(wc -l <"$tmp/err")" = 2 ] || { echo "FAIL: stderr has more than the two skip lines"; exit 1; }
+# Runs written before eval.csv had `progress`: "—"; a run with it: the mean of its last 3.
+grep -q '| t1 | a | 2 (+1 unfinished) | .* | — |$' <<<"$out" || { echo "FAIL: progress of old-format runs"; exit 1; }
+pd=$tmp/progress/t9/b/seed0
+mkdir -p "$pd"; : >"$pd/config.yaml"
+printf 'step,env_steps,episodes,wall_time_s,success_rate,mean_return,mean_length,nfe_per_action,ms_per_chunk,unstable,progress\n1,0,0,1,0,-1,1,2,0.1,0,0.1\n2,0,0,1,0,-1,1,2,0.1,0,0.5\n3,0,0,1,0.5,-1,1,2,0.1,0,0.6\n4,0,0,1,0.5,-1,1,2,0.1,0,0.7\n' >"$pd/eval.csv"
+echo '{"task": "t9", "agent": "b", "seed": 0, "steps": 4, "final": {"success_rate": 0.5, "nfe_per_action": 2, "ms_per_chunk": 0.1}, "best": {"success_rate": 0.5}, "wall_time_s": 60, "gradient_steps_per_s": 10}' >"$pd/summary.json"
+pout=$(/usr/bin/python3 "$src/scripts/aggregate" "$tmp/progress")
+grep -q '| t9 | b | 1 | .* | 0.60 |$' <<<"$pout" || { echo "$pout"; echo "FAIL: progress column"; exit 1; }
 # mean 0.45, sample std of (0.3, 0.6) = 0.2121
 grep -q '| t1 | a | 2 (+1 unfinished) | 0.45 ± 0.21 | 0.70 ± 0.14 | 0.85 ± 0.07 |' <<<"$out" || { echo "FAIL: table row"; exit 1; }
 /usr/bin/python3 - "$tmp/out.csv" <<'P'
