@@ -150,7 +150,11 @@ override_dataset() {
 
 dir=$root/$name
 mkdir -p "$dir"
-: >"$dir/jobs.txt"
+# This sweep's job list is private from the start: several sweeps into one folder (sharing the
+# grid through the run locks) must never read each other's half-written lists. jobs.txt gets a
+# copy (written atomically) for the user.
+list=$(mktemp "$dir/.jobs.XXXXXX")
+trap 'rm -f "$list"' EXIT
 declare -A data_task=() data_from=()  # dataset file -> a task that reads it, and who named it
 for task in $tasks; do
   maze=${task#pointmaze-}; maze=${maze%-task*}
@@ -173,14 +177,15 @@ for task in $tasks; do
         out=$dir/$task/$agent${vdir:+/$vdir}/seed$seed
         line="$out $config $threads task=$task seed=$seed $set_args $variant"
         line=${line//\{seed\}/$seed}; line=${line//\{task\}/$task}  # per-run values in --set/--vary
-        echo "$line" | tr -s ' ' | sed 's/ $//' >>"$dir/jobs.txt"  # xargs -L joins lines ending in a blank
+        echo "$line" | tr -s ' ' | sed 's/ $//' >>"$list"  # xargs -L joins lines ending in a blank
       done
     done
   done
 done
-n=$(wc -l <"$dir/jobs.txt")
+cp "$list" "$list.txt" && mv -f "$list.txt" "$dir/jobs.txt"
+n=$(wc -l <"$list")
 echo "sweep $name: $n runs, $jobs parallel x $threads threads (jobs: $dir/jobs.txt)"
-[ "$dry" = 1 ] && cat "$dir/jobs.txt"
+[ "$dry" = 1 ] && cat "$list"
 
 # Datasets: present, collected (point mazes) or missing (stop before any run).
 collects=()
@@ -221,7 +226,7 @@ if [ "$slurm" = 1 ]; then
 cd $(printf %q "$PWD")
 export OTQL=$(printf %q "$OTQL")
 mapfile -t lines <<'JOBS'
-$(cat "$dir/jobs.txt")
+$(cat "$list")
 JOBS
 exec bash scripts/sweep.sh --run-one \${lines[SLURM_ARRAY_TASK_ID]}
 SB
@@ -231,9 +236,5 @@ fi
 export OTQL
 export -f run_one
 status=0
-# xargs reads a private copy: another sweep into the same directory rewrites jobs.txt.
-mine=$(mktemp "$dir/.jobs.XXXXXX")
-cp "$dir/jobs.txt" "$mine"
-xargs -P "$jobs" -L 1 bash -c 'run_one "$@"' _ <"$mine" || status=1  # xargs says 123 when a run failed
-rm -f "$mine"
+xargs -P "$jobs" -L 1 bash -c 'run_one "$@"' _ <"$list" || status=1  # xargs says 123 when a run failed
 exit $status

@@ -52,6 +52,9 @@ expect_rc 0 "$sweep" --name "$name" --agents "flow_bc otql" --tasks pointmaze-me
 [ -f "$tmp/r/$name/jobs.txt" ] || fail "no $tmp/r/$name/jobs.txt"
 [ ! -e "$src/runs/$name" ] || { rm -rf "${src:?}/runs/$name"; fail "--root ignored: wrote runs/$name"; }
 [ "$(wc -l <"$tmp/r/$name/jobs.txt")" = 4 ] || fail "4 jobs expected"
+# The sweep worked from a private list (two sweeps into one folder never read each other's
+# half-written list) and removed it.
+[ -z "$(ls -A "$tmp/r/$name" | grep '^\.jobs\.' || true)" ] || fail "a private job list was left behind"
 has out "$tmp/r/$name/pointmaze-medium-task1/otql/seed1 configs/pointmaze/medium_otql.yaml"
 has out "dataset $tmp/have.h5: present"
 
