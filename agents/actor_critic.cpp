@@ -39,7 +39,7 @@ Metrics critic_step(CriticEnsemble& critic, torch::optim::Optimizer& opt, const 
     return BlockLoss{share, q.detach().sum() / double(q.size(0) * B)};
   });
   check_finite(r.loss, "critic loss");
-  apply_gradients(opt, params, r.grads);
+  apply_gradients(opt, params, r);
   return {{"critic_loss", r.loss.item<double>()}, {"q_mean", r.stats.item<double>()}};
 }
 

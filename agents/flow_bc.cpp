@@ -77,7 +77,7 @@ Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const Couplin
     return BlockLoss{pairs_loss(policy, p, lo, hi) * (double(hi - lo) / double(B)), {}};
   });
   check_finite(r.loss, "CFM loss");
-  apply_gradients(opt, params, r.grads);
+  apply_gradients(opt, params, r);
   Metrics m{{"actor_loss", r.loss.item<double>()}};
   m.insert(m.end(), p.diagnostics.begin(), p.diagnostics.end());
   return m;

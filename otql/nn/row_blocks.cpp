@@ -1,5 +1,8 @@
 #include "otql/nn/row_blocks.h"
 
+#include "otql/core/profile.h"
+#include "otql/nn/fused_adam.h"
+
 #include <ATen/Parallel.h>
 
 #include <algorithm>
@@ -73,18 +76,24 @@ BlockGradients row_block_gradients(int64_t n, const torch::Device& device, const
     for_each_block(n, blocks, run);
 
   BlockGradients r;
-  r.grads.resize(params.size());
   for (size_t b = 0; b < losses.size(); ++b) {
     if (!losses[b].loss.defined()) continue;  // an empty block
     r.loss = r.loss.defined() ? r.loss + losses[b].loss : losses[b].loss;
     if (losses[b].stats.defined()) r.stats = r.stats.defined() ? r.stats + losses[b].stats : losses[b].stats;
-    for (size_t j = 0; j < grads[b].size(); ++j) {
-      auto& g = r.grads[where[j]];
-      const auto& gb = grads[b][j];
-      if (gb.defined()) g = g.defined() ? g + gb : gb;
-    }
+    std::vector<torch::Tensor> part(params.size());
+    for (size_t j = 0; j < grads[b].size(); ++j) part[where[j]] = grads[b][j];
+    r.parts.push_back(std::move(part));
   }
   return r;
+}
+
+std::vector<torch::Tensor> BlockGradients::summed() const {
+  ScopedPhase phase("grad_sum");
+  std::vector<torch::Tensor> sum(parts.empty() ? 0 : parts[0].size());
+  for (const auto& part : parts)
+    for (size_t i = 0; i < part.size() && i < sum.size(); ++i)
+      if (part[i].defined()) sum[i] = sum[i].defined() ? sum[i] + part[i] : part[i];
+  return sum;
 }
 
 void set_gradients(const std::vector<torch::Tensor>& params, const std::vector<torch::Tensor>& grads) {
@@ -102,9 +111,19 @@ void set_gradients(const std::vector<torch::Tensor>& params, const std::vector<t
 
 void apply_gradients(torch::optim::Optimizer& opt, const std::vector<torch::Tensor>& params,
                      const std::vector<torch::Tensor>& grads) {
+  ScopedPhase phase("optimizer");
   opt.zero_grad();
   set_gradients(params, grads);
   opt.step();
+}
+
+void apply_gradients(torch::optim::Optimizer& opt, const std::vector<torch::Tensor>& params, const BlockGradients& r) {
+  {
+    ScopedPhase phase("optimizer");
+    torch::NoGradGuard g;
+    if (fused_adam_step(opt, params, r.parts)) return;
+  }
+  apply_gradients(opt, params, r.summed());
 }
 
 }  // namespace otql

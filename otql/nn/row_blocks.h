@@ -28,14 +28,18 @@ struct BlockLoss {
   torch::Tensor loss, stats;
 };
 struct BlockGradients {
-  torch::Tensor loss, stats;         // sums over the blocks (detached)
-  std::vector<torch::Tensor> grads;  // d loss / d params; undefined where a parameter is unused
+  torch::Tensor loss, stats;  // sums over the blocks (detached)
+  // parts[b][i] = d(block b's loss) / d params[i]; undefined where params[i] is unused or frozen.
+  std::vector<std::vector<torch::Tensor>> parts;
+  // d loss / d params: the parts summed in block order (undefined where a parameter is unused).
+  std::vector<torch::Tensor> summed() const;
 };
 // The same blocks as map_row_blocks, each with its own autograd graph (torch::autograd::grad
 // on the block's loss), run concurrently; the per-block gradients are then summed in block
-// order, so the result does not depend on which thread finishes first. Parameters that do
-// not require grad are skipped (their gradient stays undefined). One block: the plain
-// backward pass of f(0, n). Apply with apply_gradients after checking loss.
+// order (summed(), or inside the fused optimizer step), so the result does not depend on which
+// thread finishes first. Parameters that do not require grad are skipped (their gradient
+// stays undefined). One block: the plain backward pass of f(0, n). Apply with
+// apply_gradients after checking loss.
 BlockGradients row_block_gradients(int64_t n, const torch::Device& device, const std::vector<torch::Tensor>& params,
                                    const std::function<BlockLoss(int64_t, int64_t)>& f, int64_t min_rows = 16);
 
@@ -44,6 +48,10 @@ void set_gradients(const std::vector<torch::Tensor>& params, const std::vector<t
 // One optimizer step on them: opt.zero_grad(), set_gradients, opt.step().
 void apply_gradients(torch::optim::Optimizer& opt, const std::vector<torch::Tensor>& params,
                      const std::vector<torch::Tensor>& grads);
+// The same for row-block gradients: an Adam step fused with the sum of the parts
+// (otql/nn/fused_adam.h) where it applies, else the parts summed and the step above. Either
+// way p.grad holds the summed gradient afterwards.
+void apply_gradients(torch::optim::Optimizer& opt, const std::vector<torch::Tensor>& params, const BlockGradients& r);
 
 // x.slice(0, lo, hi), or x itself when undefined (optional per-row inputs).
 inline torch::Tensor rows(const torch::Tensor& x, int64_t lo, int64_t hi) {

@@ -55,18 +55,19 @@ TEST_CASE("row blocks on 2 threads match one pass, values and gradients", "[row_
   loss.backward();
   CHECK(r.loss.item<double>() == Approx(loss.item<double>()).epsilon(1e-5));
   CHECK(r.stats.item<double>() == Approx((whole - y).sum().item<double>()).epsilon(1e-4));
-  REQUIRE(r.grads.size() == params.size());
+  const auto summed = r.summed(), summed_again = again.summed();
+  REQUIRE(summed.size() == params.size());
   for (size_t i = 0; i < params.size(); ++i) {
-    REQUIRE(r.grads[i].defined());
-    CHECK((r.grads[i] - params[i].grad()).abs().max().item<float>() < 1e-5f);
-    CHECK(torch::equal(r.grads[i], again.grads[i]));  // summed in block order, not finish order
+    REQUIRE(summed[i].defined());
+    CHECK((summed[i] - params[i].grad()).abs().max().item<float>() < 1e-5f);
+    CHECK(torch::equal(summed[i], summed_again[i]));  // summed in block order, not finish order
   }
   // set_gradients copies into the existing gradient (no aliasing of autograd's result).
   for (auto& p : params) p.mutable_grad().zero_();
-  set_gradients(params, r.grads);
-  for (size_t i = 0; i < params.size(); ++i) CHECK(torch::equal(params[i].grad(), r.grads[i]));
-  r.grads[0].add_(1.0);
-  CHECK_FALSE(torch::equal(params[0].grad(), r.grads[0]));
+  set_gradients(params, summed);
+  for (size_t i = 0; i < params.size(); ++i) CHECK(torch::equal(params[i].grad(), summed[i]));
+  summed[0].add_(1.0);
+  CHECK_FALSE(torch::equal(params[0].grad(), summed[0]));
 }
 
 TEST_CASE("row blocks skip frozen parameters and rethrow a block's error", "[row_blocks]") {
@@ -79,8 +80,9 @@ TEST_CASE("row blocks skip frozen parameters and rethrow a block's error", "[row
   auto r = row_block_gradients(64, torch::kCPU, params, [&](int64_t lo, int64_t hi) {
     return BlockLoss{net->forward(x.slice(0, lo, hi)).sum(), {}};
   });
-  CHECK_FALSE(r.grads[0].defined());
-  CHECK(r.grads[1].defined());
+  const auto summed = r.summed();
+  CHECK_FALSE(summed[0].defined());
+  CHECK(summed[1].defined());
   CHECK_FALSE(r.stats.defined());
   params[0].requires_grad_(true);
   CHECK_THROWS_WITH(map_row_blocks(64, torch::kCPU,
