@@ -7,6 +7,7 @@
 #include <limits>
 #include <mutex>
 #include <stdexcept>
+#include <new>
 #include <vector>
 
 #include "otql/core/fast_math.h"
@@ -267,15 +268,33 @@ class DenormalsAreZero {
 // (dense problems) or at a compacted copy; K at the output plan (dense) or at a buffer.
 // Buffers keep their capacity across calls (the workspace is per thread), so repeated solves
 // do not pay page faults.
+// 64-byte aligned float buffers: a 512-bit load from an address 16 bytes past a line boundary
+// (where malloc puts a large std::vector) spans two cache lines, and the fused pass over a
+// 256 × 256 kernel took 3.6 µs instead of 2.3 (standalone loop, 2026-12-20).
+template <class T>
+struct CacheLineAllocator {
+  using value_type = T;
+  CacheLineAllocator() = default;
+  template <class U>
+  CacheLineAllocator(const CacheLineAllocator<U>&) {}
+  T* allocate(size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(64))); }
+  void deallocate(T* p, size_t) { ::operator delete(p, std::align_val_t(64)); }
+  template <class U>
+  bool operator==(const CacheLineAllocator<U>&) const { return true; }
+  template <class U>
+  bool operator!=(const CacheLineAllocator<U>&) const { return false; }
+};
+using FloatBuffer = std::vector<float, CacheLineAllocator<float>>;
+
 struct Problem {
   int n = 0, m = 0;
   const float* C = nullptr;
   float inv = 1;                        // 1/ε
   float* K = nullptr;
-  std::vector<float> Cbuf, Kbuf;
-  std::vector<float> log_a, log_b, a, b;
-  std::vector<float> F, G, u, v, w;     // absorbed log potentials (units of ε) and scalings
-  std::vector<float> bestF, bestG, tmp1, tmp2;
+  FloatBuffer Cbuf, Kbuf;
+  FloatBuffer log_a, log_b, a, b;
+  FloatBuffer F, G, u, v, w;  // absorbed log potentials (units of ε) and scalings
+  FloatBuffer bestF, bestG, tmp1, tmp2;
 
   void resize(int n_, int m_, float* out, bool own_cost) {
     n = n_, m = m_;

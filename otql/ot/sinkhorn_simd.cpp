@@ -18,61 +18,134 @@ constexpr float kFloatMax = std::numeric_limits<float>::max();
 
 // ---- AVX-512: 16 floats per vector, the tail of a row through a mask ------------------------
 // Rows go in blocks of 4 (u_i needs the whole row i before the axpy into w can start); each row's
-// dot product keeps two accumulators, so 8 chains hide the FMA latency.
+// dot product keeps two accumulators, so 8 chains hide the FMA latency. The blocks are software
+// pipelined: one loop over the columns does block k's axpy into w (its rows just loaded, in L1)
+// and block k+1's dot products, so the reductions and divisions that end a block overlap the
+// next block's loads instead of stalling between two loops. Every sum keeps the order of the
+// unpipelined pass (chunk pairs into s/t, a lone full chunk and the masked tail into s; the axpy
+// as (u0·K0 + u2·K2) + (u1·K1 + u3·K3) added to w), so its results are the same bits.
+
+// Block dot products: chunk c of 16 columns accumulates into s (even c below m & ~31, and every
+// chunk from there on) or t (odd c below m & ~31).
+struct Dots4 {
+  __m512 s0, s1, s2, s3, t0, t1, t2, t3;
+};
+
+__attribute__((target("avx512f"))) inline void dots_zero(Dots4& d) {
+  d.s0 = d.s1 = d.s2 = d.s3 = d.t0 = d.t1 = d.t2 = d.t3 = _mm512_setzero_ps();
+}
+
+// Block k's axpy on one chunk of 16 columns: w += (u0·K0 + u2·K2) + (u1·K1 + u3·K3).
+__attribute__((target("avx512f"))) inline void axpy_chunk(const float* K0, const float* K1, const float* K2,
+                                                          const float* K3, __m512 U0, __m512 U1, __m512 U2, __m512 U3,
+                                                          float* w, int j) {
+  __m512 x = _mm512_mul_ps(U0, _mm512_loadu_ps(K0 + j));
+  __m512 y = _mm512_mul_ps(U1, _mm512_loadu_ps(K1 + j));
+  x = _mm512_fmadd_ps(U2, _mm512_loadu_ps(K2 + j), x);
+  y = _mm512_fmadd_ps(U3, _mm512_loadu_ps(K3 + j), y);
+  _mm512_storeu_ps(w + j, _mm512_add_ps(_mm512_loadu_ps(w + j), _mm512_add_ps(x, y)));
+}
+
+__attribute__((target("avx512f"))) inline void axpy_tail(const float* K0, const float* K1, const float* K2,
+                                                         const float* K3, __m512 U0, __m512 U1, __m512 U2, __m512 U3,
+                                                         float* w, int j, __mmask16 tail) {
+  __m512 x = _mm512_mul_ps(U0, _mm512_maskz_loadu_ps(tail, K0 + j));
+  __m512 y = _mm512_mul_ps(U1, _mm512_maskz_loadu_ps(tail, K1 + j));
+  x = _mm512_fmadd_ps(U2, _mm512_maskz_loadu_ps(tail, K2 + j), x);
+  y = _mm512_fmadd_ps(U3, _mm512_maskz_loadu_ps(tail, K3 + j), y);
+  _mm512_mask_storeu_ps(w + j, tail, _mm512_add_ps(_mm512_maskz_loadu_ps(tail, w + j), _mm512_add_ps(x, y)));
+}
+
+// u for a block from its dot products; false if a row sum was not positive or u overflowed.
+__attribute__((target("avx512f"))) inline bool finish_block(const Dots4& d, const float* a, float* u) {
+  const float d0 = _mm512_reduce_add_ps(_mm512_add_ps(d.s0, d.t0)), d1 = _mm512_reduce_add_ps(_mm512_add_ps(d.s1, d.t1));
+  const float d2 = _mm512_reduce_add_ps(_mm512_add_ps(d.s2, d.t2)), d3 = _mm512_reduce_add_ps(_mm512_add_ps(d.s3, d.t3));
+  const float u0 = a[0] / d0, u1 = a[1] / d1, u2 = a[2] / d2, u3 = a[3] / d3;
+  u[0] = u0, u[1] = u1, u[2] = u2, u[3] = u3;
+  return (d0 > 0) & (d1 > 0) & (d2 > 0) & (d3 > 0) & (u0 <= kFloatMax) & (u1 <= kFloatMax) & (u2 <= kFloatMax) &
+         (u3 <= kFloatMax);
+}
+
+// One column pass over the block at row i: the dot products of rows i..i+3 (D), and, when
+// `axpy`, block i−4's axpy into w with multipliers U0..U3 (rows P0..P3).
+template <bool axpy>
+__attribute__((target("avx512f"))) inline void block_columns(const float* K, const float* v, float* w, int i, int m,
+                                                             Dots4& D, const float* P0, __m512 U0, __m512 U1,
+                                                             __m512 U2, __m512 U3) {
+  const int m16 = m & ~15, m32 = m & ~31;
+  const __mmask16 tail = static_cast<__mmask16>((1u << (m - m16)) - 1u);
+  const float* K0 = K + int64_t(i) * m;
+  const float *K1 = K0 + m, *K2 = K1 + m, *K3 = K2 + m;
+  const float *P1 = P0 + m, *P2 = P1 + m, *P3 = P2 + m;
+  int j = 0;
+  for (; j < m32; j += 32) {
+    const __m512 va = _mm512_loadu_ps(v + j), vb = _mm512_loadu_ps(v + j + 16);
+    D.s0 = _mm512_fmadd_ps(_mm512_loadu_ps(K0 + j), va, D.s0), D.t0 = _mm512_fmadd_ps(_mm512_loadu_ps(K0 + j + 16), vb, D.t0);
+    D.s1 = _mm512_fmadd_ps(_mm512_loadu_ps(K1 + j), va, D.s1), D.t1 = _mm512_fmadd_ps(_mm512_loadu_ps(K1 + j + 16), vb, D.t1);
+    D.s2 = _mm512_fmadd_ps(_mm512_loadu_ps(K2 + j), va, D.s2), D.t2 = _mm512_fmadd_ps(_mm512_loadu_ps(K2 + j + 16), vb, D.t2);
+    D.s3 = _mm512_fmadd_ps(_mm512_loadu_ps(K3 + j), va, D.s3), D.t3 = _mm512_fmadd_ps(_mm512_loadu_ps(K3 + j + 16), vb, D.t3);
+    if (axpy) {
+      axpy_chunk(P0, P1, P2, P3, U0, U1, U2, U3, w, j);
+      axpy_chunk(P0, P1, P2, P3, U0, U1, U2, U3, w, j + 16);
+    }
+  }
+  if (j < m16) {  // one full chunk left
+    const __m512 va = _mm512_loadu_ps(v + j);
+    D.s0 = _mm512_fmadd_ps(_mm512_loadu_ps(K0 + j), va, D.s0);
+    D.s1 = _mm512_fmadd_ps(_mm512_loadu_ps(K1 + j), va, D.s1);
+    D.s2 = _mm512_fmadd_ps(_mm512_loadu_ps(K2 + j), va, D.s2);
+    D.s3 = _mm512_fmadd_ps(_mm512_loadu_ps(K3 + j), va, D.s3);
+    if (axpy) axpy_chunk(P0, P1, P2, P3, U0, U1, U2, U3, w, j);
+    j += 16;
+  }
+  if (j < m) {  // the masked tail
+    const __m512 va = _mm512_maskz_loadu_ps(tail, v + j);
+    D.s0 = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(tail, K0 + j), va, D.s0);
+    D.s1 = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(tail, K1 + j), va, D.s1);
+    D.s2 = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(tail, K2 + j), va, D.s2);
+    D.s3 = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(tail, K3 + j), va, D.s3);
+    if (axpy) axpy_tail(P0, P1, P2, P3, U0, U1, U2, U3, w, j, tail);
+  }
+}
+
+// The last block's axpy alone (no next block to overlap with).
+__attribute__((target("avx512f"))) inline void block_axpy(const float* P0, int m, __m512 U0, __m512 U1, __m512 U2,
+                                                          __m512 U3, float* w) {
+  const int m16 = m & ~15;
+  const __mmask16 tail = static_cast<__mmask16>((1u << (m - m16)) - 1u);
+  const float *P1 = P0 + m, *P2 = P1 + m, *P3 = P2 + m;
+  for (int j = 0; j < m16; j += 16) axpy_chunk(P0, P1, P2, P3, U0, U1, U2, U3, w, j);
+  if (m16 < m) axpy_tail(P0, P1, P2, P3, U0, U1, U2, U3, w, m16, tail);
+}
+
 __attribute__((target("avx512f"))) bool pass_avx512(const float* K, const float* a, const float* v, float* u,
                                                     float* w, int n, int m) {
   const int m16 = m & ~15;
   const __mmask16 tail = static_cast<__mmask16>((1u << (m - m16)) - 1u);
   for (int j = 0; j < m; ++j) w[j] = 0;
   bool ok = true;
-  int i = 0;
-  for (; i + 4 <= n; i += 4) {
-    const float* K0 = K + int64_t(i) * m;
-    const float* K1 = K0 + m;
-    const float* K2 = K1 + m;
-    const float* K3 = K2 + m;
-    __m512 s0 = _mm512_setzero_ps(), s1 = s0, s2 = s0, s3 = s0, t0 = s0, t1 = s0, t2 = s0, t3 = s0;
-    int j = 0;
-    for (; j + 32 <= m; j += 32) {
-      const __m512 va = _mm512_loadu_ps(v + j), vb = _mm512_loadu_ps(v + j + 16);
-      s0 = _mm512_fmadd_ps(_mm512_loadu_ps(K0 + j), va, s0), t0 = _mm512_fmadd_ps(_mm512_loadu_ps(K0 + j + 16), vb, t0);
-      s1 = _mm512_fmadd_ps(_mm512_loadu_ps(K1 + j), va, s1), t1 = _mm512_fmadd_ps(_mm512_loadu_ps(K1 + j + 16), vb, t1);
-      s2 = _mm512_fmadd_ps(_mm512_loadu_ps(K2 + j), va, s2), t2 = _mm512_fmadd_ps(_mm512_loadu_ps(K2 + j + 16), vb, t2);
-      s3 = _mm512_fmadd_ps(_mm512_loadu_ps(K3 + j), va, s3), t3 = _mm512_fmadd_ps(_mm512_loadu_ps(K3 + j + 16), vb, t3);
-    }
-    for (; j < m; j += 16) {  // at most one full and one masked chunk (loads only: no stall)
-      const __mmask16 mk = j + 16 <= m ? __mmask16(0xFFFF) : tail;
-      const __m512 va = _mm512_maskz_loadu_ps(mk, v + j);
-      s0 = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(mk, K0 + j), va, s0);
-      s1 = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(mk, K1 + j), va, s1);
-      s2 = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(mk, K2 + j), va, s2);
-      s3 = _mm512_fmadd_ps(_mm512_maskz_loadu_ps(mk, K3 + j), va, s3);
-    }
-    const float d0 = _mm512_reduce_add_ps(_mm512_add_ps(s0, t0)), d1 = _mm512_reduce_add_ps(_mm512_add_ps(s1, t1));
-    const float d2 = _mm512_reduce_add_ps(_mm512_add_ps(s2, t2)), d3 = _mm512_reduce_add_ps(_mm512_add_ps(s3, t3));
-    const float u0 = a[i] / d0, u1 = a[i + 1] / d1, u2 = a[i + 2] / d2, u3 = a[i + 3] / d3;
-    ok &= (d0 > 0) & (d1 > 0) & (d2 > 0) & (d3 > 0) & (u0 <= kFloatMax) & (u1 <= kFloatMax) & (u2 <= kFloatMax) &
-          (u3 <= kFloatMax);
-    u[i] = u0, u[i + 1] = u1, u[i + 2] = u2, u[i + 3] = u3;
-    const __m512 U0 = _mm512_set1_ps(u0), U1 = _mm512_set1_ps(u1), U2 = _mm512_set1_ps(u2), U3 = _mm512_set1_ps(u3);
-    // Full chunks with plain loads and stores: a masked store to w followed by the next block's
-    // load of it defeats store-to-load forwarding (13 % of the pass when every chunk was masked).
-    for (j = 0; j < m16; j += 16) {
-      __m512 x = _mm512_mul_ps(U0, _mm512_loadu_ps(K0 + j));
-      __m512 y = _mm512_mul_ps(U1, _mm512_loadu_ps(K1 + j));
-      x = _mm512_fmadd_ps(U2, _mm512_loadu_ps(K2 + j), x);
-      y = _mm512_fmadd_ps(U3, _mm512_loadu_ps(K3 + j), y);
-      _mm512_storeu_ps(w + j, _mm512_add_ps(_mm512_loadu_ps(w + j), _mm512_add_ps(x, y)));
-    }
-    if (m16 < m) {
-      __m512 x = _mm512_mul_ps(U0, _mm512_maskz_loadu_ps(tail, K0 + m16));
-      __m512 y = _mm512_mul_ps(U1, _mm512_maskz_loadu_ps(tail, K1 + m16));
-      x = _mm512_fmadd_ps(U2, _mm512_maskz_loadu_ps(tail, K2 + m16), x);
-      y = _mm512_fmadd_ps(U3, _mm512_maskz_loadu_ps(tail, K3 + m16), y);
-      _mm512_mask_storeu_ps(w + m16, tail, _mm512_add_ps(_mm512_maskz_loadu_ps(tail, w + m16), _mm512_add_ps(x, y)));
+  const int blocks = n / 4;
+  Dots4 D;
+  if (blocks > 0) {  // block 0's dot products, with nothing to overlap
+    dots_zero(D);
+    const __m512 z = _mm512_setzero_ps();
+    block_columns<false>(K, v, w, 0, m, D, K, z, z, z, z);
+    ok &= finish_block(D, a, u);
+  }
+  for (int b = 0; b < blocks; ++b) {
+    const int i = 4 * b;
+    const float* P0 = K + int64_t(i) * m;
+    const __m512 U0 = _mm512_set1_ps(u[i]), U1 = _mm512_set1_ps(u[i + 1]), U2 = _mm512_set1_ps(u[i + 2]),
+                 U3 = _mm512_set1_ps(u[i + 3]);
+    if (b + 1 < blocks) {
+      dots_zero(D);
+      block_columns<true>(K, v, w, i + 4, m, D, P0, U0, U1, U2, U3);
+      ok &= finish_block(D, a + i + 4, u + i + 4);
+    } else {
+      block_axpy(P0, m, U0, U1, U2, U3, w);
     }
   }
-  for (; i < n; ++i) {  // the last n % 4 rows, one at a time
+  for (int i = 4 * blocks; i < n; ++i) {  // the last n % 4 rows, one at a time
     const float* Ki = K + int64_t(i) * m;
     __m512 s = _mm512_setzero_ps();
     for (int j = 0; j < m; j += 16) {
