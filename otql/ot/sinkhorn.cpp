@@ -294,7 +294,7 @@ struct Problem {
   FloatBuffer Cbuf, Kbuf;
   FloatBuffer log_a, log_b, a, b;
   FloatBuffer F, G, u, v, w;  // absorbed log potentials (units of ε) and scalings
-  FloatBuffer bestF, bestG, tmp1, tmp2;
+  FloatBuffer bestF, bestG, bestU, bestV, tmp1, tmp2;  // best: potentials and scalings, apart
 
   void resize(int n_, int m_, float* out, bool own_cost) {
     n = n_, m = m_;
@@ -305,8 +305,8 @@ struct Problem {
       Kbuf.resize(size_t(n) * m);
       K = Kbuf.data();
     }
-    for (auto* x : {&log_a, &a, &F, &u, &bestF}) x->assign(n, 0.f);
-    for (auto* x : {&log_b, &b, &G, &v, &w, &bestG, &tmp1, &tmp2}) x->assign(m, 0.f);
+    for (auto* x : {&log_a, &a, &F, &u, &bestF, &bestU}) x->assign(n, 0.f);
+    for (auto* x : {&log_b, &b, &G, &v, &w, &bestG, &bestV, &tmp1, &tmp2}) x->assign(m, 0.f);
   }
 
   void absorb_scalings() {
@@ -365,9 +365,10 @@ struct Problem {
         }
         if (l2_norm) err = std::sqrt(err);
         if (std::isfinite(err) && err < best_err) {
+          // Copies: the logs that fold the scalings into the potentials are taken only if the
+          // best plan is the one returned (n + m logs per improving check cost ~2 µs at 256).
           best_err = err, have_best = true;
-          for (int i = 0; i < n; ++i) bestF[i] = F[i] + std::log(u[i]);
-          for (int j = 0; j < m; ++j) bestG[j] = G[j] + std::log(v[j]);
+          bestF = F, bestG = G, bestU = u, bestV = v;
         }
         if (err <= tol) {
           out.converged = true;
@@ -388,8 +389,12 @@ struct Problem {
       for (int j = 0; j < m; ++j) G[j] += std::log(v[j]);
     } else {
       // Not converged: return the best plan seen (one exact log-domain pass if none was finite).
-      if (have_best) F = bestF, G = bestG;
-      else stabilize_log_domain();
+      if (have_best) {
+        for (int i = 0; i < n; ++i) F[i] = bestF[i] + std::log(bestU[i]);
+        for (int j = 0; j < m; ++j) G[j] = bestG[j] + std::log(bestV[j]);
+      } else {
+        stabilize_log_domain();
+      }
       rebuild_kernel(K, C, inv, F.data(), G.data(), n, m);
       std::fill(u.begin(), u.end(), 1.f);
       std::fill(v.begin(), v.end(), 1.f);
