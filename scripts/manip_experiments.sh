@@ -6,12 +6,15 @@
 # Stages:
 #   datasets  the play datasets of cube-single/cube-double/scene/puzzle-3x3 and the demos
 #   offline   six agents on cube-double/scene/puzzle-3x3 task1 (10k steps) + cube-single control
+#   offline2  the same six agents on task2 of each family (the task1 configs with task=<family>-task2)
 #   online    open-microwave: flow_bc base on the 10 demos, then otql/fql/ewfm/qc online
 #   nfe       training-NFE ablation: OTQL at NFE 1, 2, 3, 5, 10 on scene-task1 and open-microwave
-#   report    aggregate, family tables, learning curves, archive under docs/results
+#   report    archive under docs/results, then aggregate, family tables and learning curves from
+#             the archive (this session's runs and every earlier session's archived ones)
 #   all       every stage in this order
-# Equal gradient steps, data, networks and batch per table (configs/manip/). Exit status: that
-# of the first failing sweep (1 a run failed, 2 bad arguments or a missing dataset).
+# Equal gradient steps, data, networks and batch per table (configs/manip/). Runs archived in
+# docs/results by an earlier session count as finished (scripts/sweep.sh --archive). Exit
+# status: that of the first failing sweep (1 a run failed, 2 bad arguments or a missing dataset).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OTQL=${OTQL:-build/otql}
@@ -24,14 +27,14 @@ while [ $# -gt 0 ]; do
     --jobs) jobs=${2:?--jobs needs a number}; shift 2 ;;
     --dry-run) dry=(--dry-run); shift ;;
     -h|--help) usage; exit 0 ;;
-    datasets|offline|online|nfe|report|all) stages+=("$1"); shift ;;
+    datasets|offline|offline2|online|nfe|report|all) stages+=("$1"); shift ;;
     *) echo "manip_experiments.sh: unknown argument '$1'" >&2; usage >&2; exit 2 ;;
   esac
 done
 [ ${#stages[@]} -gt 0 ] || { usage >&2; exit 2; }
 [[ $jobs =~ ^[1-9][0-9]*$ ]] || { echo "manip_experiments.sh: --jobs must be a positive integer" >&2; exit 2; }
 for s in $seeds; do [[ $s =~ ^[0-9]+$ ]] || { echo "manip_experiments.sh: --seeds: '$s' is not a seed" >&2; exit 2; }; done
-[[ " ${stages[*]} " == *" all "* ]] && stages=(datasets offline online nfe report)
+[[ " ${stages[*]} " == *" all "* ]] && stages=(datasets offline online nfe offline2 report)
 
 sweep() { scripts/sweep.sh --jobs "$jobs" --threads 1 --seeds "$seeds" "${dry[@]}" "$@"; }
 online_base="agent.base_checkpoint=runs/manip-online/open-microwave/flow_bc/seed{seed}/checkpoints/step_3000.pt"
@@ -54,6 +57,11 @@ for stage in "${stages[@]}"; do
         --tasks "scene-task1 puzzle-3x3-task1 cube-double-task1" --configs 'configs/manip/{task}_{agent}.yaml'
       sweep --name manip-offline --agents "flow_bc otql" --tasks cube-single-task1 \
         --configs 'configs/manip/{task}_{agent}.yaml' ;;
+    offline2)
+      for fam in scene puzzle-3x3 cube-double; do
+        sweep --name manip-offline --agents "otql fql ewfm flow_bc dsrl qc" --tasks "$fam-task2" \
+          --configs "configs/manip/$fam-task1_{agent}.yaml"
+      done ;;
     online)
       sweep --name manip-online --agents flow_bc --tasks open-microwave --configs 'configs/manip/{task}_{agent}.yaml'
       sweep --name manip-online --agents "otql fql ewfm qc" --tasks open-microwave \
@@ -67,12 +75,13 @@ for stage in "${stages[@]}"; do
       sweep --name manip-nfe --agents otql --tasks open-microwave --vary agent.flow.nfe=1,2,3,5,10 \
         --configs 'configs/manip/{task}_{agent}_online.yaml' --set "$online_base agent.coupling.alpha=3" ;;
     report)
-      [ ${#dry[@]} -gt 0 ] && { echo "would aggregate, plot and archive runs/manip-{offline,online,nfe}"; continue; }
+      [ ${#dry[@]} -gt 0 ] && { echo "would archive runs/manip-{offline,online,nfe}, then aggregate and plot docs/results/…"; continue; }
       for name in manip-offline manip-online manip-nfe; do
-        [ -d "runs/$name" ] || { echo "runs/$name: not run yet"; continue; }
-        scripts/aggregate "runs/$name" --csv "runs/$name/aggregate.csv" --md "runs/$name/aggregate.md"
-        scripts/plot.py "runs/$name" --out "docs/plots/$name" $([ "$name" = manip-online ] && echo --x env_steps)
-        scripts/archive_results "runs/$name" --dest docs/results
+        [ -d "runs/$name" ] && scripts/archive_results "runs/$name" --dest docs/results
+        [ -d "docs/results/$name" ] || { echo "$name: not run yet"; continue; }
+        mkdir -p "runs/$name"
+        scripts/aggregate "docs/results/$name" --csv "runs/$name/aggregate.csv" --md "runs/$name/aggregate.md"
+        scripts/plot.py "docs/results/$name" --out "docs/plots/$name" $([ "$name" = manip-online ] && echo --x env_steps)
       done
       [ -f runs/manip-offline/aggregate.csv ] &&
         scripts/family_table.py runs/manip-offline/aggregate.csv --paper docs/paper-offline.csv ;;

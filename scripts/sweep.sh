@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 OTQL=${OTQL:-build/otql}
 name="" agents="" tasks="" seeds="0 1 2" jobs="" threads="" set_args="" collect_args=""
-configs='configs/pointmaze/{maze}_{agent}.yaml' root=runs
+configs='configs/pointmaze/{maze}_{agent}.yaml' root=runs archive=docs/results
 slurm=0 dry=0 varies=()
 
 usage() {
@@ -17,6 +17,8 @@ cores/J threads each (or as a Slurm array), into ROOT/NAME/<task>/<agent>[/<vari
 (run.log inside). Resumable: a finished run (summary.json) is skipped, a killed one
 (checkpoints/last) resumed with `otql train --resume`, anything else started afresh; a run
 another sweep is working on (its .lock) is left to it, so several sweeps can share one grid.
+A run archived by scripts/archive_results (ARCHIVE/NAME/<task>/<agent>/.../summary.json, as an
+earlier session left it) counts as finished too: runs/ does not survive a new checkout.
 
 required:
   --name NAME          the sweep's folder under ROOT
@@ -35,6 +37,9 @@ options:
                        {agent} = the agent, {task} = the task name, {maze} = the task name
                        without "pointmaze-" and its "-taskK" suffix (medium, cube-double)
   --root DIR           where the sweep folder goes (default runs): DIR/NAME/...
+  --archive DIR        finished runs archived here are skipped (default docs/results; the
+                       same relative path below DIR as below ROOT)
+  --no-archive         ignore the archive: run what ROOT lacks
   --collect-set "k=v ..."  overrides for datasets the sweep collects (e.g. "episodes=100")
   --slurm              write ROOT/NAME/sweep.sbatch (an array whose job lines are copied into the script at submission) and
                        submit it when sbatch exists
@@ -55,7 +60,7 @@ bad() { echo "sweep.sh: $*" >&2; usage >&2; exit 2; }
 need_value() { [ $# -ge 2 ] || bad "option $1 needs a value"; }
 while [ $# -gt 0 ]; do
   case $1 in
-    --name|--agents|--tasks|--seeds|--jobs|--threads|--set|--vary|--configs|--root|--collect-set) need_value "$@" ;;
+    --name|--agents|--tasks|--seeds|--jobs|--threads|--set|--vary|--configs|--root|--archive|--collect-set) need_value "$@" ;;
   esac
   case $1 in
     --name) name=$2; shift 2 ;;
@@ -68,6 +73,8 @@ while [ $# -gt 0 ]; do
     --vary) varies+=("$2"); shift 2 ;;
     --configs) configs=$2; shift 2 ;;
     --root) root=$2; shift 2 ;;
+    --archive) archive=$2; shift 2 ;;
+    --no-archive) archive=""; shift ;;
     --collect-set) collect_args=$2; shift 2 ;;
     --slurm) slurm=1; shift ;;
     --dry-run) dry=1; shift ;;
@@ -156,12 +163,24 @@ mkdir -p "$dir"
 list=$(mktemp "$dir/.jobs.XXXXXX")
 trap 'rm -f "$list"' EXIT
 declare -A data_task=() data_from=()  # dataset file -> a task that reads it, and who named it
+archived=0
 for task in $tasks; do
   maze=${task#pointmaze-}; maze=${maze%-task*}
   for agent in $agents; do
     config=${configs//\{task\}/$task}; config=${config//\{maze\}/$maze}; config=${config//\{agent\}/$agent}
     [ -f "$config" ] || { echo "sweep.sh: no config $config for $agent on $task" >&2; exit 2; }
     for variant in "${variants[@]}"; do
+      vdir=$(tr ' /' '_-' <<<"$variant")
+      pending=()
+      for seed in $seeds; do
+        out=$dir/$task/$agent${vdir:+/$vdir}/seed$seed
+        kept=${archive:+$archive/$name/$task/$agent${vdir:+/$vdir}/seed$seed}
+        if [ -n "$kept" ] && [ -f "$kept/summary.json" ] && [ ! -f "$out/summary.json" ]; then
+          echo "archived  $out ($kept)"; archived=$((archived + 1)); continue
+        fi
+        pending+=("$seed")
+      done
+      [ ${#pending[@]} -gt 0 ] || continue  # nothing to run: its dataset is not needed either
       data=$(override_dataset "$set_args $variant") from="--set/--vary dataset.path"
       [ -n "$data" ] || { data=$(config_dataset "$config"); from=$config; }
       if [ -n "$data" ]; then
@@ -172,8 +191,7 @@ for task in $tasks; do
         fi
         data_task[$data]=$task data_from[$data]=$from
       fi
-      vdir=$(tr ' /' '_-' <<<"$variant")
-      for seed in $seeds; do
+      for seed in "${pending[@]}"; do
         out=$dir/$task/$agent${vdir:+/$vdir}/seed$seed
         line="$out $config $threads task=$task seed=$seed $set_args $variant"
         line=${line//\{seed\}/$seed}; line=${line//\{task\}/$task}  # per-run values in --set/--vary
@@ -184,7 +202,7 @@ for task in $tasks; do
 done
 cp "$list" "$list.txt" && mv -f "$list.txt" "$dir/jobs.txt"
 n=$(wc -l <"$list")
-echo "sweep $name: $n runs, $jobs parallel x $threads threads (jobs: $dir/jobs.txt)"
+echo "sweep $name: $n runs, $jobs parallel x $threads threads (jobs: $dir/jobs.txt)${archive:+; $archived already in $archive}"
 [ "$dry" = 1 ] && cat "$list"
 
 # Datasets: present, collected (point mazes) or missing (stop before any run).

@@ -60,6 +60,10 @@ set_tests_properties(disk_full PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
 add_test(NAME sweep_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/sweep_cli.sh ${PROJECT_SOURCE_DIR}
          $<TARGET_FILE:otql_cli>)
 set_tests_properties(sweep_cli PROPERTIES TIMEOUT 180)
+# scripts/manip_experiments.sh (issue 12's driver): arguments, a missing dataset, the task2 stage,
+# archived runs skipped; dry runs in a scratch copy of scripts/ and configs/.
+add_test(NAME manip_experiments COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/manip_experiments.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(manip_experiments PROPERTIES TIMEOUT 120)
 # scripts/plot.py on plain run folders and above a sweep (markers, seeds), plot_moons.py ticks and legend.
 add_test(NAME plot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/plot.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:otql_cli>)
 set_tests_properties(plot PROPERTIES TIMEOUT 180)

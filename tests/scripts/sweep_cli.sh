@@ -26,7 +26,7 @@ lacks() { ! grep -qF -- "$2" "$tmp/$1" || { cat "$tmp/$1"; fail "$1 has '$2'"; }
 for h in --help -h; do
   expect_rc 0 "$sweep" $h
   has out "usage: scripts/sweep.sh --name NAME"
-  for opt in --agents --tasks --seeds --jobs --threads --set --vary --configs --root --collect-set --slurm --dry-run \
+  for opt in --agents --tasks --seeds --jobs --threads --set --vary --configs --root --archive --no-archive --collect-set --slurm --dry-run \
              "{task}" "{maze}" "{agent}" "dataset.path" "Exit status"; do has out "$opt"; done
   ! grep -q '^#' "$tmp/out" || fail "--help prints comment lines of the script"
   lacks out 'set -euo'
@@ -57,6 +57,22 @@ expect_rc 0 "$sweep" --name "$name" --agents "flow_bc otql" --tasks pointmaze-me
 [ -z "$(ls -A "$tmp/r/$name" | grep '^\.jobs\.' || true)" ] || fail "a private job list was left behind"
 has out "$tmp/r/$name/pointmaze-medium-task1/otql/seed1 configs/pointmaze/medium_otql.yaml"
 has out "dataset $tmp/have.h5: present"
+
+# --archive: a run archived by scripts/archive_results counts as finished (an earlier session's
+# runs/ is gone); --no-archive runs it again; a task whose every run is archived needs no dataset.
+mkdir -p "$tmp/arch/$name/pointmaze-medium-task1/otql/seed1"
+echo '{}' >"$tmp/arch/$name/pointmaze-medium-task1/otql/seed1/summary.json"
+expect_rc 0 "$sweep" --name "$name" --agents "flow_bc otql" --tasks pointmaze-medium-task1 --seeds "0 1" \
+  --root "$tmp/r" --archive "$tmp/arch" --set "dataset.path=$tmp/have.h5" --dry-run
+has out "archived  $tmp/r/$name/pointmaze-medium-task1/otql/seed1 ($tmp/arch/$name/pointmaze-medium-task1/otql/seed1)"
+has out "3 runs"; has out "1 already in $tmp/arch"
+lacks out "$tmp/r/$name/pointmaze-medium-task1/otql/seed1 configs/"
+expect_rc 0 "$sweep" --name "$name" --agents "flow_bc otql" --tasks pointmaze-medium-task1 --seeds "0 1" \
+  --root "$tmp/r" --archive "$tmp/arch" --no-archive --set "dataset.path=$tmp/have.h5" --dry-run
+has out "4 runs"; lacks out "archived"
+expect_rc 0 "$sweep" --name "$name" --agents otql --tasks pointmaze-medium-task1 --seeds 1 \
+  --root "$tmp/r" --archive "$tmp/arch" --set "dataset.path=$tmp/absent.h5" --dry-run
+has out "0 runs"; lacks out "absent.h5"
 
 # Placeholders: {task} is the whole task name, {maze} keeps its meaning.
 expect_rc 0 "$sweep" --name p --agents "flow_bc otql" --tasks "cube-double-task1 scene-task1" --seeds 0 --root "$tmp/r" \

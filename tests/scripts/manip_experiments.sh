@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# scripts/manip_experiments.sh (issue 12's driver) in a scratch copy of scripts/ and configs/:
+# --help and bad arguments, a missing dataset stops a stage (exit 2, naming the file and the
+# collect command), the offline2 stage's runs (task2 of each family through the task1 configs),
+# and an archived run (docs/results) counted as finished. Dry runs only: nothing is trained.
+#   bash tests/scripts/manip_experiments.sh SOURCE_DIR
+set -uo pipefail
+src=$(cd "$1" && pwd)
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+mkdir -p "$tmp/repo/scripts" && cp "$src/scripts/manip_experiments.sh" "$src/scripts/sweep.sh" "$tmp/repo/scripts/"
+cp -r "$src/configs" "$tmp/repo/configs"
+me=$tmp/repo/scripts/manip_experiments.sh
+fail=0
+. "$src/tests/cli/expect.sh"
+export OTQL=otql-not-run  # a dry run never starts it
+
+expect 0 "offline2  the same six agents on task2" -- "$me" --help
+expect 2 "unknown argument '--bogus'" -- "$me" --bogus
+expect 2 "--jobs must be a positive integer" -- "$me" --jobs 0 offline
+expect 2 "'x' is not a seed" -- "$me" --seeds "0 x" offline
+# No datasets in the scratch copy: the first sweep stops before any run.
+expect 2 "dataset datasets/scene-play.h5 (from configs/manip/scene-task1_" -- "$me" --dry-run offline2
+expect 2 "collect --config configs/manip/collect_scene_play.yaml" -- "$me" --dry-run offline2
+
+mkdir -p "$tmp/repo/datasets"
+for f in scene puzzle-3x3 cube-double; do : >"$tmp/repo/datasets/$f-play.h5"; done
+out=$("$me" --seeds "0 1" --dry-run offline2 2>&1); rc=$?
+[ $rc = 0 ] || { echo "FAIL: offline2 dry run exit $rc"; echo "$out" | tail -5; fail=1; }
+for want in "runs/manip-offline/scene-task2/qc/seed1 configs/manip/scene-task1_qc.yaml 1 task=scene-task2 seed=1" \
+            "runs/manip-offline/puzzle-3x3-task2/otql/seed0 configs/manip/puzzle-3x3-task1_otql.yaml 1 task=puzzle-3x3-task2" \
+            "runs/manip-offline/cube-double-task2/dsrl/seed1 configs/manip/cube-double-task1_dsrl.yaml"; do
+  grep -qF -- "$want" <<<"$out" || { echo "FAIL: offline2 lacks '$want'"; fail=1; }
+done
+[ "$(grep -c '^runs/manip-offline/' <<<"$out")" = 36 ] || { echo "FAIL: offline2: 36 runs expected"; fail=1; }
+
+# A run an earlier session archived is not run again.
+mkdir -p "$tmp/repo/docs/results/manip-offline/scene-task2/otql/seed0"
+echo '{}' >"$tmp/repo/docs/results/manip-offline/scene-task2/otql/seed0/summary.json"
+expect 0 "archived  runs/manip-offline/scene-task2/otql/seed0 (docs/results/manip-offline/scene-task2/otql/seed0)" -- \
+  "$me" --seeds "0 1" --dry-run offline2
+out=$("$me" --seeds "0 1" --dry-run offline2 2>&1)
+! grep -q '^runs/manip-offline/scene-task2/otql/seed0 ' <<<"$out" || { echo "FAIL: an archived run is listed"; fail=1; }
+[ $fail = 0 ] && echo "manip_experiments: ok"
+exit $fail
