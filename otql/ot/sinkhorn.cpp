@@ -204,10 +204,14 @@ OTQL_MULTIVERSION bool init_rows_portable(float* K, const float* C, float inv, f
   return !bad;
 }
 
-bool init_rows(float* K, const float* C, float inv, float* F, const float* a, const float* log_a, float* w, int n,
-               int m) {
+// Either start leaves diag(u) K diag(1) = the first row update's plan, with K_ij = e^{F_i − inv·C_ij}:
+// the portable loop scales K's rows (u = 1), the AVX-512 one carries the scaling in u.
+bool init_rows(float* K, const float* C, float inv, float* F, const float* a, const float* log_a, float* u, float* w,
+               int n, int m) {
   static const sinkhorn_simd::InitRows simd = sinkhorn_simd::init_rows();
-  return simd ? simd(K, C, inv, F, a, log_a, w, n, m) : init_rows_portable(K, C, inv, F, a, log_a, w, n, m);
+  if (simd) return simd(K, C, inv, F, a, u, w, n, m);
+  std::fill(u, u + n, 1.f);
+  return init_rows_portable(K, C, inv, F, a, log_a, w, n, m);
 }
 
 // K_ij *= u_i v_j (the final plan), returning the L1 row error; `w` receives column sums.
@@ -327,8 +331,7 @@ struct Problem {
   // First column update in kernel domain if no column underflowed, else in log domain.
   void initialize() {
     std::fill(G.begin(), G.end(), 0.f);
-    std::fill(u.begin(), u.end(), 1.f);
-    if (!init_rows(K, C, inv, F.data(), a.data(), log_a.data(), w.data(), n, m))
+    if (!init_rows(K, C, inv, F.data(), a.data(), log_a.data(), u.data(), w.data(), n, m))
       throw std::invalid_argument("sinkhorn: cost matrix contains NaN or Inf");
     bool ok = true;
     for (int j = 0; j < m; ++j) ok &= std::isnormal(w[j]);

@@ -12,6 +12,11 @@
 namespace otql::sinkhorn_simd {
 
 #ifdef OTQL_SINKHORN_X86
+// GCC 12 reports the _mm512_undefined_*() passthrough inside min/max/scalef/roundscale/extract as
+// "may be used uninitialized" once the row loops are unrolled: a false positive of the headers.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 namespace {
 
 constexpr float kFloatMax = std::numeric_limits<float>::max();
@@ -185,56 +190,128 @@ __attribute__((target("avx512f"))) inline __m512 exp_nonpositive(__m512 x) {
   return _mm512_scalef_ps(p, kf);
 }
 
+// One row of the start (the rows that do not fill a block of 4).
+__attribute__((target("avx512f"))) inline void init_row(float* Ki, const float* Ci, float inv, float* F, float a,
+                                                        float* u, float* w, int m, __m512& probe) {
+  const int m16 = m & ~15;
+  const __mmask16 tail = static_cast<__mmask16>((1u << (m - m16)) - 1u);
+  const __m512 vinv = _mm512_set1_ps(inv);
+  __m512 mnv = _mm512_set1_ps(kFloatMax);
+  for (int j = 0; j < m16; j += 16) {
+    const __m512 c = _mm512_loadu_ps(Ci + j);
+    mnv = _mm512_min_ps(mnv, c);
+    probe = _mm512_add_ps(probe, _mm512_sub_ps(c, c));
+  }
+  if (m16 < m) {
+    const __m512 c = _mm512_maskz_loadu_ps(tail, Ci + m16);
+    mnv = _mm512_mask_min_ps(mnv, tail, mnv, c);
+    probe = _mm512_add_ps(probe, _mm512_sub_ps(c, c));
+  }
+  const float mn = _mm512_reduce_min_ps(mnv);
+  const __m512 vmn = _mm512_set1_ps(mn);
+  __m512 s = _mm512_setzero_ps();
+  for (int j = 0; j < m16; j += 16) {
+    const __m512 e = exp_nonpositive(_mm512_mul_ps(vinv, _mm512_sub_ps(vmn, _mm512_loadu_ps(Ci + j))));
+    _mm512_storeu_ps(Ki + j, e);
+    s = _mm512_add_ps(s, e);
+  }
+  if (m16 < m) {
+    const __m512 x = _mm512_mul_ps(vinv, _mm512_sub_ps(vmn, _mm512_maskz_loadu_ps(tail, Ci + m16)));
+    const __m512 e = _mm512_maskz_mov_ps(tail, exp_nonpositive(x));
+    _mm512_mask_storeu_ps(Ki + m16, tail, e);
+    s = _mm512_add_ps(s, e);
+  }
+  const float ui = a / _mm512_reduce_add_ps(s);
+  const __m512 U = _mm512_set1_ps(ui);
+  for (int j = 0; j < m16; j += 16)
+    _mm512_storeu_ps(w + j, _mm512_fmadd_ps(U, _mm512_loadu_ps(Ki + j), _mm512_loadu_ps(w + j)));
+  if (m16 < m)
+    _mm512_mask_storeu_ps(w + m16, tail,
+                          _mm512_fmadd_ps(U, _mm512_maskz_loadu_ps(tail, Ki + m16), _mm512_maskz_loadu_ps(tail, w + m16)));
+  *F = inv * mn, *u = ui;
+}
+
+// The start with K left unscaled (K_ij = e^{inv·(mn_i − C_ij)}, F_i = inv·mn_i) and the row
+// scaling carried by u_i = a_i / s_i instead: the same plan diag(u) K diag(v), one store of K
+// fewer (19.5 → 17.0 µs at 256 × 256 in a standalone loop). Rows in blocks of 4, each of the
+// three column loops (row minimum and NaN probe; exponentials and row sum; column sums w = Kᵀu)
+// interleaving the 4 rows, so the per-row reductions and the division between the loops
+// overlap: one row at a time, their latencies set the pace (→ 15.8 µs with the scaled K). w
+// takes its rows in order, as init_row does.
 __attribute__((target("avx512f"))) bool init_avx512(float* K, const float* C, float inv, float* F, const float* a,
-                                                    const float* log_a, float* w, int n, int m) {
+                                                    float* u, float* w, int n, int m) {
   const int m16 = m & ~15;
   const __mmask16 tail = static_cast<__mmask16>((1u << (m - m16)) - 1u);
   for (int j = 0; j < m; ++j) w[j] = 0;
-  __m512 probe = _mm512_setzero_ps();  // sums x − x: NaN exactly when C holds a NaN or ±Inf
+  // One probe per row of a block (sums x − x: NaN exactly when C holds a NaN or ±Inf), so the
+  // 4 rows' adds are not one dependency chain.
+  __m512 probe[4] = {_mm512_setzero_ps(), _mm512_setzero_ps(), _mm512_setzero_ps(), _mm512_setzero_ps()};
   const __m512 vinv = _mm512_set1_ps(inv);
-  for (int i = 0; i < n; ++i) {
-    const float* Ci = C + int64_t(i) * m;
-    float* Ki = K + int64_t(i) * m;
-    __m512 mnv = _mm512_set1_ps(kFloatMax);
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const float* Cr[4] = {C + int64_t(i) * m, C + int64_t(i + 1) * m, C + int64_t(i + 2) * m, C + int64_t(i + 3) * m};
+    float* Kr[4] = {K + int64_t(i) * m, K + int64_t(i + 1) * m, K + int64_t(i + 2) * m, K + int64_t(i + 3) * m};
+    __m512 mnv[4], vmn[4], s[4], U[4];
+    float mn[4];
+#pragma GCC unroll 4
+    for (int r = 0; r < 4; ++r) mnv[r] = _mm512_set1_ps(kFloatMax);
+    for (int j = 0; j < m16; j += 16)
+#pragma GCC unroll 4
+      for (int r = 0; r < 4; ++r) {
+        const __m512 c = _mm512_loadu_ps(Cr[r] + j);
+        mnv[r] = _mm512_min_ps(mnv[r], c);
+        probe[r] = _mm512_add_ps(probe[r], _mm512_sub_ps(c, c));
+      }
+    if (m16 < m)
+#pragma GCC unroll 4
+      for (int r = 0; r < 4; ++r) {
+        const __m512 c = _mm512_maskz_loadu_ps(tail, Cr[r] + m16);
+        mnv[r] = _mm512_mask_min_ps(mnv[r], tail, mnv[r], c);
+        probe[r] = _mm512_add_ps(probe[r], _mm512_sub_ps(c, c));
+      }
+#pragma GCC unroll 4
+    for (int r = 0; r < 4; ++r) {
+      mn[r] = _mm512_reduce_min_ps(mnv[r]);
+      vmn[r] = _mm512_set1_ps(mn[r]);
+      s[r] = _mm512_setzero_ps();
+    }
+    for (int j = 0; j < m16; j += 16)
+#pragma GCC unroll 4
+      for (int r = 0; r < 4; ++r) {
+        const __m512 e = exp_nonpositive(_mm512_mul_ps(vinv, _mm512_sub_ps(vmn[r], _mm512_loadu_ps(Cr[r] + j))));
+        _mm512_storeu_ps(Kr[r] + j, e);
+        s[r] = _mm512_add_ps(s[r], e);
+      }
+    if (m16 < m)
+#pragma GCC unroll 4
+      for (int r = 0; r < 4; ++r) {
+        const __m512 x = _mm512_mul_ps(vinv, _mm512_sub_ps(vmn[r], _mm512_maskz_loadu_ps(tail, Cr[r] + m16)));
+        const __m512 e = _mm512_maskz_mov_ps(tail, exp_nonpositive(x));
+        _mm512_mask_storeu_ps(Kr[r] + m16, tail, e);
+        s[r] = _mm512_add_ps(s[r], e);
+      }
+#pragma GCC unroll 4
+    for (int r = 0; r < 4; ++r) {
+      u[i + r] = a[i + r] / _mm512_reduce_add_ps(s[r]);
+      U[r] = _mm512_set1_ps(u[i + r]);
+      F[i + r] = inv * mn[r];
+    }
     for (int j = 0; j < m16; j += 16) {
-      const __m512 c = _mm512_loadu_ps(Ci + j);
-      mnv = _mm512_min_ps(mnv, c);
-      probe = _mm512_add_ps(probe, _mm512_sub_ps(c, c));
+      __m512 acc = _mm512_loadu_ps(w + j);
+#pragma GCC unroll 4
+      for (int r = 0; r < 4; ++r) acc = _mm512_fmadd_ps(U[r], _mm512_loadu_ps(Kr[r] + j), acc);
+      _mm512_storeu_ps(w + j, acc);
     }
     if (m16 < m) {
-      const __m512 c = _mm512_maskz_loadu_ps(tail, Ci + m16);
-      mnv = _mm512_mask_min_ps(mnv, tail, mnv, c);
-      probe = _mm512_add_ps(probe, _mm512_sub_ps(c, c));
+      __m512 acc = _mm512_maskz_loadu_ps(tail, w + m16);
+#pragma GCC unroll 4
+      for (int r = 0; r < 4; ++r) acc = _mm512_fmadd_ps(U[r], _mm512_maskz_loadu_ps(tail, Kr[r] + m16), acc);
+      _mm512_mask_storeu_ps(w + m16, tail, acc);
     }
-    const float mn = _mm512_reduce_min_ps(mnv);
-    const __m512 vmn = _mm512_set1_ps(mn);
-    __m512 s = _mm512_setzero_ps();
-    for (int j = 0; j < m16; j += 16) {
-      const __m512 e = exp_nonpositive(_mm512_mul_ps(vinv, _mm512_sub_ps(vmn, _mm512_loadu_ps(Ci + j))));
-      _mm512_storeu_ps(Ki + j, e);
-      s = _mm512_add_ps(s, e);
-    }
-    if (m16 < m) {
-      const __m512 x = _mm512_mul_ps(vinv, _mm512_sub_ps(vmn, _mm512_maskz_loadu_ps(tail, Ci + m16)));
-      const __m512 e = _mm512_maskz_mov_ps(tail, exp_nonpositive(x));
-      _mm512_mask_storeu_ps(Ki + m16, tail, e);
-      s = _mm512_add_ps(s, e);
-    }
-    const float sum = _mm512_reduce_add_ps(s);
-    const __m512 scale = _mm512_set1_ps(a[i] / sum);
-    for (int j = 0; j < m16; j += 16) {
-      const __m512 k = _mm512_mul_ps(scale, _mm512_loadu_ps(Ki + j));
-      _mm512_storeu_ps(Ki + j, k);
-      _mm512_storeu_ps(w + j, _mm512_add_ps(_mm512_loadu_ps(w + j), k));
-    }
-    if (m16 < m) {
-      const __m512 k = _mm512_mul_ps(scale, _mm512_maskz_loadu_ps(tail, Ki + m16));
-      _mm512_mask_storeu_ps(Ki + m16, tail, k);
-      _mm512_mask_storeu_ps(w + m16, tail, _mm512_add_ps(_mm512_maskz_loadu_ps(tail, w + m16), k));
-    }
-    F[i] = log_a[i] + inv * mn - std::log(sum);
   }
-  return _mm512_reduce_add_ps(probe) == 0.f;
+  for (; i < n; ++i) init_row(K + int64_t(i) * m, C + int64_t(i) * m, inv, F + i, a[i], u + i, w, m, probe[0]);
+  const __m512 all = _mm512_add_ps(_mm512_add_ps(probe[0], probe[1]), _mm512_add_ps(probe[2], probe[3]));
+  return _mm512_reduce_add_ps(all) == 0.f;
 }
 
 // ---- AVX2 + FMA: 8 floats per vector, the tail of a row in scalar code ----------------------
@@ -325,6 +402,7 @@ const Choice& chosen() {
 }
 
 }  // namespace
+#pragma GCC diagnostic pop
 
 FusedRowPass fused_row_pass() { return chosen().pass; }
 InitRows init_rows() { return chosen().init; }

@@ -16,13 +16,13 @@ namespace otql::sinkhorn_simd {
 using FusedRowPass = bool (*)(const float* K, const float* a, const float* v, float* u, float* w, int n, int m);
 FusedRowPass fused_row_pass();
 
-// The solver's start (see init_rows in sinkhorn.cpp): per row i, mn = min_j C_ij,
-// K_ij = e^{inv·(mn − C_ij)} scaled so that the row sums to a_i, F_i = log a_i + inv·mn − log s_i,
-// and w = the column sums of K. The exponentials through AVX-512's scalef (the same reduction
-// and polynomial as fm::exp, within 5e-7): 26.7 → 17.7 µs at 256 × 256 in a standalone loop.
-// Returns false if C holds a NaN or ±Inf. Null without AVX-512.
-using InitRows = bool (*)(float* K, const float* C, float inv, float* F, const float* a, const float* log_a, float* w,
-                          int n, int m);
+// The solver's start (see init_rows in sinkhorn.cpp), a first row update from v = 1: per row i,
+// mn = min_j C_ij, K_ij = e^{inv·(mn − C_ij)} (left unscaled), F_i = inv·mn, u_i = a_i / s_i
+// with s_i = Σ_j K_ij, and w = Kᵀu. The exponentials through AVX-512's scalef (the same
+// reduction and polynomial as fm::exp, within 5e-7); rows in blocks of 4: 26.7 → 15.8 µs at
+// 256 × 256 in a standalone loop. Returns false if C holds a NaN or ±Inf. Null without AVX-512.
+using InitRows = bool (*)(float* K, const float* C, float inv, float* F, const float* a, float* u, float* w, int n,
+                          int m);
 InitRows init_rows();
 
 // "avx512", "avx2" or "portable": what fused_row_pass() picked (for the machine line and tests).

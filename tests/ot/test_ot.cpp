@@ -76,34 +76,39 @@ TEST_CASE("the intrinsics Sinkhorn start matches its definition for every tail s
     return;
   }
   torch::manual_seed(8);
-  for (int n : {1, 5, 64}) {
+  for (int n : {1, 4, 5, 9, 64}) {
     for (int m : {1, 15, 16, 17, 40, 256}) {
       auto C = (torch::rand({n, m}) * 30).contiguous();
       auto la = torch::log_softmax(torch::randn({n}), 0), a = la.exp();
       const float inv = 0.7f;
-      std::vector<float> K(size_t(n) * m + 1, -7.f), F(n), w(m + 1, -7.f);
-      REQUIRE(init(K.data(), C.data_ptr<float>(), inv, F.data(), a.data_ptr<float>(), la.data_ptr<float>(), w.data(), n, m));
+      std::vector<float> K(size_t(n) * m + 1, -7.f), F(n), u(n + 1, -7.f), w(m + 1, -7.f);
+      REQUIRE(init(K.data(), C.data_ptr<float>(), inv, F.data(), a.data_ptr<float>(), u.data(), w.data(), n, m));
+      // K unscaled, the row scaling in u: K = e^{inv·(mn − C)}, F = inv·mn, u = a / rowsum(K), w = Kᵀu.
       auto Cd = C.to(torch::kDouble);
       auto mn = std::get<0>(Cd.min(1, true));
       auto E = (double(inv) * (mn - Cd)).exp();
-      auto s = E.sum(1, true);
-      auto Kd = E / s * a.to(torch::kDouble).unsqueeze(1);
-      auto Fd = la.to(torch::kDouble) + double(inv) * mn.squeeze(1) - s.squeeze(1).log();
-      auto wd = Kd.sum(0);
+      auto ud = a.to(torch::kDouble) / E.sum(1);
+      auto Fd = double(inv) * mn.squeeze(1);
+      auto wd = (E * ud.unsqueeze(1)).sum(0);
       for (int i = 0; i < n; ++i) {
         REQUIRE(F[i] == Approx(Fd[i].item<double>()).margin(1e-5));
+        REQUIRE(u[i] == Approx(ud[i].item<double>()).epsilon(2e-6));
         for (int j = 0; j < m; ++j)
-          REQUIRE(K[size_t(i) * m + j] == Approx(Kd[i][j].item<double>()).epsilon(2e-6).margin(1e-30));
+          REQUIRE(K[size_t(i) * m + j] == Approx(E[i][j].item<double>()).epsilon(2e-6).margin(1e-30));
       }
       for (int j = 0; j < m; ++j) REQUIRE(w[j] == Approx(wd[j].item<double>()).epsilon(1e-5));
+      REQUIRE(u[n] == -7.f);
       REQUIRE(K[size_t(n) * m] == -7.f);
       REQUIRE(w[m] == -7.f);
     }
   }
-  std::vector<float> C(3 * 17, 1.f), K(3 * 17), F(3), a(3, 1.f / 3), la(3, -std::log(3.f)), w(17);
-  for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
-    C[2 * 17 + 16] = bad;  // in the masked tail of the last row
-    REQUIRE_FALSE(init(K.data(), C.data(), 1.f, F.data(), a.data(), la.data(), w.data(), 3, 17));
+  for (int rows : {3, 4, 9}) {  // the bad entry in a lone row, in a block of 4, in the block after
+    std::vector<float> C(size_t(rows) * 17, 1.f), K(size_t(rows) * 17), F(rows), a(rows, 1.f / float(rows)), u(rows),
+        w(17);
+    for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+      C[size_t(rows - 1) * 17 + 16] = bad;  // in the masked tail of the last row
+      REQUIRE_FALSE(init(K.data(), C.data(), 1.f, F.data(), a.data(), u.data(), w.data(), rows, 17));
+    }
   }
 }
 
