@@ -11,16 +11,11 @@
 
 #include "otql/nn/fused_adam.h"
 #include "otql/nn/row_blocks.h"
+#include "tests/nn/thread_count.h"
 
 using namespace otql;
 
 namespace {
-struct AdamThreads {
-  explicit AdamThreads(int n) : before(at::get_num_threads()) { at::set_num_threads(n); }
-  ~AdamThreads() { at::set_num_threads(before); }
-  int before;
-};
-
 // Shapes with tails (not multiples of 16) and one smaller than a group.
 std::vector<torch::Tensor> make_params(uint64_t seed) {
   torch::manual_seed(seed);
@@ -127,7 +122,7 @@ TEST_CASE("fused Adam and LibTorch's step share the optimizer state", "[fused_ad
 TEST_CASE("fused Adam gives the same bits on 1 and 2 threads", "[fused_adam]") {
   // A tensor large enough for at::parallel_for to split it (> 1024 groups), with a tail.
   auto run = [](int threads) {
-    AdamThreads tc(threads);
+    otql::test::ThreadCount tc(threads);
     torch::manual_seed(5);
     std::vector<torch::Tensor> ps{torch::randn({300, 71}).requires_grad_(true), torch::randn({13}).requires_grad_(true)};
     torch::optim::Adam opt(ps, torch::optim::AdamOptions(1e-3));

@@ -8,17 +8,12 @@
 #include "agents/otql.h"
 #include "tests/agents/bandit.h"
 #include "otql/nn/row_blocks.h"
+#include "tests/nn/thread_count.h"
 
 using namespace otql;
+using otql::test::ThreadCount;
 
 namespace {
-// Runs the test body with `n` intra-op threads, restoring the previous count.
-struct ThreadCount {
-  explicit ThreadCount(int n) : before(at::get_num_threads()) { at::set_num_threads(n); }
-  ~ThreadCount() { at::set_num_threads(before); }
-  int before;
-};
-
 torch::nn::Sequential small_net() {
   return torch::nn::Sequential(torch::nn::Linear(6, 32), torch::nn::GELU(), torch::nn::Linear(32, 3));
 }
