@@ -274,7 +274,7 @@ class DenormalsAreZero {
 // do not pay page faults.
 // 64-byte aligned float buffers: a 512-bit load from an address 16 bytes past a line boundary
 // (where malloc puts a large std::vector) spans two cache lines, and the fused pass over a
-// 256 × 256 kernel took 3.6 µs instead of 2.3 (standalone loop, 2026-12-20).
+// 256 × 256 kernel took 3.6 µs instead of 2.8 (standalone loop, 2026-12-20).
 template <class T>
 struct CacheLineAllocator {
   using value_type = T;
@@ -369,7 +369,8 @@ struct Problem {
         if (l2_norm) err = std::sqrt(err);
         if (std::isfinite(err) && err < best_err) {
           // Copies: the logs that fold the scalings into the potentials are taken only if the
-          // best plan is the one returned (n + m logs per improving check cost ~2 µs at 256).
+          // best plan is the one returned (n + m logs per improving check: ~2 µs of a 60 µs call at
+          // 256 × 256 under perf).
           best_err = err, have_best = true;
           bestF = F, bestG = G, bestU = u, bestV = v;
         }
