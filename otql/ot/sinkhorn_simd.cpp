@@ -30,6 +30,17 @@ constexpr float kFloatMax = std::numeric_limits<float>::max();
 // unpipelined pass (chunk pairs into s/t, a lone full chunk and the masked tail into s; the axpy
 // as (u0·K0 + u2·K2) + (u1·K1 + u3·K3) added to w), so its results are the same bits.
 
+// w += U · K_i for one row (the rows outside blocks of 4, in the pass and in the start).
+__attribute__((target("avx512f"))) inline void row_axpy(__m512 U, const float* Ki, float* w, int m) {
+  const int m16 = m & ~15;
+  const __mmask16 tail = static_cast<__mmask16>((1u << (m - m16)) - 1u);
+  for (int j = 0; j < m16; j += 16)
+    _mm512_storeu_ps(w + j, _mm512_fmadd_ps(U, _mm512_loadu_ps(Ki + j), _mm512_loadu_ps(w + j)));
+  if (m16 < m)
+    _mm512_mask_storeu_ps(w + m16, tail,
+                          _mm512_fmadd_ps(U, _mm512_maskz_loadu_ps(tail, Ki + m16), _mm512_maskz_loadu_ps(tail, w + m16)));
+}
+
 // Block dot products: chunk c of 16 columns accumulates into s (even c below m & ~31, and every
 // chunk from there on) or t (odd c below m & ~31).
 struct Dots4 {
@@ -161,12 +172,7 @@ __attribute__((target("avx512f"))) bool pass_avx512(const float* K, const float*
     const float ui = a[i] / d;
     ok &= (d > 0) & (ui <= kFloatMax);
     u[i] = ui;
-    const __m512 U = _mm512_set1_ps(ui);
-    for (int j = 0; j < m16; j += 16)
-      _mm512_storeu_ps(w + j, _mm512_fmadd_ps(U, _mm512_loadu_ps(Ki + j), _mm512_loadu_ps(w + j)));
-    if (m16 < m)
-      _mm512_mask_storeu_ps(w + m16, tail,
-                            _mm512_fmadd_ps(U, _mm512_maskz_loadu_ps(tail, Ki + m16), _mm512_maskz_loadu_ps(tail, w + m16)));
+    row_axpy(_mm512_set1_ps(ui), Ki, w, m);
   }
   return ok;
 }
@@ -222,12 +228,7 @@ __attribute__((target("avx512f"))) inline void init_row(float* Ki, const float* 
     s = _mm512_add_ps(s, e);
   }
   const float ui = a / _mm512_reduce_add_ps(s);
-  const __m512 U = _mm512_set1_ps(ui);
-  for (int j = 0; j < m16; j += 16)
-    _mm512_storeu_ps(w + j, _mm512_fmadd_ps(U, _mm512_loadu_ps(Ki + j), _mm512_loadu_ps(w + j)));
-  if (m16 < m)
-    _mm512_mask_storeu_ps(w + m16, tail,
-                          _mm512_fmadd_ps(U, _mm512_maskz_loadu_ps(tail, Ki + m16), _mm512_maskz_loadu_ps(tail, w + m16)));
+  row_axpy(_mm512_set1_ps(ui), Ki, w, m);
   *F = inv * mn, *u = ui;
 }
 
