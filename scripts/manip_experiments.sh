@@ -63,7 +63,8 @@ for stage in "${stages[@]}"; do
           --configs "configs/manip/$fam-task1_{agent}.yaml"
       done ;;
     online)
-      sweep --name manip-online --agents flow_bc --tasks open-microwave --configs 'configs/manip/{task}_{agent}.yaml'
+      # --no-archive: the online runs start from this base's checkpoint, which the archive does not keep.
+      sweep --name manip-online --agents flow_bc --tasks open-microwave --configs 'configs/manip/{task}_{agent}.yaml' --no-archive
       sweep --name manip-online --agents "otql fql ewfm qc" --tasks open-microwave \
         --configs 'configs/manip/{task}_{agent}_online.yaml' --set "$online_base"
       sweep --name manip-online --agents otql --tasks open-microwave --vary agent.coupling.alpha=3 \
@@ -71,7 +72,8 @@ for stage in "${stages[@]}"; do
     nfe)
       sweep --name manip-nfe --agents otql --tasks scene-task1 --vary agent.flow.nfe=1,2,3,5,10 \
         --configs 'configs/manip/{task}_{agent}.yaml'
-      sweep --name manip-online --agents flow_bc --tasks open-microwave --configs 'configs/manip/{task}_{agent}.yaml'
+      # --no-archive: the online runs start from this base's checkpoint, which the archive does not keep.
+      sweep --name manip-online --agents flow_bc --tasks open-microwave --configs 'configs/manip/{task}_{agent}.yaml' --no-archive
       sweep --name manip-nfe --agents otql --tasks open-microwave --vary agent.flow.nfe=1,2,3,5,10 \
         --configs 'configs/manip/{task}_{agent}_online.yaml' --set "$online_base agent.coupling.alpha=3" ;;
     report)

@@ -2,7 +2,8 @@
 # scripts/manip_experiments.sh (issue 12's driver) in a scratch copy of scripts/ and configs/:
 # --help and bad arguments, a missing dataset stops a stage (exit 2, naming the file and the
 # collect command), the offline2 stage's runs (task2 of each family through the task1 configs),
-# and an archived run (docs/results) counted as finished. Dry runs only: nothing is trained.
+# an archived run (docs/results) counted as finished, and the online base run even when archived
+# (its checkpoint is not archived). Dry runs only: nothing is trained.
 #   bash tests/scripts/manip_experiments.sh SOURCE_DIR
 set -uo pipefail
 src=$(cd "$1" && pwd)
@@ -40,5 +41,12 @@ expect 0 "archived  runs/manip-offline/scene-task2/otql/seed0 (docs/results/mani
   "$me" --seeds "0 1" --dry-run offline2
 out=$("$me" --seeds "0 1" --dry-run offline2 2>&1)
 ! grep -q '^runs/manip-offline/scene-task2/otql/seed0 ' <<<"$out" || { echo "FAIL: an archived run is listed"; fail=1; }
+# The online base flow_bc is run again even when archived: its checkpoint is not in the archive.
+: >"$tmp/repo/datasets/open-microwave-demos.h5"
+mkdir -p "$tmp/repo/docs/results/manip-online/open-microwave/flow_bc/seed0"
+echo '{}' >"$tmp/repo/docs/results/manip-online/open-microwave/flow_bc/seed0/summary.json"
+out=$("$me" --seeds "0" --dry-run online 2>&1); rc=$?
+[ $rc = 0 ] || { echo "FAIL: online dry run exit $rc"; echo "$out" | tail -5; fail=1; }
+grep -q '^runs/manip-online/open-microwave/flow_bc/seed0 ' <<<"$out" || { echo "FAIL: the archived base flow_bc is not run"; echo "$out" | head; fail=1; }
 [ $fail = 0 ] && echo "manip_experiments: ok"
 exit $fail
