@@ -53,12 +53,12 @@ otql_set_warnings(otql_core)
 # Unity batches for the torch TUs (each pays ~9 s just to load the torch PCH here); the
 # kernels with their own ISA attributes stay separate.
 set_target_properties(otql_core PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
-set_source_files_properties(otql/ot/sinkhorn.cpp otql/nn/fast_forward.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+set_source_files_properties(otql/ot/sinkhorn.cpp otql/nn/fast_forward.cpp otql/nn/fast_backward.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 # Their exp/erf loops only vectorize without -ftrapping-math: GCC 12 will not if-convert the
 # range clamps in front of a float→int conversion otherwise ("control flow in loop"). Nothing
 # here reads floating-point exception flags, and the values computed are the same.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  set_source_files_properties(otql/ot/sinkhorn.cpp otql/nn/fast_forward.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+  set_source_files_properties(otql/ot/sinkhorn.cpp otql/nn/fast_forward.cpp otql/nn/fast_backward.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 endif()
 
 # Torch-free sources skip the PCH: loading the 570 MB torch PCH costs ~9 s per TU, more than

@@ -3,6 +3,7 @@
 #include "otql/nn/losses.h"
 #include "otql/core/profile.h"
 #include "otql/core/tensor_trace.h"
+#include "otql/nn/fast_backward.h"
 #include "otql/nn/fast_forward.h"
 #include "otql/nn/row_blocks.h"
 
@@ -27,17 +28,22 @@ torch::Tensor td_target(CriticEnsemble& target, const ChunkBatch& b, const torch
 }
 
 Metrics critic_step(CriticEnsemble& critic, torch::optim::Optimizer& opt, const torch::Tensor& s,
-                    const torch::Tensor& actions, const torch::Tensor& y) {
+                    const torch::Tensor& actions, const torch::Tensor& y, bool fused) {
   ScopedPhase phase("critic_update");
   const int64_t B = s.size(0);
   const auto params = critic->parameters();
   // L_Q as a sum over row blocks (each block's share: Σ_k Σ_{j in block} (Q_k − y_j)² / B),
-  // differentiated block by block on the intra-op threads.
-  auto r = row_block_gradients(B, s.device(), params, [&](int64_t lo, int64_t hi) {
-    auto q = critic->forward(s.slice(0, lo, hi), actions.slice(0, lo, hi));
-    auto share = (q - y.slice(0, lo, hi).unsqueeze(0)).pow(2).sum() / double(B);
-    return BlockLoss{share, q.detach().sum() / double(q.size(0) * B)};
-  });
+  // differentiated block by block on the intra-op threads: by the fused backward, or autograd.
+  BlockGradients r;
+  if (fused && s.is_cpu() && actions.is_cpu() && fast_critic_grad_supported(*critic)) {
+    r = fast_critic_gradients(*critic, params, s, actions, y);
+  } else {
+    r = row_block_gradients(B, s.device(), params, [&](int64_t lo, int64_t hi) {
+      auto q = critic->forward(s.slice(0, lo, hi), actions.slice(0, lo, hi));
+      auto share = (q - y.slice(0, lo, hi).unsqueeze(0)).pow(2).sum() / double(B);
+      return BlockLoss{share, q.detach().sum() / double(q.size(0) * B)};
+    });
+  }
   check_finite(r.loss, "critic loss");
   apply_gradients(opt, params, r);
   return {{"critic_loss", r.loss.item<double>()}, {"q_mean", r.stats.item<double>()}};

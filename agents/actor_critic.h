@@ -14,9 +14,10 @@ namespace otql {
 torch::Tensor td_target(CriticEnsemble& target, const ChunkBatch& b, const torch::Tensor& s_next,
                         const torch::Tensor& a_next, double rho, bool fused = false);
 
-// One step on L_Q = Σ_k mean_j (Q_k(s_j, a_j) − y_j)²; returns {critic_loss, q_mean}.
+// One step on L_Q = Σ_k mean_j (Q_k(s_j, a_j) − y_j)²; returns {critic_loss, q_mean}. `fused`:
+// the gradients through the fused CPU backward (otql/nn/fast_backward.h) where it can run.
 Metrics critic_step(CriticEnsemble& critic, torch::optim::Optimizer& opt, const torch::Tensor& s,
-                    const torch::Tensor& actions, const torch::Tensor& y);
+                    const torch::Tensor& actions, const torch::Tensor& y, bool fused = false);
 
 // The no-grad sampling below runs through the fused CPU forward (otql/nn/fast_forward.h) when
 // `fused` is set and it can run there (CPU tensors, an MLP vector field): a fresh snapshot of

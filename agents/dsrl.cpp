@@ -77,7 +77,7 @@ Metrics DSRLAgent::update(const ChunkBatch& b) {
   // Frozen mode (DSRL-NA): the base flow is pretrained in this run for bc_steps updates.
   if (!model_->joint && cfg_.base_checkpoint.empty() && model_->updates.item<int64_t>() < cfg_.bc_steps) {
     model_->updates += 1;
-    auto m = cfm_step(base, bc_opt_, independent_coupling(), b);
+    auto m = cfm_step(base, bc_opt_, independent_coupling(), b, {}, {}, cfg_.fast_gradients);
     return {{"critic_loss", 0.0}, {"q_mean", 0.0}, {"noise_critic_loss", 0.0}, {"actor_loss", 0.0},
             {"temperature", model_->log_alpha.exp().item<double>()}, {"bc_loss", m.front().second}};
   }
@@ -126,11 +126,11 @@ Metrics DSRLAgent::update(const ChunkBatch& b) {
   qw_opt_.step();
 
   // 7. Q_A on the real chunks.
-  auto m = critic_step(model_->q_a, qa_opt_, s, b.actions, y);
+  auto m = critic_step(model_->q_a, qa_opt_, s, b.actions, y, cfg_.fast_gradients);
 
   // 8. The BC flow, every step (joint mode).
   double bc_loss = 0.0;
-  if (model_->joint) bc_loss = cfm_step(base, bc_opt_, independent_coupling(), b).front().second;
+  if (model_->joint) bc_loss = cfm_step(base, bc_opt_, independent_coupling(), b, {}, {}, cfg_.fast_gradients).front().second;
   model_->updates += 1;
   m.push_back({"noise_critic_loss", qw_loss.item<double>()});
   m.push_back({"actor_loss", actor_loss.item<double>()});

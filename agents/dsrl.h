@@ -38,6 +38,7 @@ struct DSRLConfig {
   double init_temperature = 1.0;
   double target_entropy_scale = -0.5;
   bool fast_sampling = true;       // decoding (no grad) through the fused CPU forward
+  bool fast_gradients = true;      // Q_A's and the BC flow's gradients through the fused CPU backward
 
   DSRLConfig() {
     flow.nfe = 10;
@@ -60,6 +61,7 @@ struct DSRLConfig {
     v("init_temperature", init_temperature, positive());
     v("target_entropy_scale", target_entropy_scale);
     v("fast_sampling", fast_sampling);
+    v("fast_gradients", fast_gradients);
   }
 };
 

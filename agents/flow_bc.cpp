@@ -2,6 +2,7 @@
 
 #include "otql/core/files.h"
 
+#include "otql/nn/fast_backward.h"
 #include "otql/nn/losses.h"
 #include "otql/core/profile.h"
 #include "otql/core/tensor_trace.h"
@@ -66,16 +67,22 @@ CFMTerm cfm_term(FlowPolicy& policy, const CouplingConfig& coupling, const Chunk
 }
 
 Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const CouplingConfig& coupling,
-                 const ChunkBatch& batch, const torch::Tensor& advantage, const torch::Tensor& weights) {
+                 const ChunkBatch& batch, const torch::Tensor& advantage, const torch::Tensor& weights, bool fused) {
   ScopedPhase phase("flow_update");
   auto p = cfm_pairs(policy, coupling, batch, advantage, weights);
   const int64_t B = p.z.size(0);
   const auto params = policy->parameters();
   // The pairs are fixed by now, so the loss is a sum over row blocks of pairs (each block's
-  // mean × its share of rows), differentiated block by block on the intra-op threads.
-  auto r = row_block_gradients(B, p.z.device(), params, [&](int64_t lo, int64_t hi) {
-    return BlockLoss{pairs_loss(policy, p, lo, hi) * (double(hi - lo) / double(B)), {}};
-  });
+  // mean × its share of rows), differentiated block by block on the intra-op threads: by the
+  // fused backward, or autograd.
+  BlockGradients r;
+  if (fused && p.z.is_cpu() && fast_cfm_grad_supported(*policy->field, params)) {
+    r = fast_cfm_gradients(*policy->field, policy->cfg.activation, params, p.z, p.a, p.c, p.t, p.w, p.mask);
+  } else {
+    r = row_block_gradients(B, p.z.device(), params, [&](int64_t lo, int64_t hi) {
+      return BlockLoss{pairs_loss(policy, p, lo, hi) * (double(hi - lo) / double(B)), {}};
+    });
+  }
   check_finite(r.loss, "CFM loss");
   apply_gradients(opt, params, r);
   Metrics m{{"actor_loss", r.loss.item<double>()}};
@@ -100,7 +107,9 @@ FlowBCAgent::FlowBCAgent(const FlowBCConfig& cfg, const AgentContext& ctx)
   policy_->to(ctx.device);
 }
 
-Metrics FlowBCAgent::update(const ChunkBatch& batch) { return cfm_step(policy_, opt_, cfg_.coupling, batch, {}); }
+Metrics FlowBCAgent::update(const ChunkBatch& batch) {
+  return cfm_step(policy_, opt_, cfg_.coupling, batch, {}, {}, cfg_.fast_gradients);
+}
 
 torch::Tensor FlowBCAgent::act(const torch::Tensor& obs) { return act_from_noise(obs, act_noise(obs, 1, policy_->chunk_dim)); }
 

@@ -14,6 +14,7 @@ struct FlowBCConfig {
   FlowConfig flow;
   CouplingConfig coupling;
   double lr = 3e-4;
+  bool fast_gradients = true;  // the CFM gradients through the fused CPU backward (otql/nn/fast_backward.h)
 
   FlowBCConfig() {
     coupling.kind = "independent";
@@ -24,6 +25,7 @@ struct FlowBCConfig {
     v.section("flow", flow);
     v.section("coupling", coupling);
     v("lr", lr, positive());
+    v("fast_gradients", fast_gradients);
   }
 };
 
@@ -62,9 +64,11 @@ CFMPairs cfm_pairs(FlowPolicy& policy, const CouplingConfig& coupling, const Chu
 torch::Tensor pairs_loss(FlowPolicy& policy, const CFMPairs& pairs, int64_t lo, int64_t hi);
 CFMTerm cfm_term(FlowPolicy& policy, const CouplingConfig& coupling, const ChunkBatch& batch,
                  const torch::Tensor& advantage = {}, const torch::Tensor& weights = {});
-// cfm_term, then one optimizer step on it; metrics: actor_loss and the diagnostics.
+// cfm_term, then one optimizer step on it; metrics: actor_loss and the diagnostics. `fused`:
+// the gradients through the fused CPU backward (otql/nn/fast_backward.h) where it can run.
 Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const CouplingConfig& coupling,
-                 const ChunkBatch& batch, const torch::Tensor& advantage = {}, const torch::Tensor& weights = {});
+                 const ChunkBatch& batch, const torch::Tensor& advantage = {}, const torch::Tensor& weights = {},
+                 bool fused = false);
 
 // Loads a flow_bc checkpoint into `policy` (the base flow v_θ̄ of otql, ewfm and dsrl);
 // throws std::invalid_argument naming agent.base_checkpoint and the file.

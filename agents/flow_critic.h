@@ -20,6 +20,8 @@ struct FlowCriticConfig {
   double critic_lr = 3e-4;
   // Training's no-grad sampling (a′, V̂ samples) through the fused CPU forward (agents/actor_critic.h).
   bool fast_sampling = true;
+  // The critic's and the CFM loss's gradients through the fused CPU backward (otql/nn/fast_backward.h).
+  bool fast_gradients = true;
 
   explicit FlowCriticConfig(int64_t nfe = 10, int64_t n = 1) {
     flow.nfe = nfe;
@@ -34,6 +36,7 @@ struct FlowCriticConfig {
     v("actor_lr", actor_lr, positive());
     v("critic_lr", critic_lr, positive());
     v("fast_sampling", fast_sampling);
+    v("fast_gradients", fast_gradients);
   }
 };
 

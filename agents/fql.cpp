@@ -109,7 +109,7 @@ Metrics FQLAgent::update(const ChunkBatch& b) {
   check_finite(r.loss, "FQL actor loss");
   apply_gradients(actor_opt_, params, r);
   // 4. Critic step on L_Q with the y of step 1.
-  auto m = critic_step(model_->critic, critic_opt_, s, b.actions, y);
+  auto m = critic_step(model_->critic, critic_opt_, s, b.actions, y, cfg_.fast_gradients);
   m.push_back({"actor_loss", r.loss.item<double>()});
   m.push_back({"bc_flow_loss", r.stats[0].item<double>()});
   m.push_back({"distill_loss", r.stats[1].item<double>()});

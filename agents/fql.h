@@ -29,6 +29,7 @@ struct FQLConfig {
   double actor_lr = 3e-4;
   double critic_lr = 3e-4;
   bool fast_sampling = true;       // the distillation target through the fused CPU forward
+  bool fast_gradients = true;      // the critic's gradients through the fused CPU backward
   std::string base_checkpoint;     // optional flow_bc checkpoint to start the BC flow from (online
                                    // post-training); the one-step actor starts fresh
 
@@ -47,6 +48,7 @@ struct FQLConfig {
     v("actor_lr", actor_lr, positive());
     v("critic_lr", critic_lr, positive());
     v("fast_sampling", fast_sampling);
+    v("fast_gradients", fast_gradients);
     v("base_checkpoint", base_checkpoint, readable_file_or_empty());
   }
 };

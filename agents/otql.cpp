@@ -22,7 +22,7 @@ Metrics OTQLAgent::update(const ChunkBatch& b) {
   // 1. Critic update (eq. 6): a′ from the current flow, best of N, pessimistic target.
   auto a_next = best_of_n(policy, model_->critic, s_next, cfg_.num_samples, cfg_.flow.nfe, cfg_.fast_sampling);
   auto y = td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.rho, cfg_.fast_sampling);
-  auto m = critic_step(model_->critic, critic_opt_, s, b.actions, y);
+  auto m = critic_step(model_->critic, critic_opt_, s, b.actions, y, cfg_.fast_gradients);
 
   // 2. Advantage A_j = Q(s_j, a_j) − V̂(s_j), V̂ from K_v samples of π_θ (the text's V̂(s_t)).
   auto [adv, v_mean] = advantage(model_->critic, policy, s, b.actions, cfg_.num_value_samples, cfg_.flow.nfe,
@@ -33,7 +33,7 @@ Metrics OTQLAgent::update(const ChunkBatch& b) {
   CouplingConfig cc = cfg_.coupling;
   auto& updates = model_->updates;
   if (updates.item<int64_t>() < cfg_.bc_steps) cc.lambda = 0;
-  auto actor = cfm_step(policy, actor_opt_, cc, b, adv);
+  auto actor = cfm_step(policy, actor_opt_, cc, b, adv, {}, cfg_.fast_gradients);
 
   // 5. Target network.
   {

@@ -15,9 +15,9 @@ Metrics QCAgent::update(const ChunkBatch& b) {
   // 2. Target network, from the critic before this step (the reference's joint step).
   ema_update(*model_->target_critic, *model_->critic, cfg_.critic.tau);
   // 3. Critic step.
-  auto m = critic_step(model_->critic, critic_opt_, s, b.actions, y);
+  auto m = critic_step(model_->critic, critic_opt_, s, b.actions, y, cfg_.fast_gradients);
   // 4. Actor: behaviour cloning of the chunks only.
-  auto actor = cfm_step(flow, actor_opt_, independent_coupling(), b);
+  auto actor = cfm_step(flow, actor_opt_, independent_coupling(), b, {}, {}, cfg_.fast_gradients);
   m.push_back(actor.front());
   return m;
 }

@@ -1,10 +1,12 @@
 // Branch-free float exp written so that `#pragma omp simd` loops vectorize it (glibc's expf
 // only vectorizes under -ffast-math, which we do not want project-wide). Selects are written
 // as arithmetic and the exponent is built with a bit cast, so GCC if-converts the whole body.
-// Relative error < 2e-7 on [-87.3, 88]; exactly 0 below -87.3 (where float underflows).
+// Relative error < 2e-7 on [-87.3, 88]; exactly 0 below -87.3 (where float underflows). And erf
+// (for GELU) built on it.
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 namespace otql::fm {
@@ -39,6 +41,16 @@ inline float exp(float x) {
   // Written as `c ? e : 0`: GCC 12 if-converts this form, but not `e * (c ? 1 : 0)` (that
   // loop stayed scalar, "control flow in loop", on SSE2 and AVX2 alike).
   return x0 >= -87.3f ? e : 0.0f;
+}
+
+// erf by Abramowitz & Stegun 7.1.26 (|error| < 1.5e-7), branch-free so that it vectorizes.
+// The sign goes through fabs/copysign, not a select: GCC vectorized the select only for
+// AVX-512 (masks), and the scalar AVX2 GELU took a third of a 4×512 act (perf).
+inline float erf(float x) {
+  const float a = std::fabs(x);
+  const float t = 1.f / (1.f + 0.3275911f * a);
+  const float p = t * (0.254829592f + t * (-0.284496736f + t * (1.421413741f + t * (-1.453152027f + t * 1.061405429f))));
+  return std::copysign(1.f - p * exp(-a * a), x);
 }
 
 }  // namespace otql::fm

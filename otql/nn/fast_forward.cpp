@@ -1,4 +1,5 @@
 #include "otql/nn/fast_forward.h"
+#include "otql/nn/fast_kernels.h"
 
 #include <ATen/Parallel.h>
 
@@ -33,16 +34,6 @@ int activation_code(const std::string& name) {
   throw std::invalid_argument("fast forward: unknown activation '" + name + "'");
 }
 
-// erf by Abramowitz & Stegun 7.1.26 (|error| < 1.5e-7), branch-free so that it vectorizes.
-// The sign goes through fabs/copysign, not a select: GCC vectorized the select only for
-// AVX-512 (masks), and the scalar AVX2 GELU took a third of a 4×512 act (perf).
-OTQL_KERNEL float fast_erf(float x) {
-  const float a = std::fabs(x);
-  const float t = 1.f / (1.f + 0.3275911f * a);
-  const float p = t * (0.254829592f + t * (-0.284496736f + t * (1.421413741f + t * (-1.453152027f + t * 1.061405429f))));
-  return std::copysign(1.f - p * fm::exp(-a * a), x);
-}
-
 // The kernels are compiled three times, for baseline x86-64 (SSE2: the project's flags, where
 // they ran at ~18 GFLOP/s), with AVX2 + FMA and with AVX-512F, and picked by a CPU feature
 // test at run time (FastIsa).
@@ -50,7 +41,7 @@ OTQL_KERNEL void activate_body(float* v, int64_t n, int code) {
   switch (code) {
     case 1:
 #pragma omp simd
-      for (int64_t i = 0; i < n; ++i) v[i] = 0.5f * v[i] * (1.f + fast_erf(v[i] * 0.70710678f));
+      for (int64_t i = 0; i < n; ++i) v[i] = 0.5f * v[i] * (1.f + fm::erf(v[i] * 0.70710678f));
       break;
     case 2:
 #pragma omp simd
@@ -289,6 +280,33 @@ void layer_norm(FastIsa isa, float* v, int64_t n, const FastLayer& L) {
 }
 
 }  // namespace
+
+namespace fast_kernels {
+int activation_code(const std::string& name) { return otql::activation_code(name); }
+int panel_width(FastIsa isa) { return otql::panel_width(isa); }
+void pack(FastLayer& L, int P) { otql::pack(L, P); }
+void dense(FastIsa isa, const FastLayer& L, const float* x, int64_t rows, float* y) { otql::dense(isa, L, x, rows, y); }
+void activate(FastIsa isa, float* v, int64_t n, int code) { otql::activate(isa, v, n, code); }
+void layer_norm(FastIsa isa, float* v, int64_t n, const FastLayer& L) { otql::layer_norm(isa, v, n, L); }
+void pack_matrix(const float* m, int64_t in, int64_t out, FastIsa isa, FastLayer& L) {
+  L.in = in, L.out = out;
+  const int P = otql::panel_width(isa);
+  if (P == 0) {  // the generic kernel reads w [in][out] and b
+    L.w.assign(m, m + in * out), L.b.assign(size_t(out), 0.f), L.packed.clear();
+    return;
+  }
+  const int64_t panels = (out + P - 1) / P;
+  L.packed.resize(size_t(panels * in * P)), L.packed_b.assign(size_t(panels * P), 0.f);
+  for (int64_t p = 0; p < panels; ++p) {
+    const int64_t width = std::min<int64_t>(P, out - p * P);
+    float* dst = L.packed.data() + p * in * P;
+    for (int64_t i = 0; i < in; ++i, dst += P) {
+      std::copy(m + i * out + p * P, m + i * out + p * P + width, dst);
+      std::fill(dst + width, dst + P, 0.f);
+    }
+  }
+}
+}  // namespace fast_kernels
 
 FastIsa best_fast_isa() {
   static const FastIsa best =

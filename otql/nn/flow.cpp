@@ -34,12 +34,16 @@ torch::Tensor VectorFieldImpl::time_embedding(const torch::Tensor& t) const {
 
 torch::Tensor VectorFieldImpl::forward(const torch::Tensor& t, const torch::Tensor& x, const torch::Tensor& c) {
   if (head_) return head_->forward(t, x, c);
+  return mlp_->forward(mlp_input(t, x, c));
+}
+
+torch::Tensor VectorFieldImpl::mlp_input(const torch::Tensor& t, const torch::Tensor& x, const torch::Tensor& c) const {
   std::vector<torch::Tensor> parts{x, time_embedding(t).to(x.dtype())};
   if (cond_dim_ > 0) {
     TORCH_CHECK(c.defined() && c.size(-1) == cond_dim_, "VectorField: condition of size ", cond_dim_, " expected");
     parts.push_back(c);
   }
-  return mlp_->forward(torch::cat(parts, 1));
+  return torch::cat(parts, 1);
 }
 
 torch::Tensor euler_sample(VectorField& field, const torch::Tensor& z, const torch::Tensor& c, int64_t nfe, bool clip,

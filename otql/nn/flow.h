@@ -37,6 +37,8 @@ class VectorFieldImpl : public torch::nn::Module {
   // t: [B] or [B,1] in [0,1]; x: [B,x_dim]; c: [B,cond_dim] (undefined if cond_dim == 0).
   torch::Tensor forward(const torch::Tensor& t, const torch::Tensor& x, const torch::Tensor& c = {});
 
+  // Architecture mlp: the MLP's input [x, time features, c] (forward = mlp()->forward of it).
+  torch::Tensor mlp_input(const torch::Tensor& t, const torch::Tensor& x, const torch::Tensor& c = {}) const;
   int64_t x_dim() const { return x_dim_; }
   int64_t cond_dim() const { return cond_dim_; }
   const MLPOptions& mlp_options() const { return mlp_opt_; }  // architecture mlp

@@ -33,6 +33,18 @@ void for_each_block(int64_t n, int64_t blocks, const Body& body) {
 }
 }  // namespace
 
+int64_t row_block_count(int64_t n, const torch::Device& device, int64_t min_rows) {
+  return block_count(n, device, min_rows);
+}
+
+void for_each_row_block(int64_t n, int64_t blocks, const std::function<void(int64_t, int64_t, int64_t)>& body) {
+  if (blocks <= 1) {
+    if (n > 0) body(0, 0, n);
+    return;
+  }
+  for_each_block(n, blocks, body);
+}
+
 torch::Tensor map_row_blocks(int64_t n, const torch::Device& device,
                              const std::function<torch::Tensor(int64_t, int64_t)>& f, int64_t min_rows) {
   const int64_t blocks = block_count(n, device, min_rows);

@@ -43,6 +43,12 @@ struct BlockGradients {
 BlockGradients row_block_gradients(int64_t n, const torch::Device& device, const std::vector<torch::Tensor>& params,
                                    const std::function<BlockLoss(int64_t, int64_t)>& f, int64_t min_rows = 16);
 
+// The blocks both functions above use, for code that computes its own block results (the
+// fused backward, otql/nn/fast_backward.h): how many for n rows, and body(b, lo, hi) for each
+// block, one block per intra-op thread (exceptions rethrown here).
+int64_t row_block_count(int64_t n, const torch::Device& device, int64_t min_rows = 16);
+void for_each_row_block(int64_t n, int64_t blocks, const std::function<void(int64_t, int64_t, int64_t)>& body);
+
 // p.grad = g for each defined g (copied into the existing gradient where zero_grad left one).
 void set_gradients(const std::vector<torch::Tensor>& params, const std::vector<torch::Tensor>& grads);
 // One optimizer step on them: opt.zero_grad(), set_gradients, opt.step().

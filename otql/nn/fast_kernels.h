@@ -1,0 +1,25 @@
+// The packed dense kernels of otql/nn/fast_forward.cpp, for the fused backward pass
+// (otql/nn/fast_backward.h): the same register tiles multiply by weights packed once per
+// update (the forward and the input gradient) or by a block's own activations packed per
+// call (the weight gradient). Internal to otql/nn.
+#pragma once
+
+#include <string>
+
+#include "otql/nn/fast_forward.h"
+
+namespace otql::fast_kernels {
+
+int activation_code(const std::string& name);  // 1 gelu, 2 relu, 3 silu, 4 tanh; throws otherwise
+int panel_width(FastIsa isa);                   // outputs per packed panel (0: the generic path)
+// Packs L.w [in][out] and L.b into L.packed / L.packed_b for panels of P outputs.
+void pack(FastLayer& L, int P);
+// y [rows, L.out] = x [rows, L.in] · L.w + L.b, by the kernel of `isa` (packed unless generic).
+void dense(FastIsa isa, const FastLayer& L, const float* x, int64_t rows, float* y);
+void activate(FastIsa isa, float* v, int64_t n, int code);             // in place, one row
+void layer_norm(FastIsa isa, float* v, int64_t n, const FastLayer& L);  // in place, one row
+// L becomes the zero-bias layer of the matrix m [in][out] (row-major), packed for `isa`;
+// L's buffers are reused (no allocation once warm).
+void pack_matrix(const float* m, int64_t in, int64_t out, FastIsa isa, FastLayer& L);
+
+}  // namespace otql::fast_kernels
