@@ -2,10 +2,12 @@
 // networks and data: the critic's TD loss and the CFM loss, their values and every gradient to
 // float rounding, for each activation, with and without the critic's LayerNorm, on every ISA
 // this CPU has, on 1 and 2 threads (the same row blocks as row_block_gradients), with sample
-// weights and a chunk mask; frozen layers keep no gradient; what it does not support says so.
+// weights and a chunk mask; frozen layers keep no gradient; what it does not support says so;
+// and critic_step takes the same Adam steps through it as through autograd.
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
+#include "agents/actor_critic.h"
 #include "otql/nn/critic.h"
 #include "otql/nn/fast_backward.h"
 #include "otql/nn/flow.h"
@@ -144,4 +146,22 @@ TEST_CASE("fast backward: what it does not support is reported, not approximated
   CriticEnsemble critic(3, 2, cc);
   critic->to(torch::kDouble);
   CHECK_FALSE(fast_critic_grad_supported(*critic));
+}
+
+TEST_CASE("fast backward: critic_step takes the same Adam steps either way", "[fast_backward]") {
+  torch::manual_seed(11);
+  CriticConfig cfg;
+  cfg.num_critics = 2, cfg.hidden = {48, 48};
+  CriticEnsemble a(5, 8, cfg), b(5, 8, cfg);
+  hard_update(*b, *a);
+  torch::optim::Adam oa(a->parameters(), torch::optim::AdamOptions(3e-4)), ob(b->parameters(), torch::optim::AdamOptions(3e-4));
+  for (int step = 0; step < 3; ++step) {
+    auto s = torch::randn({64, 5}), act = torch::randn({64, 8}), y = torch::randn({64});
+    auto ma = critic_step(a, oa, s, act, y, /*fused=*/true);
+    auto mb = critic_step(b, ob, s, act, y, /*fused=*/false);
+    REQUIRE(ma.size() == mb.size());
+    for (size_t i = 0; i < ma.size(); ++i) CHECK(ma[i].second == Approx(mb[i].second).epsilon(1e-5).margin(1e-6));
+  }
+  auto pa = a->parameters(), pb = b->parameters();
+  for (size_t i = 0; i < pa.size(); ++i) CHECK((pa[i] - pb[i]).abs().max().item<double>() < 1e-5);
 }
