@@ -2,7 +2,7 @@
 # A run killed with SIGKILL and resumed (`otql train --resume`) ends with the same metrics as
 # the uninterrupted run of the same seed: eval.csv and metrics.csv equal row for row (timing
 # columns aside), same counters in summary.json. The kill lands wherever the run happens to
-# be after its second checkpoint (mid-step, mid-collection or mid-write).
+# be after its second (or a later) checkpoint (mid-step, mid-collection or mid-write).
 set -u
 otql=$1
 tmp=$(mktemp -d)
@@ -17,8 +17,12 @@ args=(task=pointmaze-medium-task3 agent.name=otql "agent.flow.hidden=[16]" "agen
 
 "$otql" train "${args[@]}" --out "$tmp/killed" >/dev/null 2>&1 &
 pid=$!
-for _ in $(seq 1 2000); do  # wait for the second checkpoint (step 50), then kill at once
-  grep -qs "step_50.pt" "$tmp/killed/checkpoints/last" && break
+# Wait for the second checkpoint (step 50) or a later one, then kill at once. (Waiting for
+# step_50 itself missed it once the update got faster: 25 steps of these 16-wide networks take
+# less than one poll, and `last` had moved on to step_75.)
+for _ in $(seq 1 2000); do
+  n=$(sed -n 's/.*step_\([0-9]*\)\.pt.*/\1/p' "$tmp/killed/checkpoints/last" 2>/dev/null)
+  [ "${n:-0}" -ge 50 ] && break
   sleep 0.01
 done
 kill -9 "$pid" 2>/dev/null
