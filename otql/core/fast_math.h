@@ -43,14 +43,24 @@ inline float exp(float x) {
   return x0 >= -87.3f ? e : 0.0f;
 }
 
-// erf by Abramowitz & Stegun 7.1.26 (|error| < 1.5e-7), branch-free so that it vectorizes.
-// The sign goes through fabs/copysign, not a select: GCC vectorized the select only for
-// AVX-512 (masks), and the scalar AVX2 GELU took a third of a 4×512 act (perf).
+// erf by Abramowitz & Stegun 7.1.28, 1 − (1 + a₁x + … + a₆x⁶)^−16 (|error| ≤ 3e-7), branch-free
+// so that it vectorizes: a degree-6 polynomial, four squarings and one division, half the time
+// of 7.1.26's exp-based form (|error| 1.5e-7) that it replaced (0.18 against 0.35 ns per value
+// in a 256-wide GELU row on AVX-512; GELU's largest error on [−8, 8] 8.7e-7 against 4.6e-7,
+// both below a float ulp at 8). Past |x| ≈ 20 the power overflows to inf and 1/inf gives
+// erf = ±1 exactly. The sign goes through fabs/copysign, not a select: GCC vectorized the
+// select only for AVX-512 (masks), and the scalar AVX2 GELU took a third of a 4×512 act (perf).
 inline float erf(float x) {
   const float a = std::fabs(x);
-  const float t = 1.f / (1.f + 0.3275911f * a);
-  const float p = t * (0.254829592f + t * (-0.284496736f + t * (1.421413741f + t * (-1.453152027f + t * 1.061405429f))));
-  return std::copysign(1.f - p * exp(-a * a), x);
+  float p = 0.0000430638f;
+  p = p * a + 0.0002765672f;
+  p = p * a + 0.0001520143f;
+  p = p * a + 0.0092705272f;
+  p = p * a + 0.0422820123f;
+  p = p * a + 0.0705230784f;
+  p = p * a + 1.f;
+  p = p * p, p = p * p, p = p * p, p = p * p;
+  return std::copysign(1.f - 1.f / p, x);
 }
 
 }  // namespace otql::fm

@@ -20,22 +20,16 @@ namespace {
 // flags are SSE2). One row at a time: a row's values never depend on its neighbours.
 
 // v ← act(h) in place and d ← act′(h), h the pre-activation in v: the forward of training keeps
-// the derivative, not h, so the backward is one multiply. GELU's value is the fused forward's
-// expression (fm::erf's steps, written out) and its derivative Φ(h) + h φ(h) reuses erf's
-// exp(−h²/2).
+// the derivative, not h, so the backward is one multiply. GELU: h Φ(h) through the fused
+// forward's erf, derivative Φ(h) + h φ(h).
 OTQL_KERNEL void act_train_body(float* v, float* d, int64_t n, int code) {
   switch (code) {
     case 1:
 #pragma omp simd
       for (int64_t i = 0; i < n; ++i) {
-        const float x = v[i], u = x * 0.70710678f, a = std::fabs(u);
-        const float t = 1.f / (1.f + 0.3275911f * a);
-        const float p =
-            t * (0.254829592f + t * (-0.284496736f + t * (1.421413741f + t * (-1.453152027f + t * 1.061405429f))));
-        const float e = fm::exp(-a * a);
-        const float phi = 0.5f * (1.f + std::copysign(1.f - p * e, u));
-        v[i] = 0.5f * x * (1.f + std::copysign(1.f - p * e, u));
-        d[i] = phi + x * 0.39894228f * e;
+        const float x = v[i], e = fm::erf(x * 0.70710678f);
+        v[i] = 0.5f * x * (1.f + e);  // the fused forward's expression, to the bit
+        d[i] = 0.5f * (1.f + e) + x * 0.39894228f * fm::exp(-0.5f * x * x);
       }
       break;
     case 2:
@@ -192,17 +186,13 @@ void collect(BlockGradients& r, const std::vector<double>& loss, const std::vect
 
 // Packs one layer from the parameter's own memory: W as [out][in] (Linear) or [in][out]
 // (an ensemble head), each layout transposed once for the other product.
-void FastMLPGrad::add_layer(const float* w, const float* b, int64_t in, int64_t out, int activation, bool layer_norm,
-                            std::vector<float>& scratch) {
-  FastLayer f, t;
-  scratch.resize(size_t(in * out));
+void FastMLPGrad::add_layer(const float* w, const float* b, int64_t in, int64_t out, int activation, bool layer_norm) {
+  FastLayer f, t;  // W [in][out] for the forward, Wᵀ [out][in] for dX
   if (layout_ == Layout::in_out) {
-    fast_kernels::pack_matrix(w, in, out, isa_, f);  // W [in][out]
-    transpose(w, in, out, scratch.data());
-    fast_kernels::pack_matrix(scratch.data(), out, in, isa_, t);  // Wᵀ [out][in]
+    fast_kernels::pack_matrix(w, in, out, isa_, f);
+    fast_kernels::pack_matrix_transposed(w, in, out, isa_, t);
   } else {
-    transpose(w, out, in, scratch.data());
-    fast_kernels::pack_matrix(scratch.data(), in, out, isa_, f);
+    fast_kernels::pack_matrix_transposed(w, out, in, isa_, f);
     fast_kernels::pack_matrix(w, out, in, isa_, t);
   }
   // The bias: packed_b holds output j at j (panels are consecutive), the generic kernel reads b.
@@ -234,10 +224,8 @@ FastMLPGrad FastMLPGrad::from_mlp(MLPImpl& mlp, const std::string& activation, F
       layers.back().activation = act;
     }
   }
-  std::vector<float> scratch;
   for (const auto& L : layers)
-    f.add_layer(L.w.data_ptr<float>(), L.b.data_ptr<float>(), L.w.size(1), L.w.size(0), L.activation, L.layer_norm,
-                scratch);
+    f.add_layer(L.w.data_ptr<float>(), L.b.data_ptr<float>(), L.w.size(1), L.w.size(0), L.activation, L.layer_norm);
   return f;
 }
 
@@ -246,13 +234,12 @@ FastMLPGrad FastMLPGrad::from_critic_head(CriticEnsembleImpl& critic, int64_t k,
   f.layout_ = Layout::in_out, f.isa_ = isa;
   const int act = fast_kernels::activation_code(critic.activation());
   const auto& layers = critic.layers();
-  std::vector<float> scratch;
   for (size_t l = 0; l < layers.size(); ++l) {
     auto w = layers[l]->weight.detach().contiguous(), b = layers[l]->bias.detach().contiguous();
     const int64_t in = w.size(1), out = w.size(2);
     const bool hidden = l + 1 < layers.size();
     f.add_layer(w.data_ptr<float>() + k * in * out, b.data_ptr<float>() + k * out, in, out, hidden ? act : 0,
-                hidden && critic.layer_norm(), scratch);
+                hidden && critic.layer_norm());
   }
   return f;
 }

@@ -51,8 +51,7 @@ class FastMLPGrad {
   Layout layout() const { return layout_; }
 
  private:
-  void add_layer(const float* w, const float* b, int64_t in, int64_t out, int activation, bool layer_norm,
-                 std::vector<float>& scratch);
+  void add_layer(const float* w, const float* b, int64_t in, int64_t out, int activation, bool layer_norm);
   std::vector<FastLayer> fwd_;  // packed W [in][out] with bias, activation and LayerNorm flags
   std::vector<FastLayer> bwd_;  // packed Wᵀ [out][in], zero bias: dX = dH·Wᵀ
   Layout layout_ = Layout::out_in;

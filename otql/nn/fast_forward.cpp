@@ -217,6 +217,27 @@ __attribute__((target("avx2,fma"))) void dense_avx2(const FastLayer& L, const fl
     }
   });
 }
+// A layer with one output (a critic's Q head) as one dot product per row: in a panel of 32 it
+// computed 31 padded columns (8192 multiply-adds per row for 256 useful, ~4 % of a critic's
+// forward). Reads L.w [in][1].
+OTQL_KERNEL void dense_col_body(const FastLayer& L, const float* x, int64_t rows, float* y) {
+  const int64_t in = L.in;
+  const float* w = L.w.data();
+  const float b = L.packed.empty() ? L.b[0] : L.packed_b[0];
+  for (int64_t r = 0; r < rows; ++r) {
+    const float* xr = x + r * in;
+    float acc = 0.f;
+#pragma omp simd reduction(+ : acc)
+    for (int64_t i = 0; i < in; ++i) acc += xr[i] * w[i];
+    y[r] = acc + b;
+  }
+}
+__attribute__((target("avx512f"))) void dense_col_avx512(const FastLayer& L, const float* x, int64_t rows, float* y) {
+  dense_col_body(L, x, rows, y);
+}
+__attribute__((target("avx2,fma"))) void dense_col_avx2(const FastLayer& L, const float* x, int64_t rows, float* y) {
+  dense_col_body(L, x, rows, y);
+}
 __attribute__((target("avx512f"))) void activate_avx512(float* v, int64_t n, int code) { activate_body(v, n, code); }
 __attribute__((target("avx2,fma"))) void activate_avx2(float* v, int64_t n, int code) { activate_body(v, n, code); }
 __attribute__((target("avx512f"))) void layer_norm_avx512(float* v, int64_t n, const float* w, const float* b) {
@@ -233,6 +254,8 @@ bool cpu_has(FastIsa isa) {
 #else
 void dense_avx512(const FastLayer& L, const float* x, int64_t rows, float* y) { dense_body(L, x, rows, y); }
 void dense_avx2(const FastLayer& L, const float* x, int64_t rows, float* y) { dense_body(L, x, rows, y); }
+void dense_col_avx512(const FastLayer& L, const float* x, int64_t rows, float* y) { dense_body(L, x, rows, y); }
+void dense_col_avx2(const FastLayer& L, const float* x, int64_t rows, float* y) { dense_body(L, x, rows, y); }
 void activate_avx512(float* v, int64_t n, int code) { activate_body(v, n, code); }
 void activate_avx2(float* v, int64_t n, int code) { activate_body(v, n, code); }
 void layer_norm_avx512(float* v, int64_t n, const float* w, const float* b) { layer_norm_body(v, n, w, b); }
@@ -247,7 +270,7 @@ void pack(FastLayer& L, int P) {
   L.packed.clear(), L.packed_b.clear();
   if (P == 0) return;
   const int64_t panels = (L.out + P - 1) / P;
-  L.packed.assign(size_t(panels * L.in * P), 0.f);
+  L.packed.resize(size_t(panels * L.in * P));  // every value written below (pads zeroed there)
   L.packed_b.assign(size_t(panels * P), 0.f);
   // Rows of w outer, the panel's columns inner: both sides contiguous. (Columns outer read and
   // wrote with strides of `out` and P floats: packing was 2.7 % of a training step, since the
@@ -255,14 +278,19 @@ void pack(FastLayer& L, int P) {
   for (int64_t p = 0; p < panels; ++p) {
     const int64_t width = std::min<int64_t>(P, L.out - p * P);
     std::copy(L.b.begin() + p * P, L.b.begin() + p * P + width, L.packed_b.begin() + p * P);
-    for (int64_t i = 0; i < L.in; ++i)
-      std::copy(L.w.begin() + i * L.out + p * P, L.w.begin() + i * L.out + p * P + width,
-                L.packed.begin() + (p * L.in + i) * P);
+    for (int64_t i = 0; i < L.in; ++i) {
+      auto dst = L.packed.begin() + (p * L.in + i) * P;
+      std::copy(L.w.begin() + i * L.out + p * P, L.w.begin() + i * L.out + p * P + width, dst);
+      std::fill(dst + width, dst + P, 0.f);
+    }
   }
 }
 
 void dense(FastIsa isa, const FastLayer& L, const float* x, int64_t rows, float* y) {
-  if (isa == FastIsa::avx512) dense_avx512(L, x, rows, y);
+  const bool col = L.out == 1 && int64_t(L.w.size()) == L.in;
+  if (col && isa == FastIsa::avx512) dense_col_avx512(L, x, rows, y);
+  else if (col && isa == FastIsa::avx2) dense_col_avx2(L, x, rows, y);
+  else if (isa == FastIsa::avx512) dense_avx512(L, x, rows, y);
   else if (isa == FastIsa::avx2) dense_avx2(L, x, rows, y);
   else dense_body(L, x, rows, y);
 }
@@ -297,6 +325,8 @@ void pack_matrix(const float* m, int64_t in, int64_t out, FastIsa isa, FastLayer
   }
   const int64_t panels = (out + P - 1) / P;
   L.packed.resize(size_t(panels * in * P)), L.packed_b.assign(size_t(panels * P), 0.f);
+  if (out == 1) L.w.assign(m, m + in);  // the one-column kernel reads w
+  else L.w.clear();
   for (int64_t p = 0; p < panels; ++p) {
     const int64_t width = std::min<int64_t>(P, out - p * P);
     float* dst = L.packed.data() + p * in * P;
@@ -304,6 +334,32 @@ void pack_matrix(const float* m, int64_t in, int64_t out, FastIsa isa, FastLayer
       std::copy(m + i * out + p * P, m + i * out + p * P + width, dst);
       std::fill(dst + width, dst + P, 0.f);
     }
+  }
+}
+void pack_matrix_transposed(const float* m, int64_t rows, int64_t cols, FastIsa isa, FastLayer& L) {
+  L.in = cols, L.out = rows;  // the layer of mᵀ [cols][rows]
+  const int P = otql::panel_width(isa);
+  if (P == 0) {
+    L.w.resize(size_t(rows * cols)), L.b.assign(size_t(rows), 0.f), L.packed.clear();
+    for (int64_t r = 0; r < rows; ++r)
+      for (int64_t c = 0; c < cols; ++c) L.w[size_t(c * rows + r)] = m[r * cols + c];
+    return;
+  }
+  const int64_t panels = (rows + P - 1) / P;
+  L.packed.resize(size_t(panels * cols * P)), L.packed_b.assign(size_t(panels * P), 0.f);
+  if (rows == 1) L.w.assign(m, m + cols);  // the one-column kernel reads w
+  else L.w.clear();
+  // Panel p holds rows p·P … of m as its columns: each row of m read once, contiguously, and
+  // written with a stride of P into the panel (cols × P floats: 32 KB for 256 inputs, in L1).
+  for (int64_t p = 0; p < panels; ++p) {
+    float* dst = L.packed.data() + p * cols * P;
+    const int64_t width = std::min<int64_t>(P, rows - p * P);
+    for (int64_t j = 0; j < width; ++j) {
+      const float* src = m + (p * P + j) * cols;
+      for (int64_t c = 0; c < cols; ++c) dst[c * P + j] = src[c];
+    }
+    for (int64_t j = width; j < P; ++j)
+      for (int64_t c = 0; c < cols; ++c) dst[c * P + j] = 0.f;
   }
 }
 }  // namespace fast_kernels
@@ -421,16 +477,17 @@ torch::Tensor FastCritic::forward(const torch::Tensor& s_in, const torch::Tensor
     }
   };
   const int64_t blocks = at::in_parallel_region() ? 1 : std::max<int64_t>(1, std::min<int64_t>(at::get_num_threads(), R / 16));
-  if (int64_t(work_.size()) < blocks) work_.resize(size_t(blocks));
+  auto& work = pool();  // the caller's: the blocks below run on other threads
+  if (int64_t(work.size()) < blocks) work.resize(size_t(blocks));
   if (blocks < 2) {
-    run(0, R, work_[0]);
+    run(0, R, work[0]);
     return out;
   }
   const int64_t per = (R + blocks - 1) / blocks;
   at::parallel_for(0, blocks, 1, [&](int64_t b0, int64_t b1) {
     for (int64_t b = b0; b < b1; ++b) {
       const int64_t lo = b * per, hi = std::min(R, lo + per);
-      if (lo < hi) run(lo, hi, work_[size_t(b)]);
+      if (lo < hi) run(lo, hi, work[size_t(b)]);
     }
   });
   return out;
@@ -475,16 +532,18 @@ torch::Tensor FastBestOfN::sample_from(const torch::Tensor& c, const torch::Tens
   // register tile), so any thread count gives the same chunks.
   const int64_t blocks = at::in_parallel_region() ? 1 : std::min<int64_t>(at::get_num_threads(), R / 16);
   if (blocks < 2) {
-    if (work_.empty()) work_.resize(1);
-    run(cp, zp, B, n, op, work_[0]);
+    auto& work = pool();
+    if (work.empty()) work.resize(1);
+    run(cp, zp, B, n, op, work[0]);
     return out;
   }
-  if (int64_t(work_.size()) < blocks) work_.resize(size_t(blocks));
+  auto& work = pool();  // the caller's: the blocks below run on other threads
+  if (int64_t(work.size()) < blocks) work.resize(size_t(blocks));
   const int64_t per = (B + blocks - 1) / blocks;
   at::parallel_for(0, blocks, 1, [&](int64_t b0, int64_t b1) {
     for (int64_t b = b0; b < b1; ++b) {
       const int64_t lo = b * per, hi = std::min(B, lo + per);
-      if (lo < hi) run(cp + lo * cond_dim_, zp + lo * n * D, hi - lo, n, op + lo * D, work_[size_t(b)]);
+      if (lo < hi) run(cp + lo * cond_dim_, zp + lo * n * D, hi - lo, n, op + lo * D, work[size_t(b)]);
     }
   });
   return out;

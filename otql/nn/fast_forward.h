@@ -74,7 +74,11 @@ class FastCritic {
     std::vector<float> cin, q, scratch;
   };
   std::vector<FastMLP> heads_;
-  std::vector<Workspace> work_;
+  // Per calling thread, reused by every FastCritic (most live for one call): no allocation once warm.
+  static std::vector<Workspace>& pool() {
+    thread_local std::vector<Workspace> p;
+    return p;
+  }
 };
 
 // Best-of-N Euler sampling of a flow ranked by the mean of a critic ensemble, on raw floats:
@@ -107,7 +111,11 @@ class FastBestOfN {
   int64_t x_dim_, cond_dim_, time_dim_, nfe_;
   bool fourier_, clip_;
   float clip_value_;
-  std::vector<Workspace> work_;
+  // Per calling thread, reused by every sampler (training builds one per call): no allocation once warm.
+  static std::vector<Workspace>& pool() {
+    thread_local std::vector<Workspace> p;
+    return p;
+  }
 };
 
 }  // namespace otql

@@ -21,5 +21,8 @@ void layer_norm(FastIsa isa, float* v, int64_t n, const FastLayer& L);  // in pl
 // L becomes the zero-bias layer of the matrix m [in][out] (row-major), packed for `isa`;
 // L's buffers are reused (no allocation once warm).
 void pack_matrix(const float* m, int64_t in, int64_t out, FastIsa isa, FastLayer& L);
+// The same for mᵀ, m [rows][cols] row-major (a layer with in = cols, out = rows), without a
+// transposed copy.
+void pack_matrix_transposed(const float* m, int64_t rows, int64_t cols, FastIsa isa, FastLayer& L);
 
 }  // namespace otql::fast_kernels
