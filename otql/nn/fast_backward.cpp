@@ -66,20 +66,6 @@ OTQL_KERNEL void mul_body(float* g, const float* d, int64_t n) {
   for (int64_t i = 0; i < n; ++i) g[i] *= d[i];
 }
 
-// LayerNorm without affine parameters, in place; returns 1/σ (the fused forward's formula).
-OTQL_KERNEL float ln_forward_body(float* v, int64_t n) {
-  float m = 0, s2 = 0;
-#pragma omp simd reduction(+ : m)
-  for (int64_t i = 0; i < n; ++i) m += v[i];
-  m /= float(n);
-#pragma omp simd reduction(+ : s2)
-  for (int64_t i = 0; i < n; ++i) s2 += (v[i] - m) * (v[i] - m);
-  const float inv = 1.f / std::sqrt(s2 / float(n) + 1e-5f);
-#pragma omp simd
-  for (int64_t i = 0; i < n; ++i) v[i] = (v[i] - m) * inv;
-  return inv;
-}
-
 // g ← dL/da from g = dL/dy, y = (a − mean a)/σ: (g − mean g − y·mean(g⊙y)) / σ.
 OTQL_KERNEL void ln_backward_body(float* g, const float* y, int64_t n, float inv) {
   float mg = 0, mgy = 0;
@@ -111,7 +97,6 @@ OTQL_KERNEL void col_sum_body(const float* g, int64_t rows, int64_t n, float* db
 #endif
 OTQL_ISA_VARIANTS(act_train, void, (float* v, float* d, int64_t n, int code), (v, d, n, code))
 OTQL_ISA_VARIANTS(mul, void, (float* g, const float* d, int64_t n), (g, d, n))
-OTQL_ISA_VARIANTS(ln_forward, float, (float* v, int64_t n), (v, n))
 OTQL_ISA_VARIANTS(ln_backward, void, (float* g, const float* y, int64_t n, float inv), (g, y, n, inv))
 OTQL_ISA_VARIANTS(col_sum, void, (const float* g, int64_t rows, int64_t n, float* db), (g, rows, n, db))
 
@@ -124,9 +109,6 @@ void mul(FastIsa isa, float* g, const float* d, int64_t n) {
   if (isa == FastIsa::avx512) mul_avx512(g, d, n);
   else if (isa == FastIsa::avx2) mul_avx2(g, d, n);
   else mul_body(g, d, n);
-}
-float ln_forward(FastIsa isa, float* v, int64_t n) {
-  return isa == FastIsa::avx512 ? ln_forward_avx512(v, n) : isa == FastIsa::avx2 ? ln_forward_avx2(v, n) : ln_forward_body(v, n);
 }
 void ln_backward(FastIsa isa, float* g, const float* y, int64_t n, float inv) {
   if (isa == FastIsa::avx512) ln_backward_avx512(g, y, n, inv);
@@ -262,7 +244,7 @@ const float* FastMLPGrad::forward(const float* x, int64_t rows, Workspace& w) co
     if (!last)
       for (int64_t r = 0; r < rows; ++r) {
         act_train(isa_, xn + r * L.out, d + r * L.out, L.out, L.activation);
-        if (L.layer_norm) w.inv[l * size_t(rows) + size_t(r)] = ln_forward(isa_, xn + r * L.out, L.out);
+        if (L.layer_norm) w.inv[l * size_t(rows) + size_t(r)] = fast_kernels::layer_norm(isa_, xn + r * L.out, L.out, L);
       }
     p += rows * L.out * (last ? 1 : 2);
     cur = xn;

@@ -59,7 +59,8 @@ OTQL_KERNEL void activate_body(float* v, int64_t n, int code) {
   }
 }
 
-OTQL_KERNEL void layer_norm_body(float* v, int64_t n, const float* w, const float* b) {
+// Returns 1/σ (the fused backward keeps it).
+OTQL_KERNEL float layer_norm_body(float* v, int64_t n, const float* w, const float* b) {
   float m = 0, s2 = 0;
 #pragma omp simd reduction(+ : m)
   for (int64_t i = 0; i < n; ++i) m += v[i];
@@ -74,6 +75,7 @@ OTQL_KERNEL void layer_norm_body(float* v, int64_t n, const float* w, const floa
 #pragma omp simd
     for (int64_t i = 0; i < n; ++i) v[i] = (v[i] - m) * inv;
   }
+  return inv;
 }
 
 // Generic path: y[r][:] = b + Σ_i x[r][i]·Wt[i][:] (W stored transposed, [in][out]), a tile of
@@ -240,11 +242,11 @@ __attribute__((target("avx2,fma"))) void dense_col_avx2(const FastLayer& L, cons
 }
 __attribute__((target("avx512f"))) void activate_avx512(float* v, int64_t n, int code) { activate_body(v, n, code); }
 __attribute__((target("avx2,fma"))) void activate_avx2(float* v, int64_t n, int code) { activate_body(v, n, code); }
-__attribute__((target("avx512f"))) void layer_norm_avx512(float* v, int64_t n, const float* w, const float* b) {
-  layer_norm_body(v, n, w, b);
+__attribute__((target("avx512f"))) float layer_norm_avx512(float* v, int64_t n, const float* w, const float* b) {
+  return layer_norm_body(v, n, w, b);
 }
-__attribute__((target("avx2,fma"))) void layer_norm_avx2(float* v, int64_t n, const float* w, const float* b) {
-  layer_norm_body(v, n, w, b);
+__attribute__((target("avx2,fma"))) float layer_norm_avx2(float* v, int64_t n, const float* w, const float* b) {
+  return layer_norm_body(v, n, w, b);
 }
 bool cpu_has(FastIsa isa) {
   if (isa == FastIsa::avx512) return __builtin_cpu_supports("avx512f");
@@ -258,8 +260,8 @@ void dense_col_avx512(const FastLayer& L, const float* x, int64_t rows, float* y
 void dense_col_avx2(const FastLayer& L, const float* x, int64_t rows, float* y) { dense_body(L, x, rows, y); }
 void activate_avx512(float* v, int64_t n, int code) { activate_body(v, n, code); }
 void activate_avx2(float* v, int64_t n, int code) { activate_body(v, n, code); }
-void layer_norm_avx512(float* v, int64_t n, const float* w, const float* b) { layer_norm_body(v, n, w, b); }
-void layer_norm_avx2(float* v, int64_t n, const float* w, const float* b) { layer_norm_body(v, n, w, b); }
+float layer_norm_avx512(float* v, int64_t n, const float* w, const float* b) { return layer_norm_body(v, n, w, b); }
+float layer_norm_avx2(float* v, int64_t n, const float* w, const float* b) { return layer_norm_body(v, n, w, b); }
 bool cpu_has(FastIsa isa) { return isa == FastIsa::generic; }
 #endif
 
@@ -299,12 +301,12 @@ void activate(FastIsa isa, float* v, int64_t n, int code) {
   else if (isa == FastIsa::avx2) activate_avx2(v, n, code);
   else activate_body(v, n, code);
 }
-void layer_norm(FastIsa isa, float* v, int64_t n, const FastLayer& L) {
+float layer_norm(FastIsa isa, float* v, int64_t n, const FastLayer& L) {
   const float* w = L.ln_w.empty() ? nullptr : L.ln_w.data();
   const float* b = L.ln_b.empty() ? nullptr : L.ln_b.data();
-  if (isa == FastIsa::avx512) layer_norm_avx512(v, n, w, b);
-  else if (isa == FastIsa::avx2) layer_norm_avx2(v, n, w, b);
-  else layer_norm_body(v, n, w, b);
+  if (isa == FastIsa::avx512) return layer_norm_avx512(v, n, w, b);
+  if (isa == FastIsa::avx2) return layer_norm_avx2(v, n, w, b);
+  return layer_norm_body(v, n, w, b);
 }
 
 }  // namespace
@@ -315,7 +317,7 @@ int panel_width(FastIsa isa) { return otql::panel_width(isa); }
 void pack(FastLayer& L, int P) { otql::pack(L, P); }
 void dense(FastIsa isa, const FastLayer& L, const float* x, int64_t rows, float* y) { otql::dense(isa, L, x, rows, y); }
 void activate(FastIsa isa, float* v, int64_t n, int code) { otql::activate(isa, v, n, code); }
-void layer_norm(FastIsa isa, float* v, int64_t n, const FastLayer& L) { otql::layer_norm(isa, v, n, L); }
+float layer_norm(FastIsa isa, float* v, int64_t n, const FastLayer& L) { return otql::layer_norm(isa, v, n, L); }
 void pack_matrix(const float* m, int64_t in, int64_t out, FastIsa isa, FastLayer& L) {
   L.in = in, L.out = out;
   const int P = otql::panel_width(isa);

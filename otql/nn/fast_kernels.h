@@ -17,7 +17,8 @@ void pack(FastLayer& L, int P);
 // y [rows, L.out] = x [rows, L.in] · L.w + L.b, by the kernel of `isa` (packed unless generic).
 void dense(FastIsa isa, const FastLayer& L, const float* x, int64_t rows, float* y);
 void activate(FastIsa isa, float* v, int64_t n, int code);             // in place, one row
-void layer_norm(FastIsa isa, float* v, int64_t n, const FastLayer& L);  // in place, one row
+// In place, one row (affine when L has ln_w/ln_b); returns 1/σ.
+float layer_norm(FastIsa isa, float* v, int64_t n, const FastLayer& L);
 // L becomes the zero-bias layer of the matrix m [in][out] (row-major), packed for `isa`;
 // L's buffers are reused (no allocation once warm).
 void pack_matrix(const float* m, int64_t in, int64_t out, FastIsa isa, FastLayer& L);
