@@ -8,7 +8,7 @@
 // each block's gradient is its own part, summed in block order by the optimizer step, so a
 // result depends on the thread count as autograd's does and on nothing else. Matches
 // autograd to float rounding (tests/nn/test_fast_backward.cpp); GELU's erf is the fused
-// forward's (|error| < 1.5e-7).
+// forward's (A&S 7.1.28, |error| ≤ 3e-7).
 // Supported: MLP layers with gelu/relu/silu/tanh and LayerNorm without affine parameters
 // (the critic's); anything else (affine LayerNorm, the action-head architecture, non-float or
 // non-CPU tensors) reports unsupported and the caller keeps autograd.
