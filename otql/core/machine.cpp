@@ -11,6 +11,7 @@
 
 #include <cstdlib>
 #include <malloc.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <fstream>
@@ -44,6 +45,21 @@ int configure_threads(int requested, int blas_threads) {
     set(blas_threads > 0 ? blas_threads : (shares_pool ? n : 1));
   }
   return n;
+}
+
+// omp_set_num_threads, not at::set_num_threads: LibTorch's also rebuilds its pthreadpool
+// (new threads) on every call. LibTorch's OpenMP backend reads omp_get_max_threads() for
+// each parallel op, and an OpenMP OpenBLAS adopts the same count on its next call.
+SerialThreads::SerialThreads() {
+  const int n = omp_get_max_threads();
+  if (n > 1 && !omp_in_parallel()) {
+    saved_ = n;
+    omp_set_num_threads(1);
+  }
+}
+
+SerialThreads::~SerialThreads() {
+  if (saved_ > 0) omp_set_num_threads(saved_);
 }
 
 namespace {

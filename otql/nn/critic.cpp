@@ -1,8 +1,10 @@
 #include "otql/nn/critic.h"
 
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
+#include "otql/core/machine.h"
 #include "otql/nn/mlp.h"
 
 namespace otql {
@@ -57,6 +59,9 @@ void ema_update(torch::nn::Module& target, const torch::nn::Module& online, doub
   torch::NoGradGuard no_grad;
   auto tp = target.parameters(), op = online.parameters();
   if (tp.size() != op.size()) throw std::logic_error("ema_update: modules differ");
+  // ~20 tensors of at most 256 × 256: on 2 threads each op's fork/join outweighed its work.
+  std::optional<SerialThreads> serial;
+  if (!tp.empty() && tp[0].is_cpu()) serial.emplace();
   for (size_t i = 0; i < tp.size(); ++i) tp[i].mul_(1 - tau).add_(op[i], tau);
   auto tb = target.buffers(), ob = online.buffers();
   for (size_t i = 0; i < tb.size() && i < ob.size(); ++i)

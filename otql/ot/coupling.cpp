@@ -1,9 +1,11 @@
 #include "otql/ot/coupling.h"
 
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include "otql/core/errors.h"
+#include "otql/core/machine.h"
 #include "otql/core/tensor_trace.h"
 #include "otql/ot/exact_ot.h"
 
@@ -73,6 +75,10 @@ CouplingResult couple(const CouplingConfig& cfg, const CouplingBatch& batch) {
   const auto& a = batch.a;
   TORCH_CHECK(z.dim() == 2 && a.dim() == 2 && z.size(1) == a.size(1), "couple: z [m,d] and a [n,d] expected");
   const int64_t m = z.size(0), n = a.size(0);
+  // A batch's coupling is many small ops on m × n (cost, checks, sampling): on the CPU up to
+  // 1024 × 1024 one thread is faster than two threads' fork/join per op.
+  std::optional<SerialThreads> serial;
+  if (z.is_cpu() && m * n <= (int64_t(1) << 20)) serial.emplace();
   const bool has_c = batch.c.defined() && batch.c.numel() > 0;
   auto lopt = torch::TensorOptions().dtype(torch::kLong).device(z.device());
   CouplingResult r;

@@ -3,10 +3,12 @@
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
+#include <atomic>
 #include <stdexcept>
 
 #include "agents/otql.h"
 #include "tests/agents/bandit.h"
+#include "otql/core/machine.h"
 #include "otql/nn/row_blocks.h"
 #include "tests/nn/thread_count.h"
 
@@ -110,4 +112,42 @@ TEST_CASE("an OTQL update on 2 threads matches the update on 1 thread", "[row_bl
     CHECK(one[i].first == two[i].first);
     CHECK(two[i].second == Approx(one[i].second).epsilon(1e-3).margin(1e-5));
   }
+}
+
+TEST_CASE("SerialThreads runs LibTorch's parallel ops on one thread and restores the count", "[row_blocks][machine]") {
+  ThreadCount two(2);
+  auto threads_used = [] {  // distinct OpenMP threads that ran a parallel_for's chunks
+    std::atomic<int> mask{0};
+    at::parallel_for(0, 1 << 16, 1, [&](int64_t, int64_t) { mask |= 1 << at::get_thread_num(); });
+    return __builtin_popcount(unsigned(mask.load()));
+  };
+  REQUIRE(at::get_num_threads() == 2);
+  {
+    SerialThreads serial;
+    CHECK(at::get_num_threads() == 1);
+    CHECK(threads_used() == 1);
+    {
+      SerialThreads nested;  // already serial: nothing to change or restore
+      CHECK(at::get_num_threads() == 1);
+    }
+    CHECK(at::get_num_threads() == 1);
+  }
+  CHECK(at::get_num_threads() == 2);
+  // Inside a parallel region it leaves the setting alone.
+  at::parallel_for(0, 2, 1, [&](int64_t, int64_t) { SerialThreads inner; });
+  CHECK(at::get_num_threads() == 2);
+  // couple() runs a batch's coupling under it: the same pairs on 2 threads as on 1, and the
+  // count restored afterwards.
+  auto z = torch::randn({64, 4}), a = torch::randn({64, 4}), c = torch::randn({64, 3}), adv = torch::randn({64});
+  CouplingConfig cfg;
+  cfg.kind = "wcot";
+  auto pairs_at = [&](int n) {
+    ThreadCount t(n);
+    torch::manual_seed(7);
+    return couple(cfg, {z, a, c, adv});
+  };
+  auto p1 = pairs_at(1), p2 = pairs_at(2);
+  CHECK(torch::equal(p1.a_idx, p2.a_idx));
+  CHECK(torch::equal(p1.z_idx, p2.z_idx));
+  CHECK(at::get_num_threads() == 2);
 }
