@@ -44,6 +44,21 @@ void require_finite(const torch::Tensor& t, const char* what) {
 
 // Weights for torch::multinomial: finite, non-negative, positive mass (each row for 2-D).
 void require_distribution(const torch::Tensor& w, const char* what) {
+  if (w.dim() == 1 && w.is_cpu() && w.scalar_type() == torch::kFloat && w.is_contiguous()) {
+    // One pass instead of five LibTorch reductions (the flattened plan is m·n long).
+    const float* p = w.data_ptr<float>();
+    bool finite = true, negative = false;
+    double mass = 0;
+    for (int64_t i = 0, len = w.numel(); i < len; ++i) {
+      finite &= std::isfinite(p[i]);
+      negative |= p[i] < 0.f;
+      mass += p[i];
+    }
+    if (!finite) throw NumericalError(std::string("coupling: ") + what + " has NaN/Inf values");
+    if (negative || !(mass > 0))
+      throw NumericalError(std::string("coupling: ") + what + " is not a distribution (negative or zero mass)");
+    return;
+  }
   require_finite(w, what);
   const auto mass = w.dim() == 2 ? w.sum(1) : w.sum().reshape({1});
   if ((w < 0).any().item<bool>() || !(mass > 0).all().item<bool>())
@@ -68,6 +83,54 @@ void fill_diagnostics(CouplingResult& r, int64_t n, const torch::Tensor& cidx = 
 }
 
 }  // namespace
+
+torch::Tensor augmented_cost(const torch::Tensor& z, const torch::Tensor& a, const torch::Tensor& cbar,
+                             const torch::Tensor& c, double alpha) {
+  const bool has_c = cbar.defined() && c.defined() && alpha > 0;
+  const auto fused = [](const torch::Tensor& t) { return t.is_cpu() && t.scalar_type() == torch::kFloat; };
+  if (!fused(z) || !fused(a) || (has_c && (!fused(cbar) || !fused(c)))) {
+    auto cost = squared_distances(z, a);
+    if (has_c) cost = cost + (alpha * alpha) * squared_distances(cbar, c);
+    require_finite(cost, "the cost matrix");
+    return cost;
+  }
+  // The same float operations, in the same order, as the LibTorch expression above: the
+  // row norms and the cross products from the same calls, then per entry
+  // max((xx_i + yy_j) − 2 g_ij, 0) [+ float(α²) · max((cc_i + cd_j) − 2 h_ij, 0)]. Built for
+  // baseline x86-64 (no FMA to contract the last multiply-add into), so the result is equal
+  // bit for bit (tests/ot/test_ot.cpp), in one pass over m × n instead of ten.
+  const int64_t m = z.size(0), n = a.size(0);
+  const auto xx = (z * z).sum(1).contiguous(), yy = (a * a).sum(1).contiguous();
+  const auto g = torch::mm(z, a.t()).contiguous();
+  torch::Tensor cc, cd, h;
+  if (has_c) cc = (cbar * cbar).sum(1).contiguous(), cd = (c * c).sum(1).contiguous(), h = torch::mm(cbar, c.t()).contiguous();
+  auto cost = torch::empty({m, n}, z.options());
+  const float *px = xx.data_ptr<float>(), *py = yy.data_ptr<float>(), *pg = g.data_ptr<float>();
+  const float *pc = has_c ? cc.data_ptr<float>() : nullptr, *pd = has_c ? cd.data_ptr<float>() : nullptr;
+  const float* ph = has_c ? h.data_ptr<float>() : nullptr;
+  const float s = float(alpha * alpha);
+  float* out = cost.data_ptr<float>();
+  double total = 0;  // NaN/Inf anywhere makes it non-finite (a double cannot overflow here)
+  for (int64_t i = 0; i < m; ++i) {
+    const float* gi = pg + i * n;
+    float* oi = out + i * n;
+    for (int64_t j = 0; j < n; ++j) {
+      const float d = (px[i] + py[j]) - 2.f * gi[j];
+      oi[j] = d < 0.f ? 0.f : d;
+    }
+    if (has_c) {
+      const float* hi = ph + i * n;
+      for (int64_t j = 0; j < n; ++j) {
+        const float e = (pc[i] + pd[j]) - 2.f * hi[j];
+        const float t = s * (e < 0.f ? 0.f : e);
+        oi[j] = oi[j] + t;
+      }
+    }
+    for (int64_t j = 0; j < n; ++j) total += double(oi[j]);
+  }
+  if (!std::isfinite(total)) throw NumericalError("coupling: the cost matrix has NaN/Inf values");
+  return cost;
+}
 
 CouplingResult couple(const CouplingConfig& cfg, const CouplingBatch& batch) {
   torch::NoGradGuard no_grad;  // the coupling picks pairs; gradients flow only through the loss
@@ -96,7 +159,6 @@ CouplingResult couple(const CouplingConfig& cfg, const CouplingBatch& batch) {
   }
 
   // Eqs. 3–4: augmented cost with source conditions drawn from Categorical(p).
-  auto cost = squared_distances(z, a);
   torch::Tensor cidx;  // source row i's condition is c[cidx_i]
   if (has_c && cfg.alpha > 0) {
     const auto p = r.log_p.exp();
@@ -105,9 +167,8 @@ CouplingResult couple(const CouplingConfig& cfg, const CouplingBatch& batch) {
     TensorTrace::record("coupling.cbar_idx", cidx);
     r.cbar_idx = cidx;
     r.cbar = batch.c.index_select(0, cidx);
-    cost = cost + (cfg.alpha * cfg.alpha) * squared_distances(r.cbar, batch.c);
   }
-  require_finite(cost, "the cost matrix");
+  auto cost = augmented_cost(z, a, r.cbar, batch.c, cidx.defined() ? cfg.alpha : 0.0);
 
   if (cfg.kind == "exact") {
     if (m != n) throw std::invalid_argument("coupling.kind=exact needs as many noise samples as targets");
@@ -132,7 +193,6 @@ CouplingResult couple(const CouplingConfig& cfg, const CouplingBatch& batch) {
                          " after " + std::to_string(r.sinkhorn_iters) + " iterations is above coupling.max_marginal_error " +
                          std::to_string(cfg.max_marginal_error) + "; the plan is unusable (coupling.eps " +
                          std::to_string(cfg.eps) + " is probably far too small: raise it, or coupling.max_iter)");
-  require_finite(plan, "the transport plan");
 
   // Eq. 7: draw m pairs from Γ*.
   if (cfg.pair_sampling == "row") {

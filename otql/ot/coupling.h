@@ -84,6 +84,12 @@ torch::Tensor tilted_log_weights(const torch::Tensor& advantage, double lambda, 
 // Squared Euclidean cost matrix ‖x_i − y_j‖², [m, n], clamped at 0.
 torch::Tensor squared_distances(const torch::Tensor& x, const torch::Tensor& y);
 
+// The augmented cost of eq. 3, C_ij = ‖z_i − a_j‖² + α²‖c̄_i − c_j‖² ([m, n]; without c̄/c or at
+// α = 0 only the first term), equal bit for bit to squared_distances(z, a) + α² ·
+// squared_distances(c̄, c); on the CPU in one fused pass. NaN/Inf → NumericalError.
+torch::Tensor augmented_cost(const torch::Tensor& z, const torch::Tensor& a, const torch::Tensor& cbar,
+                             const torch::Tensor& c, double alpha);
+
 CouplingResult couple(const CouplingConfig& cfg, const CouplingBatch& batch);
 
 }  // namespace otql

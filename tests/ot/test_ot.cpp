@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <tuple>
 
 #include "otql/core/errors.h"
 #include "otql/ot/coupling.h"
@@ -418,4 +419,31 @@ TEST_CASE("unusable couplings stop with a numerical error instead of drawing fro
   auto row = cc;
   row.pair_sampling = "row";
   CHECK_THROWS_AS(couple(row, {zn, a, c, torch::randn({n})}), NumericalError);
+}
+
+TEST_CASE("the fused augmented cost equals the LibTorch expression bit for bit", "[coupling]") {
+  torch::manual_seed(9);
+  for (auto [m, n, d, dc, alpha] : {std::tuple<int64_t, int64_t, int64_t, int64_t, double>{256, 256, 10, 2, 3.0},
+                                    {7, 13, 3, 5, 0.7}, {33, 1, 1, 1, 10.0}, {64, 64, 10, 2, 0.0}}) {
+    auto z = torch::randn({m, d}), a = torch::randn({n, d}) * 2 + 0.5;
+    auto cbar = torch::randn({m, dc}), c = torch::randn({n, dc});
+    // One row equal to a target, so that some entries round below zero and get clamped.
+    if (m > 1 && n > 1) z[1] = a[0], cbar[1] = c[0];
+    auto want = squared_distances(z, a);
+    if (alpha > 0) want = want + (alpha * alpha) * squared_distances(cbar, c);
+    auto got = augmented_cost(z, a, cbar, c, alpha);
+    INFO("m " << m << " n " << n << " alpha " << alpha);
+    CHECK(torch::equal(got, want));
+    CHECK(torch::equal(augmented_cost(z, a, {}, {}, alpha), squared_distances(z, a)));
+    // The LibTorch path (double) computes the same values.
+    CHECK(torch::allclose(augmented_cost(z.to(torch::kDouble), a.to(torch::kDouble), cbar.to(torch::kDouble),
+                                         c.to(torch::kDouble), alpha).to(torch::kFloat), want, 1e-5, 1e-4));
+  }
+  auto z = torch::randn({8, 2}), a = torch::randn({8, 2}), c = torch::randn({8, 3});
+  auto cn = c.clone();
+  cn[5][0] = std::nan("");
+  CHECK_THROWS_AS(augmented_cost(z, a, c, cn, 1.0), NumericalError);
+  CHECK_THROWS_WITH(augmented_cost(z, a, c, cn, 1.0), Catch::Contains("cost matrix"));
+  CHECK_THROWS_AS(augmented_cost(z.to(torch::kDouble), a.to(torch::kDouble), c.to(torch::kDouble),
+                                 cn.to(torch::kDouble), 1.0), NumericalError);
 }
