@@ -18,7 +18,7 @@ int configure_threads(int requested, int blas_threads = 0);
 // OpenMP setting) on the calling thread alone, and restores the thread count on exit. For
 // phases made of many small ops, e.g. the coupling of one batch (a 256 × 256 cost matrix,
 // checks, sampling): each op on 2 threads paid a fork/join larger than its work, so the phase
-// took 1.7–1.9× longer on 2 threads than on 1 (bench update, sessions 12–13). Inside a
+// took 1.7–2.5× longer on 2 threads than on 1 (bench update, sessions 12–13). Inside a
 // parallel region, or with 1 thread already, it does nothing.
 class SerialThreads {
  public:
@@ -30,6 +30,7 @@ class SerialThreads {
  private:
   int saved_ = 0;  // the thread count to restore; 0: nothing changed
 };
+
 Json machine_info();
 std::string machine_line();  // one line for logs and tables
 
