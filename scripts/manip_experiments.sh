@@ -9,6 +9,8 @@
 #   offline2  the same six agents on task2 of each family (the task1 configs with task=<family>-task2)
 #   online    open-microwave: flow_bc base on the 10 demos, then otql/fql/ewfm/qc online
 #   nfe       training-NFE ablation: OTQL at NFE 1, 2, 3, 5, 10 on scene-task1 and open-microwave
+#   candidates  the best-of-N study: finished puzzle-3x3 QC and OTQL runs re-evaluated from their
+#             step-10000 checkpoints at N 1-16 (NFE 10) and N 5 (NFE 2), the same 50 episodes
 #   report    archive under docs/results, then aggregate, family tables and learning curves from
 #             the archive (this session's runs and every earlier session's archived ones)
 #   all       every stage in this order
@@ -27,14 +29,14 @@ while [ $# -gt 0 ]; do
     --jobs) jobs=${2:?--jobs needs a number}; shift 2 ;;
     --dry-run) dry=(--dry-run); shift ;;
     -h|--help) usage; exit 0 ;;
-    datasets|offline|offline2|online|nfe|report|all) stages+=("$1"); shift ;;
+    datasets|offline|offline2|online|nfe|candidates|report|all) stages+=("$1"); shift ;;
     *) echo "manip_experiments.sh: unknown argument '$1'" >&2; usage >&2; exit 2 ;;
   esac
 done
 [ ${#stages[@]} -gt 0 ] || { usage >&2; exit 2; }
 [[ $jobs =~ ^[1-9][0-9]*$ ]] || { echo "manip_experiments.sh: --jobs must be a positive integer" >&2; exit 2; }
 for s in $seeds; do [[ $s =~ ^[0-9]+$ ]] || { echo "manip_experiments.sh: --seeds: '$s' is not a seed" >&2; exit 2; }; done
-[[ " ${stages[*]} " == *" all "* ]] && stages=(datasets offline online nfe offline2 report)
+[[ " ${stages[*]} " == *" all "* ]] && stages=(datasets offline online nfe offline2 candidates report)
 
 sweep() { scripts/sweep.sh --jobs "$jobs" --threads 1 --seeds "$seeds" "${dry[@]}" "$@"; }
 online_base="agent.base_checkpoint=runs/manip-online/open-microwave/flow_bc/seed{seed}/checkpoints/step_3000.pt"
@@ -76,6 +78,18 @@ for stage in "${stages[@]}"; do
       sweep --name manip-online --agents flow_bc --tasks open-microwave --configs 'configs/manip/{task}_{agent}.yaml' --no-archive
       sweep --name manip-nfe --agents otql --tasks open-microwave --vary agent.flow.nfe=1,2,3,5,10 \
         --configs 'configs/manip/{task}_{agent}_online.yaml' --set "$online_base agent.coupling.alpha=3" ;;
+    candidates)
+      runs=()
+      for r in runs/manip-offline/puzzle-3x3-task*/{qc,otql}/seed*; do
+        [ -f "$r/summary.json" ] && [ -f "$r/checkpoints/step_10000.pt" ] && runs+=("$r")
+      done
+      [ ${#runs[@]} -gt 0 ] || { echo "candidates: no finished puzzle-3x3 qc/otql run with step_10000.pt"; continue; }
+      [ ${#dry[@]} -gt 0 ] && { printf 'would re-evaluate %s\n' "${runs[@]}"; continue; }
+      mkdir -p runs/manip-candidates
+      for nk in "10:1 2 5 10 16" "2:5"; do
+        OTQL=$OTQL scripts/nfe_eval.sh --out "runs/manip-candidates/nfe${nk%%:*}.csv" --nfes "${nk%%:*}" \
+          --num-samples "${nk#*:}" --checkpoint step_10000.pt "${runs[@]}"
+      done ;;
     report)
       [ ${#dry[@]} -gt 0 ] && { echo "would archive runs/manip-{offline,online,nfe}, then aggregate and plot docs/results/…"; continue; }
       for name in manip-offline manip-online manip-nfe; do
@@ -85,6 +99,9 @@ for stage in "${stages[@]}"; do
         scripts/aggregate "docs/results/$name" --csv "runs/$name/aggregate.csv" --md "runs/$name/aggregate.md"
         scripts/plot.py "docs/results/$name" --out "docs/plots/$name" $([ "$name" = manip-online ] && echo --x env_steps)
       done
+      if [ -d runs/manip-candidates ]; then  # the tables only: the cells stay in runs/
+        mkdir -p docs/results/manip-candidates && cp runs/manip-candidates/*.csv docs/results/manip-candidates/
+      fi
       [ -f runs/manip-offline/aggregate.csv ] &&
         scripts/family_table.py runs/manip-offline/aggregate.csv --paper docs/paper-offline.csv ;;
   esac

@@ -50,6 +50,18 @@ OTQL=$otql "$src/scripts/nfe_eval.sh" --out "$tmp/nfe.csv" --nfes "1 2" --episod
 check "nfe_eval.sh writes one row per NFE" test "$(grep -c "^$tmp/t,pointmaze-medium-task1,otql,[12],1," "$tmp/nfe.csv")" = 2
 OTQL=$otql "$src/scripts/nfe_eval.sh" --out "$tmp/bad.csv" --nfes "1 x" "$tmp/t" >/dev/null 2>&1
 check "nfe_eval.sh refuses a bad NFE (exit 2)" test $? = 2
+# Best-of-N counts and a named checkpoint (the candidate-count study of issue 12), resumable by cell.
+OTQL=$otql "$src/scripts/nfe_eval.sh" --out "$tmp/n.csv" --nfes 1 --num-samples "1 3" --checkpoint step_10.pt \
+  --episodes 1 "$tmp/t" >"$tmp/n.log" 2>&1
+cp "$tmp/n.csv" "$tmp/n-first.csv"
+check "nfe_eval.sh --num-samples writes one row per N" \
+  test "$(grep -cE "^$tmp/t,pointmaze-medium-task1,otql,1,1,.*,[13],[-0-9.e]+,step_10.pt$" "$tmp/n.csv")" = 2
+OTQL=/nonexistent "$src/scripts/nfe_eval.sh" --out "$tmp/n.csv" --nfes 1 --num-samples "1 3" --checkpoint step_10.pt \
+  --episodes 1 "$tmp/t" >"$tmp/n2.log" 2>&1
+check "... and a second sweep keeps the finished cells (no otql needed)" test "$(grep -c "^kept " "$tmp/n2.log")" = 2
+check "... writing the same table" cmp -s "$tmp/n.csv" "$tmp/n-first.csv"
+OTQL=$otql "$src/scripts/nfe_eval.sh" --out "$tmp/bad.csv" --checkpoint step_99.pt "$tmp/t" >/dev/null 2>&1
+check "nfe_eval.sh refuses a missing checkpoint (exit 2)" test $? = 2
 
 out=$("$otql" train --config configs/pointmaze/medium_otql.yaml dataset.path="$tmp/none.h5" --out "$tmp/m" 2>&1)
 rc=$?
