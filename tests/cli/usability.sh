@@ -60,6 +60,10 @@ OTQL=/nonexistent "$src/scripts/nfe_eval.sh" --out "$tmp/n.csv" --nfes 1 --num-s
   --episodes 1 "$tmp/t" >"$tmp/n2.log" 2>&1
 check "... and a second sweep keeps the finished cells (no otql needed)" test "$(grep -c "^kept " "$tmp/n2.log")" = 2
 check "... writing the same table" cmp -s "$tmp/n.csv" "$tmp/n-first.csv"
+check "candidates_table.py tabulates N by NFE" grep -qE "^\| $tmp/t \| [01]\.[0-9]{2} \| [01]\.[0-9]{2} \|$" \
+  <(/usr/bin/python3 "$src/scripts/candidates_table.py" "$tmp/n.csv")
+/usr/bin/python3 "$src/scripts/candidates_table.py" "$tmp/none.csv" >/dev/null 2>&1
+check "... and refuses a missing CSV (exit 2)" test $? = 2
 OTQL=$otql "$src/scripts/nfe_eval.sh" --out "$tmp/bad.csv" --checkpoint step_99.pt "$tmp/t" >/dev/null 2>&1
 check "nfe_eval.sh refuses a missing checkpoint (exit 2)" test $? = 2
 
