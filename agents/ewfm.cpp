@@ -12,7 +12,7 @@ Metrics EWFMAgent::update(const ChunkBatch& b) {
   auto s = flow->normalizer->forward(b.obs);
   auto s_next = flow->normalizer->forward(b.next_obs);
   // 1. Critic, as OTQL.
-  auto a_next = best_of_n(flow, model_->critic, s_next, cfg_.num_samples, cfg_.flow.nfe, cfg_.fast_sampling);
+  auto a_next = best_of_n(flow, model_->critic, s_next, cfg_.target_n(), cfg_.flow.nfe, cfg_.fast_sampling);
   auto m = critic_step(model_->critic, critic_opt_, s, b.actions,
                        td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.rho, cfg_.fast_sampling),
                        cfg_.fast_gradients);

@@ -16,6 +16,10 @@ struct FlowCriticConfig {
   FlowConfig flow;         // flow.nfe: Euler steps at inference and for a′
   CriticConfig critic;
   int64_t num_samples = 1;  // N: best-of-N at inference and for a′ (1 = the flow's sample)
+  // N for a′ in the TD target alone (0: num_samples). Apart because the two pull apart: on
+  // puzzle-3x3 OTQL learns more from the best of 32 in its target yet acts best with 5 (README).
+  int64_t target_samples = 0;
+  int64_t target_n() const { return target_samples > 0 ? target_samples : num_samples; }
   double actor_lr = 3e-4;
   double critic_lr = 3e-4;
   // Training's no-grad sampling (a′, V̂ samples) through the fused CPU forward (agents/actor_critic.h).
@@ -33,6 +37,7 @@ struct FlowCriticConfig {
     v.section("flow", flow);
     v.section("critic", critic);
     v("num_samples", num_samples, at_least(1));
+    v("target_samples", target_samples, at_least(0));
     v("actor_lr", actor_lr, positive());
     v("critic_lr", critic_lr, positive());
     v("fast_sampling", fast_sampling);

@@ -19,8 +19,8 @@ Metrics OTQLAgent::update(const ChunkBatch& b) {
   auto s = policy->normalizer->forward(b.obs);
   auto s_next = policy->normalizer->forward(b.next_obs);
 
-  // 1. Critic update (eq. 6): a′ from the current flow, best of N, pessimistic target.
-  auto a_next = best_of_n(policy, model_->critic, s_next, cfg_.num_samples, cfg_.flow.nfe, cfg_.fast_sampling);
+  // 1. Critic update (eq. 6): a′ from the current flow, best of N (agent.target_samples), pessimistic target (10).
+  auto a_next = best_of_n(policy, model_->critic, s_next, cfg_.target_n(), cfg_.flow.nfe, cfg_.fast_sampling);
   auto y = td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.rho, cfg_.fast_sampling);
   auto m = critic_step(model_->critic, critic_opt_, s, b.actions, y, cfg_.fast_gradients);
 
@@ -51,7 +51,7 @@ Metrics OTQLAgent::update(const ChunkBatch& b) {
 Metrics OTQLAgent::update_macs(int64_t B) const {
   const double f = double(model_->flow->field->macs_per_sample());
   const double c = double(model_->critic->macs_per_sample());
-  const double N = double(cfg_.num_samples), nfe = double(cfg_.flow.nfe), kv = double(cfg_.num_value_samples);
+  const double N = double(cfg_.target_n()), nfe = double(cfg_.flow.nfe), kv = double(cfg_.num_value_samples);
   const double rank = N > 1 ? B * N * c : 0.0;
   return {{"target", B * N * nfe * f + rank + B * c},
           {"critic_update", 3.0 * B * c},

@@ -64,6 +64,7 @@ const std::map<std::string, std::string>& config_docs() {
       {"agent.actor_lr", "Adam learning rate of the actor (the flow policy)"},
       {"agent.critic_lr", "Adam learning rate of the critic ensemble"},
       {"agent.num_samples", "N: chunks sampled per state, the critic's best kept (inference, a'); 1 = the flow's"},
+      {"agent.target_samples", "N for a' in the TD target alone (0 = agent.num_samples)"},
       {"agent.fast_sampling", "training's no-grad flow sampling through the fused CPU forward"},
       {"agent.fast_gradients", "the critic's and the CFM loss's gradients through the fused CPU backward (otql/nn/fast_backward.h)"},
       {"fql:agent.fast_gradients", "the critic's gradients through the fused CPU backward (the one-step policy's stay on autograd)"},

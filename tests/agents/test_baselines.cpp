@@ -8,6 +8,7 @@
 #include "agents/dsrl.h"
 #include "agents/ewfm.h"
 #include "agents/fql.h"
+#include "agents/otql.h"
 #include "agents/qc.h"
 #include "otql/nn/losses.h"
 #include "tests/agents/bandit.h"
@@ -281,5 +282,33 @@ TEST_CASE("every baseline reaches the bandit optimum in a short run", "[agents][
     const double err = bandit_error(agent, 1000);
     INFO("dsrl |a - 0.6| = " << err);
     CHECK(err < 0.25);
+  }
+}
+
+// agent.target_samples: the N of a′ in the TD target (eq. 6) alone; inference keeps num_samples.
+template <class Agent, class Config>
+double critic_loss_with_target_n(int64_t target_samples) {
+  torch::manual_seed(11);
+  Config cfg;
+  cfg.flow.hidden = {16}, cfg.critic.hidden = {16};
+  cfg.num_samples = 4, cfg.flow.nfe = 2, cfg.target_samples = target_samples;
+  Agent agent(cfg, ctx1());
+  auto b = bandit(32);
+  b.bootstrap = torch::ones({32});  // the target must reach Q̄(s′, a′)
+  CHECK(agent.act_path().num_samples == 4);
+  for (const auto& [key, value] : agent.update(b))
+    if (key == "critic_loss") return value;
+  FAIL("no critic_loss metric");
+  return 0.0;
+}
+
+TEST_CASE("agent.target_samples sets the TD target's N apart from inference's", "[agents][qc]") {
+  SECTION("qc") {
+    CHECK(critic_loss_with_target_n<QCAgent, QCConfig>(0) == critic_loss_with_target_n<QCAgent, QCConfig>(4));
+    CHECK(critic_loss_with_target_n<QCAgent, QCConfig>(1) != critic_loss_with_target_n<QCAgent, QCConfig>(4));
+  }
+  SECTION("otql") {
+    CHECK(critic_loss_with_target_n<OTQLAgent, OTQLConfig>(0) == critic_loss_with_target_n<OTQLAgent, OTQLConfig>(4));
+    CHECK(critic_loss_with_target_n<OTQLAgent, OTQLConfig>(1) != critic_loss_with_target_n<OTQLAgent, OTQLConfig>(4));
   }
 }
