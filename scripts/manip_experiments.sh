@@ -11,6 +11,8 @@
 #   nfe       training-NFE ablation: OTQL at NFE 1, 2, 3, 5, 10 on scene-task1 and open-microwave
 #   candidates  the best-of-N study: finished puzzle-3x3 QC and OTQL runs re-evaluated from their
 #             step-10000 checkpoints at N 1-16 (NFE 10) and N 5 (NFE 2), the same 50 episodes
+#   targetn   the TD target's best-of-N: OTQL on puzzle-3x3-task2 with agent.num_samples 5 and 32,
+#             then both arms re-evaluated at N 1-16 (NFE 2) and N 5 (NFE 10)
 #   report    archive under docs/results, then aggregate, family tables and learning curves from
 #             the archive (this session's runs and every earlier session's archived ones)
 #   all       every stage in this order
@@ -29,14 +31,14 @@ while [ $# -gt 0 ]; do
     --jobs) jobs=${2:?--jobs needs a number}; shift 2 ;;
     --dry-run) dry=(--dry-run); shift ;;
     -h|--help) usage; exit 0 ;;
-    datasets|offline|offline2|online|nfe|candidates|report|all) stages+=("$1"); shift ;;
+    datasets|offline|offline2|online|nfe|candidates|targetn|report|all) stages+=("$1"); shift ;;
     *) echo "manip_experiments.sh: unknown argument '$1'" >&2; usage >&2; exit 2 ;;
   esac
 done
 [ ${#stages[@]} -gt 0 ] || { usage >&2; exit 2; }
 [[ $jobs =~ ^[1-9][0-9]*$ ]] || { echo "manip_experiments.sh: --jobs must be a positive integer" >&2; exit 2; }
 for s in $seeds; do [[ $s =~ ^[0-9]+$ ]] || { echo "manip_experiments.sh: --seeds: '$s' is not a seed" >&2; exit 2; }; done
-[[ " ${stages[*]} " == *" all "* ]] && stages=(datasets offline online nfe offline2 candidates report)
+[[ " ${stages[*]} " == *" all "* ]] && stages=(datasets offline online nfe offline2 candidates targetn report)
 
 sweep() { scripts/sweep.sh --jobs "$jobs" --threads 1 --seeds "$seeds" "${dry[@]}" "$@"; }
 online_base="agent.base_checkpoint=runs/manip-online/open-microwave/flow_bc/seed{seed}/checkpoints/step_3000.pt"
@@ -90,9 +92,26 @@ for stage in "${stages[@]}"; do
         OTQL=$OTQL scripts/nfe_eval.sh --out "runs/manip-candidates/nfe${nk%%:*}.csv" --nfes "${nk%%:*}" \
           --num-samples "${nk#*:}" --checkpoint step_10000.pt "${runs[@]}"
       done ;;
+    targetn)
+      sweep --name manip-target-n --agents otql --tasks puzzle-3x3-task2 --vary agent.num_samples=5,32 \
+        --configs 'configs/manip/puzzle-3x3-task1_{agent}.yaml'
+      [ ${#dry[@]} -gt 0 ] && continue
+      mkdir -p runs/manip-candidates
+      for arm in 5 32; do
+        runs=()
+        for s in $seeds; do
+          r=runs/manip-target-n/puzzle-3x3-task2/otql/agent.num_samples=$arm/seed$s
+          [ -f "$r/checkpoints/step_10000.pt" ] && runs+=("$r")
+        done
+        [ ${#runs[@]} -gt 0 ] || continue
+        OTQL=$OTQL scripts/nfe_eval.sh --out "runs/manip-candidates/target-n$arm.csv" --nfes 2 \
+          --num-samples "1 2 5 10 16" --checkpoint step_10000.pt "${runs[@]}"
+        OTQL=$OTQL scripts/nfe_eval.sh --out "runs/manip-candidates/target-n$arm-nfe10.csv" --nfes 10 \
+          --num-samples 5 --checkpoint step_10000.pt "${runs[@]}"
+      done ;;
     report)
       [ ${#dry[@]} -gt 0 ] && { echo "would archive runs/manip-{offline,online,nfe}, then aggregate and plot docs/results/…"; continue; }
-      for name in manip-offline manip-online manip-nfe; do
+      for name in manip-offline manip-online manip-nfe manip-target-n; do
         [ -d "runs/$name" ] && scripts/archive_results "runs/$name" --dest docs/results
         [ -d "docs/results/$name" ] || { echo "$name: not run yet"; continue; }
         mkdir -p "runs/$name"
