@@ -72,6 +72,11 @@ def main():
             task, agent, variant, seed = aggregate.run_identity(dirpath, root, read_summary(dirpath))
             label = agent + (f"/{variant}" if variant else "")
             curve = read_eval(os.path.join(dirpath, "eval.csv"), args.x, args.metric)
+            if curve and args.x == "env_steps" and curve[-1][0] == 0:
+                # An offline run (an online run's base policy) has no environment steps: on this
+                # axis it is a point at 0, and cutting every curve at its end would erase them all.
+                print(f"plot.py: {dirpath}: no environment steps, left out of the env_steps plot", file=sys.stderr)
+                continue
             if curve:
                 curves.setdefault(task, {}).setdefault(label, []).append(curve)
                 seeds_of.setdefault((task, label), set()).add(seed if seed is not None else dirpath)

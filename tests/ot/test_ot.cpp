@@ -429,6 +429,11 @@ TEST_CASE("the fused augmented cost equals the LibTorch expression bit for bit",
     auto cbar = torch::randn({m, dc}), c = torch::randn({n, dc});
     // One row equal to a target, so that some entries round below zero and get clamped.
     if (m > 1 && n > 1) z[1] = a[0], cbar[1] = c[0];
+    // The reference expression once before it counts: on the Zen 5 of session 15 the first
+    // evaluation in the process differed from every later one by an ulp in 526 of 65 536
+    // entries at m = n = 256, α = 3 (LibTorch's own run-to-run difference, not the fused
+    // loop's: the later evaluations and augmented_cost agreed bit for bit).
+    (void)(squared_distances(z, a) + (alpha * alpha) * squared_distances(cbar, c));
     auto want = squared_distances(z, a);
     if (alpha > 0) want = want + (alpha * alpha) * squared_distances(cbar, c);
     auto got = augmented_cost(z, a, cbar, c, alpha);

@@ -67,6 +67,15 @@ echo "$out"
 png "$tmp/p2/t1.png"
 grep -q "LABELS a (2 seeds) ; a/lr=1 (1 seed) ; b (1 seed, 2 runs)" <<<"$out" || fail "labels above a sweep"
 
+# --x env_steps: an offline run beside online ones (an online run's base policy) has no
+# environment steps; it is left out rather than cutting every curve at 0.
+run "$tmp/env/t2/base/seed0" 0 t2 base 0.1
+run "$tmp/env/t2/on/seed0" 0 t2 on 0.3 0.5
+sed -i 's/^\([0-9]*\),0,/\1,\1,/' "$tmp/env/t2/on/seed0/eval.csv"   # env_steps = step
+out=$(check_plot "$tmp/p5" --x env_steps "$tmp/env" 2>"$tmp/err5") || fail "plot.py --x env_steps: $out"
+grep -q "LABELS on (1 seed)$" <<<"$out" || fail "--x env_steps: the offline run is not left out: $out"
+grep -q "no environment steps, left out" "$tmp/err5" || fail "--x env_steps: no note for the offline run"
+
 # Nothing to plot: exit 1 with a message.
 mkdir -p "$tmp/empty"
 if "$py" "$src/scripts/plot.py" "$tmp/empty" --out "$tmp/p3" 2>"$tmp/err"; then fail "plot.py on an empty folder exited 0"; fi
