@@ -15,7 +15,7 @@ namespace otql {
 struct FlowCriticConfig {
   FlowConfig flow;         // flow.nfe: Euler steps at inference and for a′
   CriticConfig critic;
-  int64_t num_samples = 1;  // N: best-of-N at inference and for a′ (1 = the flow's sample)
+  int64_t num_samples = 1;  // N: best-of-N at inference, and for a′ unless target_samples is set (1 = the flow's sample)
   // N for a′ in the TD target alone (0: num_samples). Apart because the two pull apart: on
   // puzzle-3x3 OTQL learns more from the best of 32 in its target yet acts best with 5 (README).
   int64_t target_samples = 0;
