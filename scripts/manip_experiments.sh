@@ -112,16 +112,29 @@ for stage in "${stages[@]}"; do
     report)
       [ ${#dry[@]} -gt 0 ] && { echo "would archive runs/manip-{offline,online,nfe}, then aggregate and plot docs/results/…"; continue; }
       for name in manip-offline manip-online manip-nfe manip-target-n; do
-        [ -d "runs/$name" ] && scripts/archive_results "runs/$name" --dest docs/results
+        # exit 1 = nothing finished to archive (only unfinished runs there): not an error here
+        if [ -d "runs/$name" ]; then scripts/archive_results "runs/$name" --dest docs/results || [ $? = 1 ]; fi
         [ -d "docs/results/$name" ] || { echo "$name: not run yet"; continue; }
         mkdir -p "runs/$name"
         scripts/aggregate "docs/results/$name" --csv "runs/$name/aggregate.csv" --md "runs/$name/aggregate.md"
-        scripts/plot.py "docs/results/$name" --out "docs/plots/$name" $([ "$name" = manip-online ] && echo --x env_steps)
+        if [ "$name" = manip-online ]; then
+          # Session 8's otql/fql/ewfm online runs predate the archive: a figure from an archive
+          # without them would replace the committed one (which has them) with a poorer one.
+          missing=$(for a in otql fql ewfm; do [ -d "docs/results/$name/open-microwave/$a" ] || printf '%s ' "$a"; done)
+          if [ -n "$missing" ]; then
+            echo "$name: the archive lacks ${missing}on open-microwave; docs/plots/$name left as committed"
+          else
+            scripts/plot.py "docs/results/$name" --out "docs/plots/$name" --x env_steps
+          fi
+        else
+          scripts/plot.py "docs/results/$name" --out "docs/plots/$name"
+        fi
       done
       if [ -d runs/manip-candidates ]; then  # the tables only: the cells stay in runs/
         mkdir -p docs/results/manip-candidates && cp runs/manip-candidates/*.csv docs/results/manip-candidates/
       fi
-      [ -f runs/manip-offline/aggregate.csv ] &&
-        scripts/family_table.py runs/manip-offline/aggregate.csv --paper docs/paper-offline.csv ;;
+      if [ -f runs/manip-offline/aggregate.csv ]; then
+        scripts/family_table.py runs/manip-offline/aggregate.csv --paper docs/paper-offline.csv
+      fi ;;
   esac
 done

@@ -3,7 +3,8 @@
 # --help and bad arguments, a missing dataset stops a stage (exit 2, naming the file and the
 # collect command), the offline2 stage's runs (task2 of each family through the task1 configs),
 # an archived run (docs/results) counted as finished, and the online base run even when archived
-# (its checkpoint is not archived). Dry runs only: nothing is trained.
+# (its checkpoint is not archived); report keeps the committed online figure when the archive
+# lacks the agents it shows. Dry runs and the report stage only: nothing is trained.
 #   bash tests/scripts/manip_experiments.sh SOURCE_DIR
 set -uo pipefail
 src=$(cd "$1" && pwd)
@@ -48,5 +49,14 @@ echo '{}' >"$tmp/repo/docs/results/manip-online/open-microwave/flow_bc/seed0/sum
 out=$("$me" --seeds "0" --dry-run online 2>&1); rc=$?
 [ $rc = 0 ] || { echo "FAIL: online dry run exit $rc"; echo "$out" | tail -5; fail=1; }
 grep -q '^runs/manip-online/open-microwave/flow_bc/seed0 ' <<<"$out" || { echo "FAIL: the archived base flow_bc is not run"; echo "$out" | head; fail=1; }
+
+# report: an online archive without session 8's otql/fql/ewfm runs leaves the committed
+# open-microwave figure alone (a figure from flow_bc and QC alone would replace it).
+cp "$src/scripts/"{aggregate,archive_results,plot.py,family_table.py} "$tmp/repo/scripts/"
+rm -rf "$tmp/repo/docs/results" && mkdir -p "$tmp/repo/docs/results/manip-online/open-microwave"
+cp -r "$src/docs/results/manip-online/open-microwave/flow_bc" "$tmp/repo/docs/results/manip-online/open-microwave/"
+expect 0 "manip-online: the archive lacks otql fql ewfm on open-microwave; docs/plots/manip-online left as committed" -- "$me" report
+[ ! -e "$tmp/repo/docs/plots/manip-online" ] || { echo "FAIL: report wrote docs/plots/manip-online"; fail=1; }
+[ -f "$tmp/repo/runs/manip-online/aggregate.csv" ] || { echo "FAIL: report did not aggregate manip-online"; fail=1; }
 [ $fail = 0 ] && echo "manip_experiments: ok"
 exit $fail
