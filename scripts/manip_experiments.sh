@@ -13,6 +13,8 @@
 #             step-10000 checkpoints at N 1-16 (NFE 10) and N 5 (NFE 2), the same 50 episodes
 #   targetn   the TD target's best-of-N: OTQL on puzzle-3x3-task2 with agent.num_samples 5 and 32,
 #             then both arms re-evaluated at N 1-16 (NFE 2) and N 5 (NFE 10)
+#   reward    the reward ablation: OTQL on puzzle-3x3-task1 with the suite's per-subtask reward
+#             (runner.sparse_reward=false) against the table's sparse one (qc/qam's --sparse)
 #   report    archive under docs/results, then aggregate, family tables and learning curves from
 #             the archive (this session's runs and every earlier session's archived ones)
 #   all       every stage in this order
@@ -23,7 +25,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 OTQL=${OTQL:-build/otql}
 seeds="0 1 2" jobs=1 dry=()
-usage() { sed -n 2,15p "$0" | sed 's/^# \{0,1\}//'; }
+usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; }  # the header comment
 stages=()
 while [ $# -gt 0 ]; do
   case $1 in
@@ -31,14 +33,14 @@ while [ $# -gt 0 ]; do
     --jobs) jobs=${2:?--jobs needs a number}; shift 2 ;;
     --dry-run) dry=(--dry-run); shift ;;
     -h|--help) usage; exit 0 ;;
-    datasets|offline|offline2|online|nfe|candidates|targetn|report|all) stages+=("$1"); shift ;;
+    datasets|offline|offline2|online|nfe|candidates|targetn|reward|report|all) stages+=("$1"); shift ;;
     *) echo "manip_experiments.sh: unknown argument '$1'" >&2; usage >&2; exit 2 ;;
   esac
 done
 [ ${#stages[@]} -gt 0 ] || { usage >&2; exit 2; }
 [[ $jobs =~ ^[1-9][0-9]*$ ]] || { echo "manip_experiments.sh: --jobs must be a positive integer" >&2; exit 2; }
 for s in $seeds; do [[ $s =~ ^[0-9]+$ ]] || { echo "manip_experiments.sh: --seeds: '$s' is not a seed" >&2; exit 2; }; done
-[[ " ${stages[*]} " == *" all "* ]] && stages=(datasets offline online nfe offline2 candidates targetn report)
+[[ " ${stages[*]} " == *" all "* ]] && stages=(datasets offline online nfe offline2 candidates targetn reward report)
 
 sweep() { scripts/sweep.sh --jobs "$jobs" --threads 1 --seeds "$seeds" "${dry[@]}" "$@"; }
 online_base="agent.base_checkpoint=runs/manip-online/open-microwave/flow_bc/seed{seed}/checkpoints/step_3000.pt"
@@ -109,9 +111,12 @@ for stage in "${stages[@]}"; do
         OTQL=$OTQL scripts/nfe_eval.sh --out "runs/manip-candidates/target-n$arm-nfe10.csv" --nfes 10 \
           --num-samples 5 --checkpoint step_10000.pt "${runs[@]}"
       done ;;
+    reward)
+      sweep --name manip-reward --agents otql --tasks puzzle-3x3-task1 --vary runner.sparse_reward=false \
+        --configs 'configs/manip/{task}_{agent}.yaml' ;;
     report)
       [ ${#dry[@]} -gt 0 ] && { echo "would archive runs/manip-{offline,online,nfe}, then aggregate and plot docs/results/…"; continue; }
-      for name in manip-offline manip-online manip-nfe manip-target-n; do
+      for name in manip-offline manip-online manip-nfe manip-target-n manip-reward; do
         # exit 1 = nothing finished to archive (only unfinished runs there): not an error here
         if [ -d "runs/$name" ]; then scripts/archive_results "runs/$name" --dest docs/results || [ $? = 1 ]; fi
         [ -d "docs/results/$name" ] || { echo "$name: not run yet"; continue; }

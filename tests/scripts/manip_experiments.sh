@@ -17,6 +17,7 @@ fail=0
 export OTQL=otql-not-run  # a dry run never starts it
 
 expect 0 "offline2  the same six agents on task2" -- "$me" --help
+expect 0 "all       every stage in this order" -- "$me" --help   # the whole header, not a fixed line range
 expect 2 "unknown argument '--bogus'" -- "$me" --bogus
 expect 2 "--jobs must be a positive integer" -- "$me" --jobs 0 offline
 expect 2 "'x' is not a seed" -- "$me" --seeds "0 x" offline
@@ -42,6 +43,11 @@ expect 0 "archived  runs/manip-offline/scene-task2/otql/seed0 (docs/results/mani
   "$me" --seeds "0 1" --dry-run offline2
 out=$("$me" --seeds "0 1" --dry-run offline2 2>&1)
 ! grep -q '^runs/manip-offline/scene-task2/otql/seed0 ' <<<"$out" || { echo "FAIL: an archived run is listed"; fail=1; }
+# reward: OTQL on puzzle-3x3-task1 with the per-subtask reward, the sparse-reward configs otherwise.
+out=$("$me" --seeds "0" --dry-run reward 2>&1); rc=$?
+[ $rc = 0 ] || { echo "FAIL: reward dry run exit $rc"; echo "$out" | tail -5; fail=1; }
+grep -qF "runs/manip-reward/puzzle-3x3-task1/otql/runner.sparse_reward=false/seed0 configs/manip/puzzle-3x3-task1_otql.yaml 1 task=puzzle-3x3-task1 seed=0 runner.sparse_reward=false" <<<"$out" ||
+  { echo "FAIL: reward stage lacks the dense-reward run"; echo "$out" | head; fail=1; }
 # The online base flow_bc is run again even when archived: its checkpoint is not in the archive.
 : >"$tmp/repo/datasets/open-microwave-demos.h5"
 mkdir -p "$tmp/repo/docs/results/manip-online/open-microwave/flow_bc/seed0"
