@@ -115,8 +115,9 @@ for stage in "${stages[@]}"; do
       sweep --name manip-reward --agents "otql fql" --tasks puzzle-3x3-task1 --vary runner.sparse_reward=false \
         --configs 'configs/manip/{task}_{agent}.yaml' ;;
     report)
-      [ ${#dry[@]} -gt 0 ] && { echo "would archive runs/manip-{offline,online,nfe}, then aggregate and plot docs/results/…"; continue; }
-      for name in manip-offline manip-online manip-nfe manip-target-n manip-reward; do
+      archived="manip-offline manip-online manip-nfe manip-target-n manip-reward"  # one list: the message cannot go stale
+      [ ${#dry[@]} -gt 0 ] && { echo "would archive runs/{${archived// /,}}, then aggregate and plot docs/results/…"; continue; }
+      for name in $archived; do
         # exit 1 = nothing finished to archive (only unfinished runs there): not an error here
         if [ -d "runs/$name" ]; then scripts/archive_results "runs/$name" --dest docs/results || [ $? = 1 ]; fi
         [ -d "docs/results/$name" ] || { echo "$name: not run yet"; continue; }

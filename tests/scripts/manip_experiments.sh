@@ -58,6 +58,8 @@ out=$("$me" --seeds "0" --dry-run online 2>&1); rc=$?
 [ $rc = 0 ] || { echo "FAIL: online dry run exit $rc"; echo "$out" | tail -5; fail=1; }
 grep -q '^runs/manip-online/open-microwave/flow_bc/seed0 ' <<<"$out" || { echo "FAIL: the archived base flow_bc is not run"; echo "$out" | head; fail=1; }
 
+# report's dry run names every sweep the report archives (the list the loop uses)
+expect 0 "would archive runs/{manip-offline,manip-online,manip-nfe,manip-target-n,manip-reward}" -- "$me" --dry-run report
 # report: an online archive without session 8's otql/fql/ewfm runs leaves the committed
 # open-microwave figure alone (a figure from flow_bc and QC alone would replace it).
 cp "$src/scripts/"{aggregate,archive_results,plot.py,family_table.py} "$tmp/repo/scripts/"
