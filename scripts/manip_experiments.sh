@@ -8,6 +8,9 @@
 #   offline   six agents on cube-double/scene/puzzle-3x3 task1 (10k steps) + cube-single control
 #   offline2  the same six agents on task2 of each family (the task1 configs with task=<family>-task2)
 #   online    open-microwave: flow_bc base on the 10 demos, then otql/fql/ewfm/qc online
+#   online2   arrange-boxes, the same protocol: OTQL from its own config (N 5, the paper's
+#             arrange-boxes setting), fql/ewfm/qc from the open-microwave configs with the task
+#             and its demos swapped (nothing else in them is the task's)
 #   nfe       training-NFE ablation: OTQL at NFE 1, 2, 3, 5, 10 on scene-task1 and open-microwave
 #   candidates  the best-of-N study: finished puzzle-3x3 QC and OTQL runs re-evaluated from their
 #             step-10000 checkpoints at N 1-16 (NFE 10) and N 5 (NFE 2), the same 50 episodes
@@ -33,17 +36,17 @@ while [ $# -gt 0 ]; do
     --jobs) jobs=${2:?--jobs needs a number}; shift 2 ;;
     --dry-run) dry=(--dry-run); shift ;;
     -h|--help) usage; exit 0 ;;
-    datasets|offline|offline2|online|nfe|candidates|targetn|reward|report|all) stages+=("$1"); shift ;;
+    datasets|offline|offline2|online|online2|nfe|candidates|targetn|reward|report|all) stages+=("$1"); shift ;;
     *) echo "manip_experiments.sh: unknown argument '$1'" >&2; usage >&2; exit 2 ;;
   esac
 done
 [ ${#stages[@]} -gt 0 ] || { usage >&2; exit 2; }
 [[ $jobs =~ ^[1-9][0-9]*$ ]] || { echo "manip_experiments.sh: --jobs must be a positive integer" >&2; exit 2; }
 for s in $seeds; do [[ $s =~ ^[0-9]+$ ]] || { echo "manip_experiments.sh: --seeds: '$s' is not a seed" >&2; exit 2; }; done
-[[ " ${stages[*]} " == *" all "* ]] && stages=(datasets offline online nfe offline2 candidates targetn reward report)
+[[ " ${stages[*]} " == *" all "* ]] && stages=(datasets offline online nfe offline2 candidates targetn reward online2 report)
 
 sweep() { scripts/sweep.sh --jobs "$jobs" --threads 1 --seeds "$seeds" "${dry[@]}" "$@"; }
-online_base="agent.base_checkpoint=runs/manip-online/open-microwave/flow_bc/seed{seed}/checkpoints/step_3000.pt"
+online_base="agent.base_checkpoint=runs/manip-online/{task}/flow_bc/seed{seed}/checkpoints/step_3000.pt"
 
 for stage in "${stages[@]}"; do
   echo "== $stage"
@@ -75,6 +78,12 @@ for stage in "${stages[@]}"; do
         --configs 'configs/manip/{task}_{agent}_online.yaml' --set "$online_base"
       sweep --name manip-online --agents otql --tasks open-microwave --vary agent.coupling.alpha=3 \
         --configs 'configs/manip/{task}_{agent}_online.yaml' --set "$online_base" ;;
+    online2)
+      sweep --name manip-online --agents flow_bc --tasks arrange-boxes --configs 'configs/manip/{task}_{agent}.yaml' --no-archive
+      sweep --name manip-online --agents otql --tasks arrange-boxes \
+        --configs 'configs/manip/{task}_{agent}_online.yaml' --set "$online_base"
+      sweep --name manip-online --agents "fql ewfm qc" --tasks arrange-boxes \
+        --configs 'configs/manip/open-microwave_{agent}_online.yaml' --set "$online_base dataset.path=datasets/{task}-demos.h5" ;;
     nfe)
       sweep --name manip-nfe --agents otql --tasks scene-task1 --vary agent.flow.nfe=1,2,3,5,10 \
         --configs 'configs/manip/{task}_{agent}.yaml'

@@ -182,6 +182,7 @@ for task in $tasks; do
       done
       [ ${#pending[@]} -gt 0 ] || continue  # nothing to run: its dataset is not needed either
       data=$(override_dataset "$set_args $variant") from="--set/--vary dataset.path"
+      data=${data//\{task\}/$task}  # the per-run value the run will read ({seed} is not a dataset's)
       [ -n "$data" ] || { data=$(config_dataset "$config"); from=$config; }
       if [ -n "$data" ]; then
         prev=${data_task[$data]:-}

@@ -57,6 +57,18 @@ echo '{}' >"$tmp/repo/docs/results/manip-online/open-microwave/flow_bc/seed0/sum
 out=$("$me" --seeds "0" --dry-run online 2>&1); rc=$?
 [ $rc = 0 ] || { echo "FAIL: online dry run exit $rc"; echo "$out" | tail -5; fail=1; }
 grep -q '^runs/manip-online/open-microwave/flow_bc/seed0 ' <<<"$out" || { echo "FAIL: the archived base flow_bc is not run"; echo "$out" | head; fail=1; }
+# online2: arrange-boxes, OTQL from its own config, the others from open-microwave's with the
+# task and its demos swapped, each from the base of the same seed on arrange-boxes.
+: >"$tmp/repo/datasets/arrange-boxes-demos.h5"
+out=$("$me" --seeds "1" --dry-run online2 2>&1); rc=$?
+[ $rc = 0 ] || { echo "FAIL: online2 dry run exit $rc"; echo "$out" | tail -5; fail=1; }
+base=agent.base_checkpoint=runs/manip-online/arrange-boxes/flow_bc/seed1/checkpoints/step_3000.pt
+for want in "runs/manip-online/arrange-boxes/flow_bc/seed1 configs/manip/arrange-boxes_flow_bc.yaml 1 task=arrange-boxes seed=1" \
+            "runs/manip-online/arrange-boxes/otql/seed1 configs/manip/arrange-boxes_otql_online.yaml 1 task=arrange-boxes seed=1 $base" \
+            "runs/manip-online/arrange-boxes/qc/seed1 configs/manip/open-microwave_qc_online.yaml 1 task=arrange-boxes seed=1 $base dataset.path=datasets/arrange-boxes-demos.h5"; do
+  grep -qF -- "$want" <<<"$out" || { echo "FAIL: online2 lacks '$want'"; echo "$out" | head; fail=1; }
+done
+[ "$(grep -c '^runs/manip-online/arrange-boxes/' <<<"$out")" = 5 ] || { echo "FAIL: online2: 5 runs expected"; fail=1; }
 
 # report's dry run names every sweep the report archives (the list the loop uses)
 expect 0 "would archive runs/{manip-offline,manip-online,manip-nfe,manip-target-n,manip-reward}" -- "$me" --dry-run report

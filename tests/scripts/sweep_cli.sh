@@ -91,6 +91,11 @@ has out "dataset $tmp/new/l.h5: missing, would collect:"
 has out "collect --config configs/pointmaze/collect_large.yaml --out $tmp/r/collect-l --overwrite path=$tmp/new/l.h5 episodes=2"
 lacks out "datasets/"
 [ ! -e "$tmp/new" ] || fail "--dry-run collected"
+# {task} in a --set dataset.path: the file checked is the one each run reads.
+: >"$tmp/have-scene-task1.h5"
+expect_rc 0 "$sweep" --name t --agents otql --tasks scene-task1 --seeds 0 --root "$tmp/r" \
+  --configs 'configs/manip/{task}_{agent}.yaml' --set "dataset.path=$tmp/have-{task}.h5" --dry-run
+has out "dataset $tmp/have-scene-task1.h5: present"; has out "seed=0 dataset.path=$tmp/have-scene-task1.h5"
 # --vary dataset.path: one dataset per variant.
 expect_rc 0 "$sweep" --name v --agents flow_bc --tasks pointmaze-medium-task1 --seeds 0 --root "$tmp/r" \
   --vary "dataset.path=$tmp/have.h5,$tmp/v2.h5" --dry-run
