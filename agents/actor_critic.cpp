@@ -15,7 +15,7 @@ torch::Tensor td_target(CriticEnsemble& target, const ChunkBatch& b, const torch
   torch::NoGradGuard g;
   torch::Tensor q_next;  // [K, B]
   if (fused && s_next.is_cpu()) {
-    q_next = FastCritic(*target).forward(s_next, a_next);
+    q_next = FastCritic(*target, best_fast_isa(), FastWeights::borrow).forward(s_next, a_next);
   } else {
     // Q̄ as [B, K] row blocks (map_row_blocks concatenates along rows), then back to [K, B].
     q_next = map_row_blocks(s_next.size(0), s_next.device(), [&](int64_t lo, int64_t hi) {
@@ -70,8 +70,9 @@ torch::Tensor best_of_n_from(FlowPolicy& policy, CriticEnsemble& critic, const t
   torch::NoGradGuard g;
   if (can_fuse(fused, policy->field, c)) {
     const auto& fc = policy->cfg;
+    // Built per call, over weights that do not change during it: the critic's are read in place.
     FastBestOfN fast(*policy->field, fc.activation, *critic, critic->activation(), critic->layer_norm(), nfe, fc.clip,
-                     fc.clip_value);
+                     fc.clip_value, best_fast_isa(), FastWeights::borrow);
     return fast.sample_from(c, z, n);
   }
   return map_row_blocks(c.size(0), c.device(), [&](int64_t lo, int64_t hi) {
@@ -103,7 +104,7 @@ std::pair<torch::Tensor, double> advantage(CriticEnsemble& critic, FlowPolicy& p
     auto s_rep = s.repeat_interleave(kv, 0);
     const auto& fc = policy->cfg;
     auto a_hat = FastBestOfN(*policy->field, fc.activation, nfe, fc.clip, fc.clip_value).sample_from(s_rep, z, 1);
-    FastCritic q(*critic);
+    FastCritic q(*critic, best_fast_isa(), FastWeights::borrow);
     auto q_data = q.forward(s, actions).mean(0);
     auto v_hat = q.forward(s_rep, a_hat).mean(0).view({s.size(0), kv}).mean(1);
     TensorTrace::record("advantage.adv", q_data - v_hat);

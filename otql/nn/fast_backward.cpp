@@ -166,38 +166,36 @@ void collect(BlockGradients& r, const std::vector<double>& loss, const std::vect
 
 }  // namespace
 
-// Packs one layer from the parameter's own memory: W as [out][in] (Linear) or [in][out]
-// (an ensemble head), each layout transposed once for the other product.
-void FastMLPGrad::add_layer(const float* w, const float* b, int64_t in, int64_t out, int activation, bool layer_norm) {
-  FastLayer f, t;  // W [in][out] for the forward, Wᵀ [out][in] for dX
-  if (layout_ == Layout::in_out) {
-    fast_kernels::pack_matrix(w, in, out, isa_, f);
-    fast_kernels::pack_matrix_transposed(w, in, out, isa_, t);
-  } else {
-    fast_kernels::pack_matrix_transposed(w, out, in, isa_, f);
-    fast_kernels::pack_matrix(w, out, in, isa_, t);
+// Packs the layers from the parameters' own memory: W as [out][in] (Linear) or [in][out] (an
+// ensemble head), each layout transposed once for the other product; both packings of every
+// layer in one pack_layers call (split over the intra-op threads). keep_ holds the parameters
+// the borrowed layers read.
+void FastMLPGrad::pack(const std::vector<LayerParams>& layers) {
+  fwd_.assign(layers.size(), FastLayer{}), bwd_.assign(layers.size(), FastLayer{});
+  std::vector<fast_kernels::PackJob> jobs;
+  const bool in_out = layout_ == Layout::in_out;
+  for (size_t l = 0; l < layers.size(); ++l) {
+    const auto& p = layers[l];
+    // W [in][out] for the forward, Wᵀ [out][in] for dX (zero bias); whichever of the two is the
+    // parameter's own layout is read in place (borrowed) where the width allows.
+    jobs.push_back({p.w, in_out, p.in, p.out, p.b, &fwd_[l], /*borrow=*/true});
+    jobs.push_back({p.w, !in_out, p.out, p.in, nullptr, &bwd_[l], /*borrow=*/true});
+    fwd_[l].activation = p.activation, fwd_[l].layer_norm = p.layer_norm;
   }
-  // The bias: packed_b holds output j at j (panels are consecutive), the generic kernel reads b.
-  if (f.packed.empty()) f.b.assign(b, b + out);
-  else std::copy(b, b + out, f.packed_b.begin());
-  f.activation = activation, f.layer_norm = layer_norm;
-  fwd_.push_back(std::move(f));
-  bwd_.push_back(std::move(t));
+  fast_kernels::pack_layers(jobs, isa_);
 }
 
 FastMLPGrad FastMLPGrad::from_mlp(MLPImpl& mlp, const std::string& activation, FastIsa isa) {
   FastMLPGrad f;
   f.layout_ = Layout::out_in, f.isa_ = isa;
   const int act = fast_kernels::activation_code(activation);
-  struct Pending {
-    torch::Tensor w, b;
-    int activation = 0;
-    bool layer_norm = false;
-  };
-  std::vector<Pending> layers;
+  std::vector<torch::Tensor> keep;  // the parameters' float memory, alive until packed
+  std::vector<LayerParams> layers;
   for (const auto& child : mlp.children().front()->children()) {  // the Sequential's modules
     if (auto* lin = child->as<torch::nn::Linear>()) {
-      layers.push_back({lin->weight.detach().contiguous(), lin->bias.detach().contiguous()});
+      auto w = lin->weight.detach().contiguous(), b = lin->bias.detach().contiguous();
+      layers.push_back({w.data_ptr<float>(), b.data_ptr<float>(), w.size(1), w.size(0)});
+      keep.push_back(w), keep.push_back(b);
     } else if (auto* ln = child->as<torch::nn::LayerNorm>()) {
       if (ln->options.elementwise_affine())
         throw std::invalid_argument("fast backward: LayerNorm with affine parameters is not supported");
@@ -206,8 +204,8 @@ FastMLPGrad FastMLPGrad::from_mlp(MLPImpl& mlp, const std::string& activation, F
       layers.back().activation = act;
     }
   }
-  for (const auto& L : layers)
-    f.add_layer(L.w.data_ptr<float>(), L.b.data_ptr<float>(), L.w.size(1), L.w.size(0), L.activation, L.layer_norm);
+  f.pack(layers);
+  f.keep_ = std::move(keep);
   return f;
 }
 
@@ -215,14 +213,19 @@ FastMLPGrad FastMLPGrad::from_critic_head(CriticEnsembleImpl& critic, int64_t k,
   FastMLPGrad f;
   f.layout_ = Layout::in_out, f.isa_ = isa;
   const int act = fast_kernels::activation_code(critic.activation());
-  const auto& layers = critic.layers();
-  for (size_t l = 0; l < layers.size(); ++l) {
-    auto w = layers[l]->weight.detach().contiguous(), b = layers[l]->bias.detach().contiguous();
+  const auto& params = critic.layers();
+  std::vector<torch::Tensor> keep;
+  std::vector<LayerParams> layers;
+  for (size_t l = 0; l < params.size(); ++l) {
+    auto w = params[l]->weight.detach().contiguous(), b = params[l]->bias.detach().contiguous();
     const int64_t in = w.size(1), out = w.size(2);
-    const bool hidden = l + 1 < layers.size();
-    f.add_layer(w.data_ptr<float>() + k * in * out, b.data_ptr<float>() + k * out, in, out, hidden ? act : 0,
-                hidden && critic.layer_norm());
+    const bool hidden = l + 1 < params.size();
+    layers.push_back({w.data_ptr<float>() + k * in * out, b.data_ptr<float>() + k * out, in, out, hidden ? act : 0,
+                      hidden && critic.layer_norm()});
+    keep.push_back(w), keep.push_back(b);
   }
+  f.pack(layers);
+  f.keep_ = std::move(keep);
   return f;
 }
 
@@ -274,12 +277,12 @@ void FastMLPGrad::backward(const float* dy, Workspace& w, const std::vector<floa
     if (layout_ == Layout::in_out) {  // dW [in][out] = Xᵀ·dH: rows of Xᵀ against dH packed
       w.xt.resize(size_t(in * rows));
       transpose(X, rows, in, w.xt.data());
-      fast_kernels::pack_matrix(w.g.data(), rows, out, isa_, w.tmp);
+      fast_kernels::pack_or_borrow(w.g.data(), rows, out, isa_, w.tmp);
       fast_kernels::dense(isa_, w.tmp, w.xt.data(), in, dW[l]);
     } else {  // dW [out][in] = dHᵀ·X: rows of dHᵀ against X packed
       w.xt.resize(size_t(out * rows));
       transpose(w.g.data(), rows, out, w.xt.data());
-      fast_kernels::pack_matrix(X, rows, in, isa_, w.tmp);
+      fast_kernels::pack_or_borrow(X, rows, in, isa_, w.tmp);
       fast_kernels::dense(isa_, w.tmp, w.xt.data(), out, dW[l]);
     }
     if (l == 0) break;  // no gradient for the input

@@ -51,11 +51,18 @@ class FastMLPGrad {
   Layout layout() const { return layout_; }
 
  private:
-  void add_layer(const float* w, const float* b, int64_t in, int64_t out, int activation, bool layer_norm);
+  struct LayerParams {  // one layer's parameters in layout_ (the caller keeps them alive)
+    const float *w, *b;
+    int64_t in, out;
+    int activation = 0;
+    bool layer_norm = false;
+  };
+  void pack(const std::vector<LayerParams>& layers);
   std::vector<FastLayer> fwd_;  // packed W [in][out] with bias, activation and LayerNorm flags
   std::vector<FastLayer> bwd_;  // packed Wᵀ [out][in], zero bias: dX = dH·Wᵀ
   Layout layout_ = Layout::out_in;
   FastIsa isa_ = FastIsa::generic;
+  std::vector<torch::Tensor> keep_;  // the parameters borrowed layers read in place
 };
 
 // True when the critic's gradients can run fused: float parameters on the CPU (every

@@ -123,13 +123,14 @@ OTQL_KERNEL void dense_body(const FastLayer& L, const float* x, int64_t rows, fl
 // R accumulator pairs + 2 weight registers + 1 broadcast fit the register file.
 template <int R>
 __attribute__((target("avx512f"))) inline void tile_avx512(const float* x, int64_t ldx, int64_t in, const float* wp,
-                                                           const float* bp, float* y, int64_t ldy, int64_t ncols) {
+                                                           int64_t ldw, const float* bp, float* y, int64_t ldy,
+                                                           int64_t ncols) {
   __m512 a0[R], a1[R];
   const __m512 b0 = _mm512_loadu_ps(bp), b1 = _mm512_loadu_ps(bp + 16);
 #pragma GCC unroll 8
   for (int r = 0; r < R; ++r) a0[r] = b0, a1[r] = b1;
   for (int64_t i = 0; i < in; ++i) {
-    const __m512 w0 = _mm512_loadu_ps(wp + 32 * i), w1 = _mm512_loadu_ps(wp + 32 * i + 16);
+    const __m512 w0 = _mm512_loadu_ps(wp + ldw * i), w1 = _mm512_loadu_ps(wp + ldw * i + 16);
 #pragma GCC unroll 8
     for (int r = 0; r < R; ++r) {
       const __m512 xv = _mm512_set1_ps(x[r * ldx + i]);
@@ -148,13 +149,14 @@ __attribute__((target("avx512f"))) inline void tile_avx512(const float* x, int64
 
 template <int R>
 __attribute__((target("avx2,fma"))) inline void tile_avx2(const float* x, int64_t ldx, int64_t in, const float* wp,
-                                                          const float* bp, float* y, int64_t ldy, int64_t ncols) {
+                                                          int64_t ldw, const float* bp, float* y, int64_t ldy,
+                                                          int64_t ncols) {
   __m256 a0[R], a1[R];
   const __m256 b0 = _mm256_loadu_ps(bp), b1 = _mm256_loadu_ps(bp + 8);
 #pragma GCC unroll 6
   for (int r = 0; r < R; ++r) a0[r] = b0, a1[r] = b1;
   for (int64_t i = 0; i < in; ++i) {
-    const __m256 w0 = _mm256_loadu_ps(wp + 16 * i), w1 = _mm256_loadu_ps(wp + 16 * i + 8);
+    const __m256 w0 = _mm256_loadu_ps(wp + ldw * i), w1 = _mm256_loadu_ps(wp + ldw * i + 8);
 #pragma GCC unroll 6
     for (int r = 0; r < R; ++r) {
       const __m256 xv = _mm256_broadcast_ss(x + r * ldx + i);
@@ -184,12 +186,17 @@ __attribute__((target("avx2,fma"))) inline void tile_avx2(const float* x, int64_
 
 template <int P, int MaxR, class Tile>
 inline void dense_packed(const FastLayer& L, const float* x, int64_t rows, float* y, const Tile& tile) {
+  static const float kZeroBias[32] = {};
   const int64_t panels = (L.out + P - 1) / P;
   for (int64_t r0 = 0; r0 < rows; r0 += MaxR) {
     const int nr = int(std::min<int64_t>(MaxR, rows - r0));
-    for (int64_t p = 0; p < panels; ++p)
-      tile(nr, x + r0 * L.in, L.in, L.in, L.packed.data() + p * L.in * P, L.packed_b.data() + p * P, y + r0 * L.out + p * P,
-           L.out, std::min<int64_t>(P, L.out - p * P));
+    for (int64_t p = 0; p < panels; ++p) {
+      // A packed panel is [in][P]; a borrowed matrix is read in place, [in][out] (out a multiple of P).
+      const float* wp = L.bw ? L.bw + p * P : L.packed.data() + p * L.in * P;
+      const float* bp = L.bw ? (L.bb ? L.bb + p * P : kZeroBias) : L.packed_b.data() + p * P;
+      tile(nr, x + r0 * L.in, L.in, L.in, wp, L.bw ? L.out : int64_t(P), bp, y + r0 * L.out + p * P, L.out,
+           std::min<int64_t>(P, L.out - p * P));
+    }
   }
 }
 
@@ -224,8 +231,8 @@ __attribute__((target("avx2,fma"))) void dense_avx2(const FastLayer& L, const fl
 // forward). Reads L.w [in][1].
 OTQL_KERNEL void dense_col_body(const FastLayer& L, const float* x, int64_t rows, float* y) {
   const int64_t in = L.in;
-  const float* w = L.w.data();
-  const float b = L.packed.empty() ? L.b[0] : L.packed_b[0];
+  const float* w = L.bw ? L.bw : L.w.data();
+  const float b = L.bw ? (L.bb ? L.bb[0] : 0.f) : L.packed.empty() ? L.b[0] : L.packed_b[0];
   for (int64_t r = 0; r < rows; ++r) {
     const float* xr = x + r * in;
     float acc = 0.f;
@@ -289,7 +296,7 @@ void pack(FastLayer& L, int P) {
 }
 
 void dense(FastIsa isa, const FastLayer& L, const float* x, int64_t rows, float* y) {
-  const bool col = L.out == 1 && int64_t(L.w.size()) == L.in;
+  const bool col = L.out == 1 && (L.bw || int64_t(L.w.size()) == L.in);
   if (col && isa == FastIsa::avx512) dense_col_avx512(L, x, rows, y);
   else if (col && isa == FastIsa::avx2) dense_col_avx2(L, x, rows, y);
   else if (isa == FastIsa::avx512) dense_avx512(L, x, rows, y);
@@ -318,51 +325,122 @@ void pack(FastLayer& L, int P) { otql::pack(L, P); }
 void dense(FastIsa isa, const FastLayer& L, const float* x, int64_t rows, float* y) { otql::dense(isa, L, x, rows, y); }
 void activate(FastIsa isa, float* v, int64_t n, int code) { otql::activate(isa, v, n, code); }
 float layer_norm(FastIsa isa, float* v, int64_t n, const FastLayer& L) { return otql::layer_norm(isa, v, n, L); }
-void pack_matrix(const float* m, int64_t in, int64_t out, FastIsa isa, FastLayer& L) {
-  L.in = in, L.out = out;
+namespace {
+// Sizes L as the layer in → out packed for `isa` (buffers reused when already that size), the
+// one-column kernel's w from m, zero bias; the panels are left to fill_panel.
+void size_layer(const float* m, int64_t in, int64_t out, FastIsa isa, FastLayer& L) {
+  L.in = in, L.out = out, L.bw = L.bb = nullptr, L.keep_w = L.keep_b = torch::Tensor();
   const int P = otql::panel_width(isa);
-  if (P == 0) {  // the generic kernel reads w [in][out] and b
-    L.w.assign(m, m + in * out), L.b.assign(size_t(out), 0.f), L.packed.clear();
-    return;
-  }
   const int64_t panels = (out + P - 1) / P;
   L.packed.resize(size_t(panels * in * P)), L.packed_b.assign(size_t(panels * P), 0.f);
-  if (out == 1) L.w.assign(m, m + in);  // the one-column kernel reads w
+  if (out == 1) L.w.assign(m, m + in);  // the one-column kernel reads w ([in][1] = [1][in])
   else L.w.clear();
-  for (int64_t p = 0; p < panels; ++p) {
-    const int64_t width = std::min<int64_t>(P, out - p * P);
-    float* dst = L.packed.data() + p * in * P;
+}
+// Panel p of L (P outputs, [in][P], zero-padded) from m: [in][out] when in_out, else [out][in].
+void fill_panel(const float* m, bool in_out, int64_t p, int P, FastLayer& L) {
+  const int64_t in = L.in, out = L.out, width = std::min<int64_t>(P, out - p * P);
+  float* dst = L.packed.data() + p * in * P;
+  if (in_out) {  // rows of m outer, the panel's columns inner: both sides contiguous
     for (int64_t i = 0; i < in; ++i, dst += P) {
       std::copy(m + i * out + p * P, m + i * out + p * P + width, dst);
       std::fill(dst + width, dst + P, 0.f);
     }
-  }
-}
-void pack_matrix_transposed(const float* m, int64_t rows, int64_t cols, FastIsa isa, FastLayer& L) {
-  L.in = cols, L.out = rows;  // the layer of mᵀ [cols][rows]
-  const int P = otql::panel_width(isa);
-  if (P == 0) {
-    L.w.resize(size_t(rows * cols)), L.b.assign(size_t(rows), 0.f), L.packed.clear();
-    for (int64_t r = 0; r < rows; ++r)
-      for (int64_t c = 0; c < cols; ++c) L.w[size_t(c * rows + r)] = m[r * cols + c];
     return;
   }
-  const int64_t panels = (rows + P - 1) / P;
-  L.packed.resize(size_t(panels * cols * P)), L.packed_b.assign(size_t(panels * P), 0.f);
-  if (rows == 1) L.w.assign(m, m + cols);  // the one-column kernel reads w
-  else L.w.clear();
-  // Panel p holds rows p·P … of m as its columns: each row of m read once, contiguously, and
-  // written with a stride of P into the panel (cols × P floats: 32 KB for 256 inputs, in L1).
-  for (int64_t p = 0; p < panels; ++p) {
-    float* dst = L.packed.data() + p * cols * P;
-    const int64_t width = std::min<int64_t>(P, rows - p * P);
-    for (int64_t j = 0; j < width; ++j) {
-      const float* src = m + (p * P + j) * cols;
-      for (int64_t c = 0; c < cols; ++c) dst[c * P + j] = src[c];
-    }
-    for (int64_t j = width; j < P; ++j)
-      for (int64_t c = 0; c < cols; ++c) dst[c * P + j] = 0.f;
+  // Output j of the panel is row p·P + j of m: each read once, contiguously, and written with a
+  // stride of P into the panel (in × P floats: 32 KB for 256 inputs, in L1).
+  for (int64_t j = 0; j < width; ++j) {
+    const float* src = m + (p * P + j) * in;
+    for (int64_t c = 0; c < in; ++c) dst[c * P + j] = src[c];
   }
+  for (int64_t j = width; j < P; ++j)
+    for (int64_t c = 0; c < in; ++c) dst[c * P + j] = 0.f;
+}
+// The generic kernel's layout: w [in][out], b (zero).
+void fill_generic(const float* m, bool in_out, int64_t in, int64_t out, FastLayer& L) {
+  L.in = in, L.out = out, L.packed.clear(), L.packed_b.clear(), L.bw = L.bb = nullptr, L.keep_w = L.keep_b = torch::Tensor();
+  L.b.assign(size_t(out), 0.f);
+  if (in_out) {
+    L.w.assign(m, m + in * out);
+    return;
+  }
+  L.w.resize(size_t(in * out));
+  for (int64_t o = 0; o < out; ++o)
+    for (int64_t i = 0; i < in; ++i) L.w[size_t(i * out + o)] = m[o * in + i];
+}
+void pack_one(const float* m, bool in_out, int64_t in, int64_t out, FastIsa isa, FastLayer& L) {
+  const int P = otql::panel_width(isa);
+  if (P == 0) return fill_generic(m, in_out, in, out, L);
+  size_layer(m, in, out, isa, L);
+  for (int64_t p = 0; p < (out + P - 1) / P; ++p) fill_panel(m, in_out, p, P, L);
+}
+}  // namespace
+
+void pack_matrix(const float* m, int64_t in, int64_t out, FastIsa isa, FastLayer& L) {
+  pack_one(m, /*in_out=*/true, in, out, isa, L);
+}
+void pack_matrix_transposed(const float* m, int64_t rows, int64_t cols, FastIsa isa, FastLayer& L) {
+  pack_one(m, /*in_out=*/false, cols, rows, isa, L);  // the layer of mᵀ [cols][rows]
+}
+
+bool can_borrow(int64_t out, FastIsa isa) {
+  const int P = otql::panel_width(isa);
+  return P > 0 && (out == 1 || out % P == 0);
+}
+void borrow_matrix(const float* m, int64_t in, int64_t out, const float* bias, FastIsa isa, FastLayer& L) {
+  TORCH_CHECK(can_borrow(out, isa), "fast forward: a ", out, "-wide layer cannot be read in place");
+  L.in = in, L.out = out, L.bw = m, L.bb = bias;
+  L.packed.clear(), L.packed_b.clear(), L.w.clear(), L.b.clear();  // capacity kept (workspaces)
+}
+void pack_or_borrow(const float* m, int64_t in, int64_t out, FastIsa isa, FastLayer& L) {
+  if (can_borrow(out, isa)) borrow_matrix(m, in, out, nullptr, isa, L);
+  else pack_matrix(m, in, out, isa, L);
+}
+
+void pack_layers(const std::vector<PackJob>& jobs, FastIsa isa) {
+  const int P = otql::panel_width(isa);
+  struct Panel {
+    const PackJob* job;
+    int64_t p;
+  };
+  std::vector<Panel> panels;
+  std::vector<int64_t> end_cost;  // cumulative floats packed up to and including each panel
+  int64_t total = 0;
+  for (const auto& j : jobs) {
+    if (j.borrow && j.in_out && can_borrow(j.out, isa)) {
+      borrow_matrix(j.m, j.in, j.out, j.bias, isa, *j.L);
+      continue;
+    }
+    if (P == 0) {
+      fill_generic(j.m, j.in_out, j.in, j.out, *j.L);
+      if (j.bias) std::copy(j.bias, j.bias + j.out, j.L->b.begin());
+      continue;
+    }
+    size_layer(j.m, j.in, j.out, isa, *j.L);
+    if (j.bias) std::copy(j.bias, j.bias + j.out, j.L->packed_b.begin());  // output o at o: panels are consecutive
+    for (int64_t p = 0; p < (j.out + P - 1) / P; ++p) {
+      panels.push_back({&j, p});
+      end_cost.push_back(total += j.in * P);
+    }
+  }
+  if (panels.empty()) return;
+  const auto fill = [&](size_t lo, size_t hi) {
+    for (size_t i = lo; i < hi; ++i) fill_panel(panels[i].job->m, panels[i].job->in_out, panels[i].p, P, *panels[i].job->L);
+  };
+  // Packing runs at every update (the weights change), once per network: serial it was 7 % of
+  // a 2-thread OTQL step. Each thread takes an equal share of the floats (panels are
+  // independent), below ~128 KB of weights one thread does it all.
+  const int64_t threads = at::in_parallel_region() ? 1 : std::min<int64_t>(at::get_num_threads(), total / 32768);
+  if (threads < 2) return fill(0, panels.size());
+  at::parallel_for(0, threads, 1, [&](int64_t t0, int64_t t1) {
+    for (int64_t t = t0; t < t1; ++t) {
+      // Panels whose cumulative cost ends in (total·t/T, total·(t+1)/T].
+      const auto first = [&](int64_t k) {
+        return size_t(std::upper_bound(end_cost.begin(), end_cost.end(), total * k / threads) - end_cost.begin());
+      };
+      fill(first(t), first(t + 1));
+    }
+  });
 }
 }  // namespace fast_kernels
 
@@ -392,14 +470,19 @@ FastMLP FastMLP::from_layers(std::vector<FastLayer> layers, FastIsa isa) {
 }
 
 FastMLP FastMLP::from_mlp(MLPImpl& mlp, const std::string& activation, FastIsa isa) {
+  if (!fast_isa_supported(isa)) throw std::invalid_argument(std::string("fast forward: this CPU lacks ") + fast_isa_name(isa));
   FastMLP f;
+  f.isa_ = isa;
   const int act = activation_code(activation);
+  std::vector<torch::Tensor> keep;  // the parameters' float memory, alive until packed
+  std::vector<fast_kernels::PackJob> jobs;
   for (const auto& child : mlp.children().front()->children()) {  // the Sequential's modules
     if (auto* lin = child->as<torch::nn::Linear>()) {
-      FastLayer L;
-      L.out = lin->weight.size(0), L.in = lin->weight.size(1);
-      L.w = to_vec(lin->weight.t()), L.b = to_vec(lin->bias);  // [in][out]
-      f.layers_.push_back(std::move(L));
+      auto w = lin->weight.detach().to(torch::kCPU, torch::kFloat).contiguous();
+      auto b = lin->bias.detach().to(torch::kCPU, torch::kFloat).contiguous();
+      f.layers_.emplace_back();
+      jobs.push_back({w.data_ptr<float>(), /*in_out=*/false, w.size(1), w.size(0), b.data_ptr<float>(), nullptr});
+      keep.push_back(w), keep.push_back(b);
     } else if (auto* ln = child->as<torch::nn::LayerNorm>()) {
       f.layers_.back().layer_norm = true;
       if (ln->options.elementwise_affine()) f.layers_.back().ln_w = to_vec(ln->weight), f.layers_.back().ln_b = to_vec(ln->bias);
@@ -407,25 +490,34 @@ FastMLP FastMLP::from_mlp(MLPImpl& mlp, const std::string& activation, FastIsa i
       f.layers_.back().activation = act;  // the activation module after a hidden Linear
     }
   }
-  f.set_isa(isa);
+  for (size_t l = 0; l < jobs.size(); ++l) jobs[l].L = &f.layers_[l];  // layers_ no longer grows
+  fast_kernels::pack_layers(jobs, isa);
   return f;
 }
 
 FastMLP FastMLP::from_critic_head(CriticEnsembleImpl& critic, int64_t k, const std::string& activation,
-                                  bool layer_norm, FastIsa isa) {
+                                  bool layer_norm, FastIsa isa, FastWeights weights) {
+  if (!fast_isa_supported(isa)) throw std::invalid_argument(std::string("fast forward: this CPU lacks ") + fast_isa_name(isa));
   FastMLP f;
+  f.isa_ = isa;
   const int act = activation_code(activation);
   const auto children = critic.children();
+  std::vector<torch::Tensor> keep;
+  std::vector<fast_kernels::PackJob> jobs;
+  f.layers_.resize(children.size());
   for (size_t l = 0; l < children.size(); ++l) {
     auto* el = children[l]->as<EnsembleLinearImpl>();
-    FastLayer L;
-    L.in = el->weight.size(1), L.out = el->weight.size(2);
-    L.w = to_vec(el->weight[k]);  // [in][out]
-    L.b = to_vec(el->bias[k].reshape({-1}));
-    if (l + 1 < children.size()) L.activation = act, L.layer_norm = layer_norm;
-    f.layers_.push_back(std::move(L));
+    auto w = el->weight.detach().to(torch::kCPU, torch::kFloat).contiguous();  // [K][in][out]
+    auto b = el->bias.detach().to(torch::kCPU, torch::kFloat).contiguous();    // [K][1][out]
+    const int64_t in = w.size(1), out = w.size(2);
+    jobs.push_back({w.data_ptr<float>() + k * in * out, /*in_out=*/true, in, out, b.data_ptr<float>() + k * out,
+                    &f.layers_[l], weights == FastWeights::borrow});
+    keep.push_back(w), keep.push_back(b);
+    if (l + 1 < children.size()) f.layers_[l].activation = act, f.layers_[l].layer_norm = layer_norm;
   }
-  f.set_isa(isa);
+  fast_kernels::pack_layers(jobs, isa);
+  for (size_t l = 0; l < jobs.size(); ++l)  // a borrowed layer keeps its tensors alive
+    if (f.layers_[l].bw) f.layers_[l].keep_w = keep[2 * l], f.layers_[l].keep_b = keep[2 * l + 1];
   return f;
 }
 
@@ -450,9 +542,9 @@ void FastMLP::forward(const float* x, int64_t rows, float* y, std::vector<float>
   }
 }
 
-FastCritic::FastCritic(CriticEnsembleImpl& critic, FastIsa isa) {
+FastCritic::FastCritic(CriticEnsembleImpl& critic, FastIsa isa, FastWeights weights) {
   for (int64_t k = 0; k < critic.num_critics(); ++k)
-    heads_.push_back(FastMLP::from_critic_head(critic, k, critic.activation(), critic.layer_norm(), isa));
+    heads_.push_back(FastMLP::from_critic_head(critic, k, critic.activation(), critic.layer_norm(), isa, weights));
 }
 
 torch::Tensor FastCritic::forward(const torch::Tensor& s_in, const torch::Tensor& a_in) {
@@ -497,10 +589,10 @@ torch::Tensor FastCritic::forward(const torch::Tensor& s_in, const torch::Tensor
 
 FastBestOfN::FastBestOfN(VectorFieldImpl& field, const std::string& flow_activation, CriticEnsembleImpl& critic,
                          const std::string& critic_activation, bool critic_layer_norm, int64_t nfe, bool clip,
-                         double clip_value, FastIsa isa)
+                         double clip_value, FastIsa isa, FastWeights critic_weights)
     : FastBestOfN(field, flow_activation, nfe, clip, clip_value, isa) {
   for (int64_t k = 0; k < critic.num_critics(); ++k)
-    heads_.push_back(FastMLP::from_critic_head(critic, k, critic_activation, critic_layer_norm, isa));
+    heads_.push_back(FastMLP::from_critic_head(critic, k, critic_activation, critic_layer_norm, isa, critic_weights));
 }
 
 FastBestOfN::FastBestOfN(VectorFieldImpl& field, const std::string& flow_activation, int64_t nfe, bool clip,

@@ -34,26 +34,38 @@ struct FastLayer {
   bool layer_norm = false;  // over the layer's outputs
   std::vector<float> ln_w, ln_b;  // affine LayerNorm parameters (empty: none)
   std::vector<float> packed, packed_b;  // panels [out/P][in][P] and bias, zero-padded (P by ISA)
+  // Or borrowed (fast_kernels::borrow_matrix): W [in][out] and bias read in place, in the
+  // memory of keep_w / keep_b when they came from tensors.
+  const float* bw = nullptr;
+  const float* bb = nullptr;
+  torch::Tensor keep_w, keep_b;
 };
+
+// Whether a fused network copies the weights it is built from (a snapshot: inference's cached
+// samplers) or reads them in place where the layout allows (training's per-call passes, over
+// weights that do not change during the call; the critic's [in][out] heads, not a Linear's
+// [out][in]).
+enum class FastWeights { copy, borrow };
 
 class FastMLP {
  public:
   FastMLP() = default;
   static FastMLP from_mlp(MLPImpl& mlp, const std::string& activation, FastIsa isa = best_fast_isa());
-  // Head k of a critic ensemble as a plain MLP.
+  // Head k of a critic ensemble as a plain MLP (borrow: its [in][out] weights read in place).
   static FastMLP from_critic_head(CriticEnsembleImpl& critic, int64_t k, const std::string& activation,
-                                  bool layer_norm, FastIsa isa = best_fast_isa());
+                                  bool layer_norm, FastIsa isa = best_fast_isa(),
+                                  FastWeights weights = FastWeights::copy);
   // From layers the caller filled (w [in][out] row-major, b, activation code, LayerNorm),
   // packed for `isa` (the VLA encoder's linears: otql/nn/vla_fast.h).
   static FastMLP from_layers(std::vector<FastLayer> layers, FastIsa isa = best_fast_isa());
-  // Repacks the weights for `isa`; throws std::invalid_argument if the CPU lacks it.
-  void set_isa(FastIsa isa);
   // y [rows, out] = MLP(x [rows, in]); `scratch` is resized as needed (no allocation once warm).
   void forward(const float* x, int64_t rows, float* y, std::vector<float>& scratch) const;
   int64_t in() const { return layers_.front().in; }
   int64_t out() const { return layers_.back().out; }
 
  private:
+  // Packs the layers' w and b for `isa` (from_layers); throws std::invalid_argument if the CPU lacks it.
+  void set_isa(FastIsa isa);
   std::vector<FastLayer> layers_;
   FastIsa isa_ = FastIsa::generic;
 };
@@ -64,7 +76,7 @@ class FastMLP {
 // one core); the packed AVX-512 tiles reach ~225 GFLOP/s on a 256-wide layer.
 class FastCritic {
  public:
-  FastCritic(CriticEnsembleImpl& critic, FastIsa isa = best_fast_isa());
+  FastCritic(CriticEnsembleImpl& critic, FastIsa isa = best_fast_isa(), FastWeights weights = FastWeights::copy);
   // Q_k(s, a) for every head k: s [R, ds], a [R, da] on the CPU → [K, R]. Row blocks run on
   // the intra-op threads; a row's value does not depend on its block.
   torch::Tensor forward(const torch::Tensor& s, const torch::Tensor& a);
@@ -88,7 +100,7 @@ class FastBestOfN {
  public:
   FastBestOfN(VectorFieldImpl& field, const std::string& flow_activation, CriticEnsembleImpl& critic,
               const std::string& critic_activation, bool critic_layer_norm, int64_t nfe, bool clip,
-              double clip_value, FastIsa isa = best_fast_isa());
+              double clip_value, FastIsa isa = best_fast_isa(), FastWeights critic_weights = FastWeights::copy);
   // The flow alone (no ranking: sample_from with n = 1 only).
   FastBestOfN(VectorFieldImpl& field, const std::string& flow_activation, int64_t nfe, bool clip, double clip_value,
               FastIsa isa = best_fast_isa());

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "otql/nn/fast_forward.h"
 
@@ -25,5 +26,29 @@ void pack_matrix(const float* m, int64_t in, int64_t out, FastIsa isa, FastLayer
 // The same for mᵀ, m [rows][cols] row-major (a layer with in = cols, out = rows), without a
 // transposed copy.
 void pack_matrix_transposed(const float* m, int64_t rows, int64_t cols, FastIsa isa, FastLayer& L);
+// Whether a layer of `out` outputs can read its W [in][out] in place (the tiles then load each
+// panel's rows with a stride of out): out a multiple of the panel width, or 1.
+bool can_borrow(int64_t out, FastIsa isa);
+// L becomes the layer of m [in][out] with bias (null: zero) read in place, nothing copied: m
+// must stay alive and unchanged while L is used (the caller's, or L.keep). Same results as
+// packing. Requires can_borrow.
+void borrow_matrix(const float* m, int64_t in, int64_t out, const float* bias, FastIsa isa, FastLayer& L);
+// borrow_matrix (zero bias) where the width allows, else pack_matrix.
+void pack_or_borrow(const float* m, int64_t in, int64_t out, FastIsa isa, FastLayer& L);
+// One layer to pack from a parameter's own memory: W as [in][out] (in_out) or [out][in]
+// (torch::nn::Linear), and the bias (null: zero); `borrow`: read an [in][out] W in place
+// where can_borrow allows (the caller keeps the memory alive and unchanged).
+struct PackJob {
+  const float* m;
+  bool in_out;
+  int64_t in, out;
+  const float* bias;
+  FastLayer* L;
+  bool borrow = false;
+};
+// Packs every job's layer for `isa` (activation and LayerNorm fields untouched), the panels
+// split over the intra-op threads by size unless called inside a parallel region; the same
+// floats as pack_matrix / pack_matrix_transposed whatever the thread count.
+void pack_layers(const std::vector<PackJob>& jobs, FastIsa isa);
 
 }  // namespace otql::fast_kernels

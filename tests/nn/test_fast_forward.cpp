@@ -4,6 +4,8 @@
 
 #include "agents/actor_critic.h"
 #include "otql/nn/fast_forward.h"
+#include "otql/nn/fast_kernels.h"
+#include "tests/nn/thread_count.h"
 
 using namespace otql;
 
@@ -150,4 +152,79 @@ TEST_CASE("the fused critic gives every head's Q as CriticEnsemble does, on 1 an
   auto s_next = torch::randn({20, 3}), a_next = torch::rand({20, 4});
   CHECK(torch::allclose(td_target(target, b, s_next, a_next, 0.5, true), td_target(target, b, s_next, a_next, 0.5, false),
                         1e-4, 1e-5));
+}
+
+TEST_CASE("pack_layers packs pack_matrix's floats on 1 and 2 threads; borrowed weights compute what packed ones do",
+          "[fast]") {
+  // Widths that are and are not multiples of the 16/32-output panels, a one-output head, and
+  // enough floats (> 64 K) for the panels to be split over two threads.
+  const std::vector<std::pair<int64_t, int64_t>> shapes = {{13, 256}, {256, 256}, {256, 10}, {256, 1}, {37, 48}, {64, 32}};
+  torch::manual_seed(3);
+  std::vector<torch::Tensor> mats, biases;
+  for (auto [in, out] : shapes) mats.push_back(torch::randn({in * out})), biases.push_back(torch::randn({out}));
+  for (auto isa : {FastIsa::generic, FastIsa::avx2, FastIsa::avx512}) {
+    if (!fast_isa_supported(isa)) continue;
+    for (bool in_out : {true, false}) {
+      // References: one layer at a time, serially, the bias put where each kernel reads it.
+      std::vector<FastLayer> ref(shapes.size());
+      for (size_t i = 0; i < shapes.size(); ++i) {
+        auto [in, out] = shapes[i];
+        const float* m = mats[i].data_ptr<float>();
+        if (in_out) fast_kernels::pack_matrix(m, in, out, isa, ref[i]);
+        else fast_kernels::pack_matrix_transposed(m, out, in, isa, ref[i]);
+        auto& b = ref[i].packed.empty() ? ref[i].b : ref[i].packed_b;
+        std::copy_n(biases[i].data_ptr<float>(), out, b.begin());
+      }
+      for (int threads : {1, 2}) {
+        test::ThreadCount tc(threads);
+        std::vector<FastLayer> got(shapes.size());
+        std::vector<fast_kernels::PackJob> jobs;
+        for (size_t i = 0; i < shapes.size(); ++i)
+          jobs.push_back({mats[i].data_ptr<float>(), in_out, shapes[i].first, shapes[i].second,
+                          biases[i].data_ptr<float>(), &got[i]});
+        fast_kernels::pack_layers(jobs, isa);
+        for (size_t i = 0; i < shapes.size(); ++i) {
+          INFO(fast_isa_name(isa) << (in_out ? " [in][out] " : " [out][in] ") << shapes[i].first << "x"
+                                  << shapes[i].second << ", " << threads << " threads");
+          CHECK(got[i].packed == ref[i].packed);
+          CHECK(got[i].packed_b == ref[i].packed_b);
+          CHECK(got[i].w == ref[i].w);
+          CHECK(got[i].b == ref[i].b);
+          CHECK(got[i].bw == nullptr);
+        }
+      }
+      if (!in_out) continue;
+      // Borrowed where the width allows: the very same outputs as the packed layer, bit for bit.
+      std::vector<FastLayer> lent(shapes.size());
+      std::vector<fast_kernels::PackJob> jobs;
+      for (size_t i = 0; i < shapes.size(); ++i)
+        jobs.push_back({mats[i].data_ptr<float>(), true, shapes[i].first, shapes[i].second, biases[i].data_ptr<float>(),
+                        &lent[i], /*borrow=*/true});
+      fast_kernels::pack_layers(jobs, isa);
+      for (size_t i = 0; i < shapes.size(); ++i) {
+        auto [in, out] = shapes[i];
+        const bool borrowed = fast_kernels::can_borrow(out, isa);
+        INFO(fast_isa_name(isa) << " " << in << "x" << out);
+        CHECK((lent[i].bw != nullptr) == borrowed);
+        CHECK(borrowed == (isa != FastIsa::generic && (out == 1 || out % (isa == FastIsa::avx512 ? 32 : 16) == 0)));
+        for (int64_t rows : {1, 5, 8, 9, 37}) {
+          auto x = torch::randn({rows, in});
+          std::vector<float> y_ref(size_t(rows * out)), y_got(size_t(rows * out));
+          fast_kernels::dense(isa, ref[i], x.data_ptr<float>(), rows, y_ref.data());
+          fast_kernels::dense(isa, lent[i], x.data_ptr<float>(), rows, y_got.data());
+          CHECK(y_got == y_ref);
+        }
+      }
+    }
+  }
+  // A critic read in place gives the copied critic's Q bit for bit, on 1 and 2 threads.
+  CriticConfig cc;
+  cc.hidden = {64, 64}, cc.num_critics = 2;
+  CriticEnsemble critic(5, 7, cc);
+  auto s = torch::randn({300, 5}), a = torch::rand({300, 7});
+  for (int threads : {1, 2}) {
+    test::ThreadCount tc(threads);
+    CHECK(torch::equal(FastCritic(*critic, best_fast_isa(), FastWeights::borrow).forward(s, a),
+                       FastCritic(*critic).forward(s, a)));
+  }
 }
