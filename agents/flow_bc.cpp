@@ -67,9 +67,11 @@ CFMTerm cfm_term(FlowPolicy& policy, const CouplingConfig& coupling, const Chunk
 }
 
 Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const CouplingConfig& coupling,
-                 const ChunkBatch& batch, const torch::Tensor& advantage, const torch::Tensor& weights, bool fused) {
+                 const ChunkBatch& batch, const torch::Tensor& advantage, const torch::Tensor& weights, bool fused,
+                 const std::function<void()>& beside_coupling) {
   ScopedPhase phase("flow_update");
-  auto p = cfm_pairs(policy, coupling, batch, advantage, weights);
+  CFMPairs p;
+  run_alongside([&] { p = cfm_pairs(policy, coupling, batch, advantage, weights); }, beside_coupling);
   const int64_t B = p.z.size(0);
   const auto params = policy->parameters();
   // The pairs are fixed by now, so the loss is a sum over row blocks of pairs (each block's

@@ -66,9 +66,11 @@ CFMTerm cfm_term(FlowPolicy& policy, const CouplingConfig& coupling, const Chunk
                  const torch::Tensor& advantage = {}, const torch::Tensor& weights = {});
 // cfm_term, then one optimizer step on it; metrics: actor_loss and the diagnostics. `fused`:
 // the gradients through the fused CPU backward (otql/nn/fast_backward.h) where it can run.
+// `beside_coupling`: work that shares nothing with this step, run on a second thread while the
+// (serial) coupling runs (run_alongside, otql/nn/row_blocks.h).
 Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const CouplingConfig& coupling,
                  const ChunkBatch& batch, const torch::Tensor& advantage = {}, const torch::Tensor& weights = {},
-                 bool fused = false);
+                 bool fused = false, const std::function<void()>& beside_coupling = {});
 
 // Loads a flow_bc checkpoint into `policy` (the base flow v_θ̄ of otql, ewfm and dsrl);
 // throws std::invalid_argument naming agent.base_checkpoint and the file.

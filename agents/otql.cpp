@@ -30,16 +30,16 @@ Metrics OTQLAgent::update(const ChunkBatch& b) {
 
   // 3–4. wCOT coupling (eqs. 3–7) and the CFM update (eq. 1); uniform weights (plain
   // OT-CFM) during the first bc_steps updates.
+  // 5. Target network: its EMA needs neither, so it runs beside the (serial) coupling, on the
+  // second core when there is one.
   CouplingConfig cc = cfg_.coupling;
   auto& updates = model_->updates;
   if (updates.item<int64_t>() < cfg_.bc_steps) cc.lambda = 0;
-  auto actor = cfm_step(policy, actor_opt_, cc, b, adv, {}, cfg_.fast_gradients);
-
-  // 5. Target network.
-  {
-    ScopedPhase phase("target_ema");
+  const auto target_ema = [&] {
+    ScopedPhase phase("target_ema");  // timed only where it runs on the calling thread
     ema_update(*model_->target_critic, *model_->critic, cfg_.critic.tau);
-  }
+  };
+  auto actor = cfm_step(policy, actor_opt_, cc, b, adv, {}, cfg_.fast_gradients, target_ema);
   updates += 1;
   m.push_back({"v_mean", v_mean});
   m.push_back({"adv_std", adv.std().item<double>()});

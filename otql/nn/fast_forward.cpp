@@ -524,21 +524,29 @@ FastMLP FastMLP::from_critic_head(CriticEnsembleImpl& critic, int64_t k, const s
 void FastMLP::forward(const float* x, int64_t rows, float* y, std::vector<float>& scratch) const {
   int64_t widest = 0;
   for (const auto& L : layers_) widest = std::max(widest, L.out);
-  scratch.resize(size_t(2 * rows * widest));
-  float *a = scratch.data(), *b = a + rows * widest;
-  const float* cur = x;
-  for (size_t l = 0; l < layers_.size(); ++l) {
-    const auto& L = layers_[l];
-    float* dst = l + 1 == layers_.size() ? y : (cur == a ? b : a);
-    dense(isa_, L, cur, rows, dst);
-    // Row by row: a vector loop's scalar remainder can round differently from its lanes, so
-    // over the whole block a row's values would depend on where the block starts (1 vs 2 threads
-    // gave results 3e-7 apart with GELU on 33-wide layers).
-    if (L.activation)
-      for (int64_t r = 0; r < rows; ++r) activate(isa_, dst + r * L.out, L.out, L.activation);
-    if (L.layer_norm)
-      for (int64_t r = 0; r < rows; ++r) layer_norm(isa_, dst + r * L.out, L.out, L);
-    cur = dst;
+  // All layers on 256 rows at a time: the two activation buffers (2 × 256 KB at 256 wide) and a
+  // layer's weights stay in a 1 MB L2 (1280 candidate rows at once spilled to L3; measured
+  // ≤ 1.5 % faster, within the machine's noise, and it bounds the scratch).
+  constexpr int64_t kChunk = 256;
+  const int64_t chunk = std::min(rows, kChunk);
+  scratch.resize(size_t(2 * chunk * widest));
+  for (int64_t r0 = 0; r0 < rows; r0 += chunk) {
+    const int64_t n = std::min(chunk, rows - r0);
+    float *a = scratch.data(), *b = a + chunk * widest;
+    const float* cur = x + r0 * layers_.front().in;
+    for (size_t l = 0; l < layers_.size(); ++l) {
+      const auto& L = layers_[l];
+      float* dst = l + 1 == layers_.size() ? y + r0 * L.out : (cur == a ? b : a);
+      dense(isa_, L, cur, n, dst);
+      // Row by row: a vector loop's scalar remainder can round differently from its lanes, so
+      // over the whole block a row's values would depend on where the block starts (1 vs 2
+      // threads gave results 3e-7 apart with GELU on 33-wide layers).
+      if (L.activation)
+        for (int64_t r = 0; r < n; ++r) activate(isa_, dst + r * L.out, L.out, L.activation);
+      if (L.layer_norm)
+        for (int64_t r = 0; r < n; ++r) layer_norm(isa_, dst + r * L.out, L.out, L);
+      cur = dst;
+    }
   }
 }
 
@@ -649,18 +657,22 @@ void FastBestOfN::run(const float* cp, const float* zp, int64_t B, int64_t n, fl
   auto& x = w.x;
   w.in.resize(size_t(R * din)), w.v.resize(size_t(R * D));
   const float dt = 1.f / float(nfe_);
+  float time_row[64];  // this step's time features, the same for every row
+  std::vector<float> time_big;
+  float* tf = time_dim_ <= 64 ? time_row : (time_big.resize(size_t(time_dim_)), time_big.data());
   for (int64_t k = 0; k < nfe_; ++k) {
     const float t = float(k) * dt;
+    if (fourier_) {  // once per step (per row they were ~2 % of a training step's sampling)
+      const int64_t h = int64_t(freqs_.size());
+      for (int64_t f = 0; f < h; ++f) tf[f] = std::sin(t * freqs_[size_t(f)]);
+      for (int64_t f = 0; f < h; ++f) tf[h + f] = std::cos(t * freqs_[size_t(f)]);
+    } else {
+      tf[0] = t;
+    }
     for (int64_t r = 0; r < R; ++r) {  // the field's input [x, time features, condition]
       float* row = w.in.data() + r * din;
       std::copy(x.begin() + r * D, x.begin() + (r + 1) * D, row);
-      if (fourier_) {
-        const int64_t h = int64_t(freqs_.size());
-        for (int64_t f = 0; f < h; ++f) row[D + f] = std::sin(t * freqs_[size_t(f)]);
-        for (int64_t f = 0; f < h; ++f) row[D + h + f] = std::cos(t * freqs_[size_t(f)]);
-      } else {
-        row[D] = t;
-      }
+      std::copy(tf, tf + time_dim_, row + D);
       std::copy(cp + (r / n) * dc, cp + (r / n + 1) * dc, row + D + time_dim_);
     }
     field_.forward(w.in.data(), R, w.v.data(), w.scratch);

@@ -45,6 +45,18 @@ void for_each_row_block(int64_t n, int64_t blocks, const std::function<void(int6
   for_each_block(n, blocks, body);
 }
 
+void run_alongside(const std::function<void()>& main, const std::function<void()>& side) {
+  if (!side) return main();
+  if (at::in_parallel_region() || at::get_num_threads() < 2) {
+    main();
+    return side();
+  }
+  // Two tasks on a team of at least two: the calling thread (thread 0) takes task 0.
+  at::parallel_for(0, 2, 1, [&](int64_t b, int64_t e) {
+    for (int64_t i = b; i < e; ++i) i == 0 ? main() : side();
+  });
+}
+
 torch::Tensor map_row_blocks(int64_t n, const torch::Device& device,
                              const std::function<torch::Tensor(int64_t, int64_t)>& f, int64_t min_rows) {
   const int64_t blocks = block_count(n, device, min_rows);

@@ -49,6 +49,13 @@ BlockGradients row_block_gradients(int64_t n, const torch::Device& device, const
 int64_t row_block_count(int64_t n, const torch::Device& device, int64_t min_rows = 16);
 void for_each_row_block(int64_t n, int64_t blocks, const std::function<void(int64_t, int64_t, int64_t)>& body);
 
+// main() on the calling thread and, at the same time, side() on a second intra-op thread (one
+// parallel region of two tasks), when there are two threads and no enclosing region; else
+// main(), then side(). For two serial pieces of work that touch nothing in common (the
+// coupling, and a target network's EMA): a core that would idle during main() does side().
+// Inside both, LibTorch ops run on their own thread only; exceptions are rethrown here.
+void run_alongside(const std::function<void()>& main, const std::function<void()>& side);
+
 // p.grad = g for each defined g (copied into the existing gradient where zero_grad left one).
 void set_gradients(const std::vector<torch::Tensor>& params, const std::vector<torch::Tensor>& grads);
 // One optimizer step on them: opt.zero_grad(), set_gradients, opt.step().
