@@ -325,6 +325,33 @@ void pack(FastLayer& L, int P) { otql::pack(L, P); }
 void dense(FastIsa isa, const FastLayer& L, const float* x, int64_t rows, float* y) { otql::dense(isa, L, x, rows, y); }
 void activate(FastIsa isa, float* v, int64_t n, int code) { otql::activate(isa, v, n, code); }
 float layer_norm(FastIsa isa, float* v, int64_t n, const FastLayer& L) { return otql::layer_norm(isa, v, n, L); }
+#if defined(__x86_64__) && defined(__GNUC__)
+// d[k][j] = s[j][k] for an 8 × 8 block (row strides lds, ldd).
+__attribute__((target("avx2"))) void transpose8x8(const float* s, int64_t lds, float* d, int64_t ldd) {
+  __m256 r[8], t[8];
+  for (int k = 0; k < 8; ++k) r[k] = _mm256_loadu_ps(s + k * lds);
+  for (int k = 0; k < 8; k += 2) t[k] = _mm256_unpacklo_ps(r[k], r[k + 1]), t[k + 1] = _mm256_unpackhi_ps(r[k], r[k + 1]);
+  r[0] = _mm256_shuffle_ps(t[0], t[2], 0x44), r[1] = _mm256_shuffle_ps(t[0], t[2], 0xEE);
+  r[2] = _mm256_shuffle_ps(t[1], t[3], 0x44), r[3] = _mm256_shuffle_ps(t[1], t[3], 0xEE);
+  r[4] = _mm256_shuffle_ps(t[4], t[6], 0x44), r[5] = _mm256_shuffle_ps(t[4], t[6], 0xEE);
+  r[6] = _mm256_shuffle_ps(t[5], t[7], 0x44), r[7] = _mm256_shuffle_ps(t[5], t[7], 0xEE);
+  for (int k = 0; k < 4; ++k) {
+    _mm256_storeu_ps(d + k * ldd, _mm256_permute2f128_ps(r[k], r[k + 4], 0x20));
+    _mm256_storeu_ps(d + (k + 4) * ldd, _mm256_permute2f128_ps(r[k], r[k + 4], 0x31));
+  }
+}
+bool transpose_fast() {
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  return avx2;
+}
+#else
+void transpose8x8(const float* s, int64_t lds, float* d, int64_t ldd) {
+  for (int j = 0; j < 8; ++j)
+    for (int k = 0; k < 8; ++k) d[k * ldd + j] = s[j * lds + k];
+}
+bool transpose_fast() { return false; }
+#endif
+
 namespace {
 // Sizes L as the layer in → out packed for `isa` (buffers reused when already that size), the
 // one-column kernel's w from m, zero bias; the panels are left to fill_panel.
@@ -347,12 +374,15 @@ void fill_panel(const float* m, bool in_out, int64_t p, int P, FastLayer& L) {
     }
     return;
   }
-  // Output j of the panel is row p·P + j of m: each read once, contiguously, and written with a
-  // stride of P into the panel (in × P floats: 32 KB for 256 inputs, in L1).
-  for (int64_t j = 0; j < width; ++j) {
-    const float* src = m + (p * P + j) * in;
-    for (int64_t c = 0; c < in; ++c) dst[c * P + j] = src[c];
-  }
+  // Output j of the panel is row p·P + j of m: 8 × 8 blocks transposed in registers (a
+  // float at a time this was 0.4 ms of every training step: a Linear's forward and a critic's
+  // dX are packed at each update), the edges a float at a time.
+  const float* src = m + p * P * in;
+  const int64_t j8 = transpose_fast() ? width / 8 * 8 : 0, c8 = in / 8 * 8;
+  for (int64_t j = 0; j < j8; j += 8)
+    for (int64_t c = 0; c < c8; c += 8) transpose8x8(src + j * in + c, in, dst + c * P + j, P);
+  for (int64_t j = 0; j < width; ++j)
+    for (int64_t c = j < j8 ? c8 : 0; c < in; ++c) dst[c * P + j] = src[j * in + c];
   for (int64_t j = width; j < P; ++j)
     for (int64_t c = 0; c < in; ++c) dst[c * P + j] = 0.f;
 }

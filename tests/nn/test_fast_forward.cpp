@@ -174,6 +174,15 @@ TEST_CASE("pack_layers packs pack_matrix's floats on 1 and 2 threads; borrowed w
         else fast_kernels::pack_matrix_transposed(m, out, in, isa, ref[i]);
         auto& b = ref[i].packed.empty() ? ref[i].b : ref[i].packed_b;
         std::copy_n(biases[i].data_ptr<float>(), out, b.begin());
+        // The layout itself, float by float: panel p holds W[c][p·P + j] at (p·in + c)·P + j.
+        const int64_t P = fast_kernels::panel_width(isa);
+        if (P == 0) continue;
+        std::vector<float> naive(size_t((out + P - 1) / P * in * P), 0.f);
+        for (int64_t o = 0; o < out; ++o)
+          for (int64_t c = 0; c < in; ++c)
+            naive[size_t(((o / P) * in + c) * P + o % P)] = in_out ? m[c * out + o] : m[o * in + c];
+        INFO(fast_isa_name(isa) << (in_out ? " [in][out] " : " [out][in] ") << in << "x" << out);
+        CHECK(std::equal(naive.begin(), naive.end(), ref[i].packed.begin(), ref[i].packed.end()));
       }
       for (int threads : {1, 2}) {
         test::ThreadCount tc(threads);
