@@ -16,8 +16,8 @@
 #             step-10000 checkpoints at N 1-16 (NFE 10) and N 5 (NFE 2), the same 50 episodes
 #   targetn   the TD target's best-of-N: OTQL on puzzle-3x3-task2 with agent.num_samples 5 and 32,
 #             then both arms re-evaluated at N 1-16 (NFE 2) and N 5 (NFE 10)
-#   reward    the reward ablation: OTQL and FQL on puzzle-3x3-task1 with the suite's per-subtask
-#             reward (runner.sparse_reward=false) against the table's sparse one (qc/qam's --sparse)
+#   reward    the reward ablation: OTQL and FQL on puzzle-3x3-task1 and scene-task1 with the suite's
+#             per-subtask reward (runner.sparse_reward=false) against the table's sparse one (qc/qam's --sparse)
 #   report    archive under docs/results, then aggregate, family tables and learning curves from
 #             the archive (this session's runs and every earlier session's archived ones)
 #   all       every stage in this order
@@ -121,7 +121,7 @@ for stage in "${stages[@]}"; do
           --num-samples 5 --checkpoint step_10000.pt "${runs[@]}"
       done ;;
     reward)
-      sweep --name manip-reward --agents "otql fql" --tasks puzzle-3x3-task1 --vary runner.sparse_reward=false \
+      sweep --name manip-reward --agents "otql fql" --tasks "puzzle-3x3-task1 scene-task1" --vary runner.sparse_reward=false \
         --configs 'configs/manip/{task}_{agent}.yaml' ;;
     report)
       archived="manip-offline manip-online manip-nfe manip-target-n manip-reward"  # one list: the message cannot go stale

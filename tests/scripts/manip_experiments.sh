@@ -43,13 +43,15 @@ expect 0 "archived  runs/manip-offline/scene-task2/otql/seed0 (docs/results/mani
   "$me" --seeds "0 1" --dry-run offline2
 out=$("$me" --seeds "0 1" --dry-run offline2 2>&1)
 ! grep -q '^runs/manip-offline/scene-task2/otql/seed0 ' <<<"$out" || { echo "FAIL: an archived run is listed"; fail=1; }
-# reward: OTQL and FQL on puzzle-3x3-task1 with the per-subtask reward, the sparse-reward configs otherwise.
+# reward: OTQL and FQL on puzzle-3x3-task1 and scene-task1 with the per-subtask reward, the sparse-reward configs otherwise.
 out=$("$me" --seeds "0" --dry-run reward 2>&1); rc=$?
 [ $rc = 0 ] || { echo "FAIL: reward dry run exit $rc"; echo "$out" | tail -5; fail=1; }
 grep -qF "runs/manip-reward/puzzle-3x3-task1/otql/runner.sparse_reward=false/seed0 configs/manip/puzzle-3x3-task1_otql.yaml 1 task=puzzle-3x3-task1 seed=0 runner.sparse_reward=false" <<<"$out" ||
   { echo "FAIL: reward stage lacks the dense-reward run"; echo "$out" | head; fail=1; }
 grep -qF "runs/manip-reward/puzzle-3x3-task1/fql/runner.sparse_reward=false/seed0 configs/manip/puzzle-3x3-task1_fql.yaml" <<<"$out" ||
   { echo "FAIL: reward stage lacks FQL"; fail=1; }
+grep -qF "runs/manip-reward/scene-task1/otql/runner.sparse_reward=false/seed0 configs/manip/scene-task1_otql.yaml" <<<"$out" ||
+  { echo "FAIL: reward stage lacks the second family (scene-task1)"; fail=1; }
 # The online base flow_bc is run again even when archived: its checkpoint is not in the archive.
 : >"$tmp/repo/datasets/open-microwave-demos.h5"
 mkdir -p "$tmp/repo/docs/results/manip-online/open-microwave/flow_bc/seed0"
