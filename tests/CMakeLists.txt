@@ -64,6 +64,10 @@ set_tests_properties(sweep_cli PROPERTIES TIMEOUT 180)
 # archived runs skipped; dry runs in a scratch copy of scripts/ and configs/.
 add_test(NAME manip_experiments COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/manip_experiments.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(manip_experiments PROPERTIES TIMEOUT 120)
+# scripts/bench_ab.sh (alternating A/B timing of builds) against stand-in binaries: arguments,
+# dry run, alternation, medians, a failing build.
+add_test(NAME bench_ab COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/bench_ab.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(bench_ab PROPERTIES TIMEOUT 60)
 # scripts/plot.py on plain run folders and above a sweep (markers, seeds), plot_moons.py ticks and legend.
 add_test(NAME plot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/plot.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:otql_cli>)
 set_tests_properties(plot PROPERTIES TIMEOUT 180)
