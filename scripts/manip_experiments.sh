@@ -15,7 +15,8 @@
 #   candidates  the best-of-N study: finished puzzle-3x3 QC and OTQL runs re-evaluated from their
 #             step-10000 checkpoints at N 1-16 (NFE 10) and N 5 (NFE 2), the same 50 episodes
 #   targetn   the TD target's best-of-N: OTQL on puzzle-3x3-task2 with agent.num_samples 5 and 32,
-#             then both arms re-evaluated at N 1-16 (NFE 2) and N 5 (NFE 10)
+#             then both arms re-evaluated at N 1-16 (NFE 2) and N 5 (NFE 10); on scene-task1 the
+#             target's N alone (agent.target_samples=32, inference at the config's N 5)
 #   reward    the reward ablation: OTQL and FQL on puzzle-3x3-task1 and scene-task1 with the suite's
 #             per-subtask reward (runner.sparse_reward=false) against the table's sparse one (qc/qam's --sparse)
 #   report    archive under docs/results, then aggregate, family tables and learning curves from
@@ -106,6 +107,8 @@ for stage in "${stages[@]}"; do
     targetn)
       sweep --name manip-target-n --agents otql --tasks puzzle-3x3-task2 --vary agent.num_samples=5,32 \
         --configs 'configs/manip/puzzle-3x3-task1_{agent}.yaml'
+      sweep --name manip-target-n --agents otql --tasks scene-task1 --vary agent.target_samples=32 \
+        --configs 'configs/manip/{task}_{agent}.yaml'
       [ ${#dry[@]} -gt 0 ] && continue
       mkdir -p runs/manip-candidates
       for arm in 5 32; do

@@ -52,6 +52,11 @@ grep -qF "runs/manip-reward/puzzle-3x3-task1/fql/runner.sparse_reward=false/seed
   { echo "FAIL: reward stage lacks FQL"; fail=1; }
 grep -qF "runs/manip-reward/scene-task1/otql/runner.sparse_reward=false/seed0 configs/manip/scene-task1_otql.yaml" <<<"$out" ||
   { echo "FAIL: reward stage lacks the second family (scene-task1)"; fail=1; }
+# targetn: the scene-task1 arm changes the target's N alone.
+out=$("$me" --seeds "0" --dry-run targetn 2>&1); rc=$?
+[ $rc = 0 ] || { echo "FAIL: targetn dry run exit $rc"; echo "$out" | tail -5; fail=1; }
+grep -qF "runs/manip-target-n/scene-task1/otql/agent.target_samples=32/seed0 configs/manip/scene-task1_otql.yaml" <<<"$out" ||
+  { echo "FAIL: targetn stage lacks the scene-task1 target-N arm"; echo "$out" | head; fail=1; }
 # The online base flow_bc is run again even when archived: its checkpoint is not in the archive.
 : >"$tmp/repo/datasets/open-microwave-demos.h5"
 mkdir -p "$tmp/repo/docs/results/manip-online/open-microwave/flow_bc/seed0"
