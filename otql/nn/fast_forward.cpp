@@ -274,27 +274,6 @@ bool cpu_has(FastIsa isa) { return isa == FastIsa::generic; }
 
 int panel_width(FastIsa isa) { return isa == FastIsa::avx512 ? 32 : isa == FastIsa::avx2 ? 16 : 0; }
 
-// Packs L.w [in][out] into panels of P outputs, [panel][in][P], zero-padded, and the bias alike.
-void pack(FastLayer& L, int P) {
-  L.packed.clear(), L.packed_b.clear();
-  if (P == 0) return;
-  const int64_t panels = (L.out + P - 1) / P;
-  L.packed.resize(size_t(panels * L.in * P));  // every value written below (pads zeroed there)
-  L.packed_b.assign(size_t(panels * P), 0.f);
-  // Rows of w outer, the panel's columns inner: both sides contiguous. (Columns outer read and
-  // wrote with strides of `out` and P floats: packing was 2.7 % of a training step, since the
-  // weights are packed afresh at every update.)
-  for (int64_t p = 0; p < panels; ++p) {
-    const int64_t width = std::min<int64_t>(P, L.out - p * P);
-    std::copy(L.b.begin() + p * P, L.b.begin() + p * P + width, L.packed_b.begin() + p * P);
-    for (int64_t i = 0; i < L.in; ++i) {
-      auto dst = L.packed.begin() + (p * L.in + i) * P;
-      std::copy(L.w.begin() + i * L.out + p * P, L.w.begin() + i * L.out + p * P + width, dst);
-      std::fill(dst + width, dst + P, 0.f);
-    }
-  }
-}
-
 void dense(FastIsa isa, const FastLayer& L, const float* x, int64_t rows, float* y) {
   const bool col = L.out == 1 && (L.bw || int64_t(L.w.size()) == L.in);
   if (col && isa == FastIsa::avx512) dense_col_avx512(L, x, rows, y);
@@ -321,7 +300,6 @@ float layer_norm(FastIsa isa, float* v, int64_t n, const FastLayer& L) {
 namespace fast_kernels {
 int activation_code(const std::string& name) { return otql::activation_code(name); }
 int panel_width(FastIsa isa) { return otql::panel_width(isa); }
-void pack(FastLayer& L, int P) { otql::pack(L, P); }
 void dense(FastIsa isa, const FastLayer& L, const float* x, int64_t rows, float* y) { otql::dense(isa, L, x, rows, y); }
 void activate(FastIsa isa, float* v, int64_t n, int code) { otql::activate(isa, v, n, code); }
 float layer_norm(FastIsa isa, float* v, int64_t n, const FastLayer& L) { return otql::layer_norm(isa, v, n, L); }
@@ -406,6 +384,17 @@ void pack_one(const float* m, bool in_out, int64_t in, int64_t out, FastIsa isa,
 }
 }  // namespace
 
+// Packs L.w [in][out] (and L.b) into panels of P outputs, [panel][in][P], zero-padded: the
+// from_layers path, which keeps w and b so that set_isa can repack.
+void pack(FastLayer& L, int P) {
+  L.packed.clear(), L.packed_b.clear();
+  if (P == 0) return;
+  const int64_t panels = (L.out + P - 1) / P;
+  L.packed.resize(size_t(panels * L.in * P));  // every value written by fill_panel (pads zeroed there)
+  L.packed_b.assign(size_t(panels * P), 0.f);
+  std::copy(L.b.begin(), L.b.begin() + L.out, L.packed_b.begin());  // output o at o: panels are consecutive
+  for (int64_t p = 0; p < panels; ++p) fill_panel(L.w.data(), /*in_out=*/true, p, P, L);
+}
 void pack_matrix(const float* m, int64_t in, int64_t out, FastIsa isa, FastLayer& L) {
   pack_one(m, /*in_out=*/true, in, out, isa, L);
 }
@@ -489,7 +478,7 @@ const char* fast_isa_name(FastIsa isa) {
 void FastMLP::set_isa(FastIsa isa) {
   if (!fast_isa_supported(isa)) throw std::invalid_argument(std::string("fast forward: this CPU lacks ") + fast_isa_name(isa));
   isa_ = isa;
-  for (auto& L : layers_) pack(L, panel_width(isa));
+  for (auto& L : layers_) fast_kernels::pack(L, panel_width(isa));
 }
 
 FastMLP FastMLP::from_layers(std::vector<FastLayer> layers, FastIsa isa) {
