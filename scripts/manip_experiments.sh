@@ -135,18 +135,8 @@ for stage in "${stages[@]}"; do
         [ -d "docs/results/$name" ] || { echo "$name: not run yet"; continue; }
         mkdir -p "runs/$name"
         scripts/aggregate "docs/results/$name" --csv "runs/$name/aggregate.csv" --md "runs/$name/aggregate.md"
-        if [ "$name" = manip-online ]; then
-          # Session 8's otql/fql/ewfm online runs predate the archive: a figure from an archive
-          # without them would replace the committed one (which has them) with a poorer one.
-          missing=$(for a in otql fql ewfm; do [ -d "docs/results/$name/open-microwave/$a" ] || printf '%s ' "$a"; done)
-          if [ -n "$missing" ]; then
-            echo "$name: the archive lacks ${missing}on open-microwave; docs/plots/$name left as committed"
-          else
-            scripts/plot.py "docs/results/$name" --out "docs/plots/$name" --x env_steps
-          fi
-        else
-          scripts/plot.py "docs/results/$name" --out "docs/plots/$name"
-        fi
+        x=(); [ "$name" = manip-online ] && x=(--x env_steps)  # online curves against environment steps
+        scripts/plot.py "docs/results/$name" --out "docs/plots/$name" "${x[@]}"
       done
       if [ -d runs/manip-candidates ]; then  # the tables only: the cells stay in runs/
         mkdir -p docs/results/manip-candidates && cp runs/manip-candidates/*.csv docs/results/manip-candidates/

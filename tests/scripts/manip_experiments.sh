@@ -3,8 +3,8 @@
 # --help and bad arguments, a missing dataset stops a stage (exit 2, naming the file and the
 # collect command), the offline2 stage's runs (task2 of each family through the task1 configs),
 # an archived run (docs/results) counted as finished, and the online base run even when archived
-# (its checkpoint is not archived); report keeps the committed online figure when the archive
-# lacks the agents it shows. Dry runs and the report stage only: nothing is trained.
+# (its checkpoint is not archived); report aggregates and plots the online archive. Dry runs
+# and the report stage only: nothing is trained.
 #   bash tests/scripts/manip_experiments.sh SOURCE_DIR
 set -uo pipefail
 src=$(cd "$1" && pwd)
@@ -79,13 +79,12 @@ done
 
 # report's dry run names every sweep the report archives (the list the loop uses)
 expect 0 "would archive runs/{manip-offline,manip-online,manip-nfe,manip-target-n,manip-reward}" -- "$me" --dry-run report
-# report: an online archive without session 8's otql/fql/ewfm runs leaves the committed
-# open-microwave figure alone (a figure from flow_bc and QC alone would replace it).
+# report: the online archive aggregated and drawn (against environment steps).
 cp "$src/scripts/"{aggregate,archive_results,plot.py,family_table.py} "$tmp/repo/scripts/"
 rm -rf "$tmp/repo/docs/results" && mkdir -p "$tmp/repo/docs/results/manip-online/open-microwave"
-cp -r "$src/docs/results/manip-online/open-microwave/flow_bc" "$tmp/repo/docs/results/manip-online/open-microwave/"
-expect 0 "manip-online: the archive lacks otql fql ewfm on open-microwave; docs/plots/manip-online left as committed" -- "$me" report
-[ ! -e "$tmp/repo/docs/plots/manip-online" ] || { echo "FAIL: report wrote docs/plots/manip-online"; fail=1; }
+cp -r "$src/docs/results/manip-online/open-microwave/"{flow_bc,qc} "$tmp/repo/docs/results/manip-online/open-microwave/"
+expect 0 "== report" -- "$me" report
+[ -s "$tmp/repo/docs/plots/manip-online/open-microwave.png" ] || { echo "FAIL: report did not draw docs/plots/manip-online/open-microwave.png"; fail=1; }
 [ -f "$tmp/repo/runs/manip-online/aggregate.csv" ] || { echo "FAIL: report did not aggregate manip-online"; fail=1; }
 [ $fail = 0 ] && echo "manip_experiments: ok"
 exit $fail
