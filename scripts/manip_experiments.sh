@@ -7,6 +7,8 @@
 #   datasets  the play datasets of cube-single/cube-double/scene/puzzle-3x3 and the demos
 #   offline   six agents on cube-double/scene/puzzle-3x3 task1 (10k steps) + cube-single control
 #   offline2  the same six agents on task2 of each family (the task1 configs with task=<family>-task2)
+#   offline3, offline4, offline5  the same on task3, task4, task5 (puzzle-3x3 first: there the
+#             agents differ most on task1-2)
 #   online    open-microwave: flow_bc base on the 10 demos, then otql/fql/ewfm/qc online
 #   online2   arrange-boxes, the same protocol: OTQL from its own config (N 5, the paper's
 #             arrange-boxes setting), fql/ewfm/qc from the open-microwave configs with the task
@@ -21,7 +23,7 @@
 #             per-subtask reward (runner.sparse_reward=false) against the table's sparse one (qc/qam's --sparse)
 #   report    archive under docs/results, then aggregate, family tables and learning curves from
 #             the archive (this session's runs and every earlier session's archived ones)
-#   all       every stage in this order
+#   all       every stage above in this order but offline3-5 (named alone: 54 runs each, ~9 h of one core)
 # Equal gradient steps, data, networks and batch per table (configs/manip/). Runs archived in
 # docs/results by an earlier session count as finished (scripts/sweep.sh --archive). Exit
 # status: that of the first failing sweep (1 a run failed, 2 bad arguments or a missing dataset).
@@ -37,7 +39,7 @@ while [ $# -gt 0 ]; do
     --jobs) jobs=${2:?--jobs needs a number}; shift 2 ;;
     --dry-run) dry=(--dry-run); shift ;;
     -h|--help) usage; exit 0 ;;
-    datasets|offline|offline2|online|online2|nfe|candidates|targetn|reward|report|all) stages+=("$1"); shift ;;
+    datasets|offline|offline[2-5]|online|online2|nfe|candidates|targetn|reward|report|all) stages+=("$1"); shift ;;
     *) echo "manip_experiments.sh: unknown argument '$1'" >&2; usage >&2; exit 2 ;;
   esac
 done
@@ -70,6 +72,11 @@ for stage in "${stages[@]}"; do
     offline2)
       for fam in scene puzzle-3x3 cube-double; do
         sweep --name manip-offline --agents "otql fql ewfm flow_bc dsrl qc" --tasks "$fam-task2" \
+          --configs "configs/manip/$fam-task1_{agent}.yaml"
+      done ;;
+    offline[3-5])
+      for fam in puzzle-3x3 scene cube-double; do
+        sweep --name manip-offline --agents "otql fql ewfm flow_bc dsrl qc" --tasks "$fam-task${stage#offline}" \
           --configs "configs/manip/$fam-task1_{agent}.yaml"
       done ;;
     online)

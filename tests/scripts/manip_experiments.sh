@@ -36,6 +36,16 @@ for want in "runs/manip-offline/scene-task2/qc/seed1 configs/manip/scene-task1_q
 done
 [ "$(grep -c '^runs/manip-offline/' <<<"$out")" = 36 ] || { echo "FAIL: offline2: 36 runs expected"; fail=1; }
 
+# offline3..5: task K of each family through the task1 configs, puzzle-3x3 first.
+out=$("$me" --seeds "0" --dry-run offline4 2>&1); rc=$?
+[ $rc = 0 ] || { echo "FAIL: offline4 dry run exit $rc"; echo "$out" | tail -5; fail=1; }
+grep -qF "runs/manip-offline/cube-double-task4/qc/seed0 configs/manip/cube-double-task1_qc.yaml 1 task=cube-double-task4 seed=0" <<<"$out" ||
+  { echo "FAIL: offline4 lacks cube-double-task4's QC"; echo "$out" | head; fail=1; }
+[ "$(grep -m1 '^runs/manip-offline/' <<<"$out")" = "runs/manip-offline/puzzle-3x3-task4/otql/seed0 configs/manip/puzzle-3x3-task1_otql.yaml 1 task=puzzle-3x3-task4 seed=0" ] ||
+  { echo "FAIL: offline4 does not start with puzzle-3x3's OTQL"; echo "$out" | head; fail=1; }
+[ "$(grep -c '^runs/manip-offline/' <<<"$out")" = 18 ] || { echo "FAIL: offline4: 18 runs expected"; fail=1; }
+expect 2 "unknown argument 'offline6'" -- "$me" --dry-run offline6
+
 # A run an earlier session archived is not run again.
 mkdir -p "$tmp/repo/docs/results/manip-offline/scene-task2/otql/seed0"
 echo '{}' >"$tmp/repo/docs/results/manip-offline/scene-task2/otql/seed0/summary.json"
