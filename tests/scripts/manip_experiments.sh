@@ -17,7 +17,7 @@ fail=0
 export OTQL=otql-not-run  # a dry run never starts it
 
 expect 0 "offline2  the same six agents on task2" -- "$me" --help
-expect 0 "all       every stage in this order" -- "$me" --help   # the whole header, not a fixed line range
+expect 0 "all       every stage above in this order but offline3-5" -- "$me" --help   # the whole header, not a fixed line range
 expect 2 "unknown argument '--bogus'" -- "$me" --bogus
 expect 2 "--jobs must be a positive integer" -- "$me" --jobs 0 offline
 expect 2 "'x' is not a seed" -- "$me" --seeds "0 x" offline
