@@ -9,7 +9,9 @@ One table per task family (cube-double, scene, puzzle-3x3, ...: the task name wi
 inference-NFE groups of the paper, named in each column header (>= 10: flow_bc, dsrl, qc, ewfm; 1: fql; 2: otql), each
 cell the headline of scripts/aggregate (mean over seeds of the last-3-evaluation success) with
 its std and seed count; "—" where an agent has no finished run on a task. The average is over
-the tasks every agent of that column finished ("n/5" says how many of the family's tasks).
+the tasks every agent of that column finished ("n/5" says how many of the family's tasks);
+where the agents' task sets differ, a second average over the tasks every agent shown finished
+(so that a task run by some agents only does not make their averages incomparable).
 The paper's own family means (docs/paper-offline.csv: OGBench's environments, 1M steps) go
 in a separate, labelled row. Variants (sweep --vary) are left out. Written atomically.
 """
@@ -94,6 +96,12 @@ def main():
             vals = [cells[(fam, t, a)][0] for t in tasks if (fam, t, a) in cells]
             avg.append(f"{sum(vals) / len(vals):.2f} ({len(vals)}/5)" if vals else "—")
         out.append("| average (tasks run) | " + " | ".join(avg) + " |\n")
+        shown = [a for a in agents if any((fam, t, a) in cells for t in tasks)]
+        common = [t for t in tasks if all((fam, t, a) in cells for a in shown)]
+        if common and len(common) < max(sum((fam, t, a) in cells for t in tasks) for a in shown):
+            row = [f"{sum(cells[(fam, t, a)][0] for t in common) / len(common):.2f}" if a in shown else "—" for a in agents]
+            k = len(common)
+            out.append(f"| average (the {k} task{'s' if k > 1 else ''} every agent shown ran) | " + " | ".join(row) + " |\n")
         if any((fam, a) in paper for a in agents):
             ref = [f"{paper[(fam, a)]:.2f}" if (fam, a) in paper else "—" for a in agents]
             out.append("| paper, 1M steps, OGBench (5-task mean) | " + " | ".join(ref) + " |\n")

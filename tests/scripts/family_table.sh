@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # scripts/family_table.py: per-family tables from aggregate's CSV — one row per task, averages
-# over the tasks each agent finished, the paper's reference row, variants and unfinished groups
+# over the tasks each agent finished and, where those differ, over the tasks all of them finished, the paper's reference row, variants and unfinished groups
 # left out, bad input refused.
 set -euo pipefail
 src=$1
@@ -21,6 +21,8 @@ fail() { echo "FAIL: $1"; exit 1; }
 grep -q '^| scene-task1 | — | — | — | — | 0.20 ± 0.00 (1) | 0.50 ± 0.10 (3) |$' <<<"$out" || fail "task row"
 grep -q '^| scene-task2 | — | — | — | — | — | 0.30 ± 0.00 (2) |$' <<<"$out" || fail "unfinished group shown as a result"
 grep -q '^| average (tasks run) | — | — | — | — | 0.20 (1/5) | 0.40 (2/5) |$' <<<"$out" || fail "average"
+grep -q '^| average (the 1 task every agent shown ran) | — | — | — | — | 0.20 | 0.50 |$' <<<"$out" || fail "common-task average"
+grep -c 'every agent shown ran' <<<"$out" | grep -qx 1 || fail "common-task average where the task sets agree (puzzle-3x3)"
 grep -q '^| paper, 1M steps, OGBench (5-task mean) | — | 0.99 | — | — | 0.78 | 0.99 |$' <<<"$out" || fail "paper row"
 grep -q '^\*\*puzzle-3x3\*\*' <<<"$out" || fail "second family"
 ! grep -q '0.90' <<<"$out" || fail "a variant entered the table"

@@ -54,6 +54,7 @@ agent:
     pair_sampling: flat
     max_marginal_error: 0.1
   lr: 0.0003
+  fast_gradients: true
 runner:
   mode: offline
   steps: 3000
