@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # scripts/family_table.py: per-family tables from aggregate's CSV — one row per task, averages
-# over the tasks each agent finished and, where those differ, over the tasks all of them finished, the paper's reference row, variants and unfinished groups
-# left out, bad input refused.
+# over the tasks each agent finished and, where those differ, over the tasks all of them
+# finished, the paper's reference row, variants and unfinished groups left out, bad input refused.
 set -euo pipefail
 src=$1
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
