@@ -68,7 +68,7 @@ set_source_files_properties(
   otql/ot/sinkhorn_simd.cpp otql/core/build_info.cpp
   otql/cli/main.cpp otql/cli/common.cpp otql/cli/list.cpp otql/cli/collect.cpp envs/env.cpp envs/mujoco_model.cpp envs/registry.cpp
   envs/pointmaze/maze.cpp envs/pointmaze/pointmaze_env.cpp envs/pointmaze/collect.cpp otql/data/dataset.cpp envs/vec_env.cpp
-  envs/render/offscreen.cpp envs/render/png.cpp otql/cli/render.cpp
+  envs/render/offscreen.cpp envs/render/png.cpp otql/cli/render.cpp envs/manip/robot/mjcf.cpp envs/manip/robot/ik.cpp envs/manip/robot/robot.cpp
   PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
 
 # ---- tasks (envs/): toy problems now, MuJoCo tasks later --------------------------------------

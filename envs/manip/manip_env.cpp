@@ -99,11 +99,23 @@ void ManipEnv::reset_dynamics(std::mt19937_64& rng) {
   for (int k = 0; k < 3; ++k)
     pos[k] = opt_.random_arm ? opt_.arm_low[k] + (opt_.arm_high[k] - opt_.arm_low[k]) * u(rng) : opt_.home[k];
   const double yaw = opt_.random_arm && opt_.random_yaw ? -kPi + 2 * kPi * u(rng) : 0.0;
-  place_robot(model_.get(), data_.get(), ids_, pos, yaw);
+  last_ik_ = place_robot(model_.get(), data_.get(), ids_, ik_, pos, yaw);
+  contact_ = 0;
   place_objects(rng);
   mj_forward(model_.get(), data_.get());
   t_ = 0;
   out_of_bounds_ = false;
+  observe(obs_.data());
+  render_images();
+}
+
+void ManipEnv::place_robot_at(const double pos[3], double yaw) {
+  for (int k = 0; k < model_->nv; ++k) data_->qvel[k] = 0;
+  last_ik_ = place_robot(model_.get(), data_.get(), ids_, ik_, pos, yaw);
+  for (int k = 0; k < model_->nq; ++k)
+    if (k >= ids_.qpos_arm + kArmJoints && k < ids_.qpos_arm + kArmJoints + 8) data_->qpos[k] = 0;  // gripper open
+  contact_ = 0;
+  mj_forward(model_.get(), data_.get());
   observe(obs_.data());
   render_images();
 }
@@ -116,24 +128,36 @@ void ManipEnv::reset(uint64_t seed, float* obs) {
 
 void ManipEnv::observe(float* obs) const {
   const RobotState s = robot_state();
-  for (int k = 0; k < 3; ++k) obs[k] = float((s.pos[k] - kObsCentre[k]) * kObsPosScale);
-  obs[3] = float(std::cos(s.yaw));
-  obs[4] = float(std::sin(s.yaw));
-  obs[5] = float(s.opening);
-  obs[6] = float(s.opening_vel);
+  const mjData* d = data_.get();
+  for (int k = 0; k < kArmJoints; ++k) {
+    obs[k] = float(d->qpos[ids_.qpos_arm + k]);
+    obs[kArmJoints + k] = float(d->qvel[ids_.dof_arm + k]);
+  }
+  for (int k = 0; k < 3; ++k) obs[12 + k] = float((s.pos[k] - kObsCentre[k]) * kObsPosScale);
+  obs[15] = float(std::cos(s.yaw));
+  obs[16] = float(std::sin(s.yaw));
+  obs[17] = float(s.opening * kObsGripScale);
+  obs[18] = float(contact_);
   write_objects(obs + kRobotObs);
 }
 
 bool ManipEnv::control_step(const double a_in[5]) {
   double a[5];
   for (int k = 0; k < 5; ++k) a[k] = std::isfinite(a_in[k]) ? std::clamp(a_in[k], -1.0, 1.0) : 0.0;
-  apply_action(model_.get(), data_.get(), ids_, a, opt_.yaw_action);
+  last_ik_ = apply_action(model_.get(), data_.get(), ids_, ik_, a, opt_.yaw_action);
   before_control_step();
   data_->warning[mjWARN_BADQACC].number = 0;
   for (int s = 0; s < substeps_; ++s) {
     before_substep();
     mj_step(model_.get(), data_.get());
   }
+  mj_rnePostConstraint(model_.get(), data_.get());  // contact forces (cfrc_ext), as OGBench's step
+  contact_ = ::otql::manip::gripper_contact(data_.get(), ids_);
+  // mj_step leaves the kinematics (site and body poses) at the last substep's start; OGBench reads
+  // the pinch from them, one substep (2 ms) old. They are brought to the current qpos here, so that
+  // the observation, the next action's targets and a state restored by set_state (mj_forward)
+  // agree exactly (deviation: docs/manipulation.md).
+  mj_kinematics(model_.get(), data_.get());
   after_control_step();
   bool finite = true;
   for (int k = 0; k < model_->nq && finite; ++k) finite = std::isfinite(data_->qpos[k]);
@@ -178,7 +202,7 @@ std::vector<double> ManipEnv::get_state() const {
   const mjModel* m = model_.get();
   const mjData* d = data_.get();
   std::vector<double> s;
-  s.reserve(size_t(m->nq + 3 * m->nv + m->nu + 7 * m->nmocap + 2) + 16);
+  s.reserve(size_t(m->nq + 3 * m->nv + m->nu + 7 * m->nmocap + 3) + 16);
   s.insert(s.end(), d->qpos, d->qpos + m->nq);
   s.insert(s.end(), d->qvel, d->qvel + m->nv);
   s.insert(s.end(), d->qacc_warmstart, d->qacc_warmstart + m->nv);
@@ -188,6 +212,7 @@ std::vector<double> ManipEnv::get_state() const {
   s.insert(s.end(), d->mocap_quat, d->mocap_quat + 4 * m->nmocap);
   s.push_back(d->time);
   s.push_back(double(t_));
+  s.push_back(contact_);
   const auto extra = extra_state();
   s.insert(s.end(), extra.begin(), extra.end());
   return s;
@@ -196,7 +221,7 @@ std::vector<double> ManipEnv::get_state() const {
 void ManipEnv::set_state(const std::vector<double>& s) {
   const mjModel* m = model_.get();
   mjData* d = data_.get();
-  const size_t base = size_t(m->nq + 3 * m->nv + m->nu + 7 * m->nmocap + 2), extra = extra_state().size();
+  const size_t base = size_t(m->nq + 3 * m->nv + m->nu + 7 * m->nmocap + 3), extra = extra_state().size();
   if (s.size() != base + extra)
     throw std::invalid_argument(name_ + ": env state has " + std::to_string(s.size()) + " values, expected " +
                                 std::to_string(base + extra));
@@ -210,11 +235,12 @@ void ManipEnv::set_state(const std::vector<double>& s) {
   std::copy(p, p + m->nu, d->ctrl), p += m->nu;
   std::copy(p, p + 3 * m->nmocap, d->mocap_pos), p += 3 * m->nmocap;
   std::copy(p, p + 4 * m->nmocap, d->mocap_quat), p += 4 * m->nmocap;
-  set_extra_state(p + 2, extra);
+  set_extra_state(p + 3, extra);
   mj_forward(m, d);
   std::copy(warm, warm + m->nv, d->qacc_warmstart);
   d->time = p[0];
   t_ = int(p[1]);
+  contact_ = p[2];
   out_of_bounds_ = false;
   observe(obs_.data());
   render_images();

@@ -1,13 +1,14 @@
-// The base of every manipulation task: the gantry robot (robot.h) on a table, a control loop of
-// `substeps` physics steps per action, OGBench's single-task reward and timing, exact state
-// save/restore. A task family (cube/, puzzle/, ...) adds its objects, their reset, their part of
-// the observation and its subtask tests.
+// The base of every manipulation task: the UR5e + 2F-85 robot (robot/robot.h) on a table, a
+// control loop of `substeps` physics steps per action, OGBench's single-task reward and timing,
+// exact state save/restore. A task family (cube/, puzzle/, ...) adds its objects, their reset,
+// their part of the observation and its subtask tests.
 //
-// Observation (state mode), robot part first (7 values):
-//   [0:3]  pinch position, (p − [0.425, 0, 0])·10
-//   [3:5]  cos yaw, sin yaw
-//   [5]    gripper opening, 0 open … 1 closed
-//   [6]    opening velocity (travel fractions per second)
+// Observation (state mode), robot part first (19 values, OGBench manipspace_env.py:380-395):
+//   [0:6]   arm joint positions        [6:12] arm joint velocities
+//   [12:15] pinch position, (p − [0.425, 0, 0])·10
+//   [15:17] cos yaw, sin yaw of the pinch
+//   [17]    gripper opening·3 (0 open … 3 closed)
+//   [18]    gripper contact, clip(‖right pad's contact force‖/50, 0, 1)
 // then the family's object part (see each family's header).
 //
 // Reward and timing (OGBench single-task, "pre"): the reward of a step is (#subtasks solved −
@@ -22,7 +23,7 @@
 #include <vector>
 
 #include "envs/env.h"
-#include "envs/manip/robot.h"
+#include "envs/manip/robot/robot.h"
 #include "envs/mujoco_model.h"
 
 namespace otql::render {
@@ -31,16 +32,17 @@ class OffscreenRenderer;
 
 namespace otql::manip {
 
-constexpr int kRobotObs = 7;
+constexpr int kRobotObs = 19;
 
 struct ManipOptions {
   int control_hz = 20;   // 20 for the OGBench-style families, 10 for the LeRobot-style tasks
   int max_steps = 200;
   bool yaw_action = true;  // false: 4-D actions (Δxyz, grip), the yaw held
-  // The reset's random hand pose (OGBench's arm box).
+  // The reset's random pinch pose (OGBench's arm sampling box, manipspace_env.py:66), reached by IK
+  // from the home joints.
   double arm_low[3] = {0.25, -0.35, 0.20}, arm_high[3] = {0.60, 0.35, 0.35};
   bool random_yaw = true;  // yaw ~ U(−π, π) at reset; else 0
-  // LeRobot-style tasks start from a fixed home pose instead (gym-hil resets to its home q).
+  // LeRobot-style tasks start from a fixed pinch pose instead (gym-hil resets to its home q).
   bool random_arm = true;
   double home[3] = {0.35, 0.0, 0.25};
 };
@@ -68,6 +70,12 @@ class ManipEnv : public Env {
   // For oracles and tests.
   const RobotIds& robot() const { return ids_; }
   RobotState robot_state() const { return read_robot(model_.get(), data_.get(), ids_); }
+  double gripper_contact() const { return contact_; }  // the observed contact value
+  const IkResult& last_ik() const { return last_ik_; }  // of the last reset or control step
+  DiffIk& ik() { return ik_; }
+  // Puts the arm at rest with the pinch at `pos` and `yaw` (IK from the home joints), the gripper
+  // open, the objects where they are (tests, and the family resets of LeRobot-style tasks).
+  void place_robot_at(const double pos[3], double yaw);
   mjData* data() { return data_.get(); }
   const ManipOptions& options() const { return opt_; }
   int substeps() const { return substeps_; }
@@ -121,6 +129,9 @@ class ManipEnv : public Env {
   MjDataPtr data_;
   ManipOptions opt_;
   RobotIds ids_;
+  DiffIk ik_;
+  IkResult last_ik_;
+  double contact_ = 0;  // gripper_contact after the last step (cfrc_ext is not kept in the state)
   BoxSpace obs_space_, act_space_;
   int substeps_ = 25;
   int t_ = 0;

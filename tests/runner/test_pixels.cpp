@@ -142,9 +142,9 @@ TEST_CASE("pixel rollouts show the agent the env's frames and record them in the
   FrameProbe agent(5 * 5);
   ReplayBufferOptions bo;
   bo.horizon = 1, bo.online_capacity = 1000, bo.image_bytes = ib;
-  ReplayBuffer rb(16, 5, bo);  // cube-single: 7 robot + 9 cube values
+  ReplayBuffer rb(28, 5, bo);  // cube-single: 19 robot + 9 cube values
   auto env = make_task("cube-single-task1");
-  REQUIRE(env->observation_space().dim == 16);
+  REQUIRE(env->observation_space().dim == 28);
   const auto r = rollout_episodes(agent, "cube-single-task1", opt, torch::kCPU, &rb);
   CHECK(agent.state_only_calls == 0);
   REQUIRE(!agent.seen.empty());
@@ -152,7 +152,7 @@ TEST_CASE("pixel rollouts show the agent the env's frames and record them in the
   CHECK(rb.online_size() == int64_t(r.mean_length * 2));
   // The first frame shown is the reset's: the same as a fresh env renders for that seed.
   env->enable_pixels(16, px.cameras);
-  std::vector<float> obs(16);
+  std::vector<float> obs(28);
   env->reset(opt.seed * 100003, obs.data());
   std::vector<uint8_t> want(static_cast<size_t>(ib));
   env->write_image(want.data());
@@ -174,7 +174,7 @@ TEST_CASE("a pixel collector resumes its unfinished episodes with their frames",
   const auto run = [&](bool checkpoint_midway) {
     torch::manual_seed(5);
     FrameProbe agent(5 * 5);
-    ReplayBuffer rb(16, 5, bo);
+    ReplayBuffer rb(28, 5, bo);
     auto c = std::make_unique<Collector>("cube-single-task1", 1, 1, 11, px);
     for (int k = 0; k < 30; ++k) c->collect_chunk(agent, 5, rb, torch::kCPU);
     if (checkpoint_midway) {
@@ -195,7 +195,7 @@ TEST_CASE("a pixel collector resumes its unfinished episodes with their frames",
     for (int64_t t = 0; t < 200; ++t) {
       const auto f = frames_at(rb, t, 1, 16);
       frames.insert(frames.end(), f.image.begin(), f.image.end());
-      std::vector<float> o(16), no(16), act(5), valid(1);
+      std::vector<float> o(28), no(28), act(5), valid(1);
       float r, d, boot;
       rb.gather(t, o.data(), act.data(), r, no.data(), d, boot, valid.data());
       states.insert(states.end(), o.begin(), o.end());

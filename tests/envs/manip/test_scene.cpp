@@ -40,7 +40,7 @@ TEST_CASE("scene: a locked drawer or window holds against a hard pull and moves 
     INFO("slide " << slide);
     auto owned = make_scene(4);  // both locked, both closed
     auto& env = dynamic_cast<SceneEnv&>(*owned);
-    std::vector<float> obs(28);
+    std::vector<float> obs(40);
     env.reset(7, obs.data());
     REQUIRE(env.locked(slide));
     const double q0 = env.slide(slide), open = slide == 0 ? kDrawerOpen : kWindowOpen;
@@ -79,7 +79,7 @@ TEST_CASE("scene: a locked drawer or window holds against a hard pull and moves 
 TEST_CASE("scene: a press toggles exactly its own lock, once", "[manip][scene]") {
   auto owned = make_scene(1);  // both free
   auto& env = dynamic_cast<SceneEnv&>(*owned);
-  std::vector<float> obs(28);
+  std::vector<float> obs(40);
   env.reset(2, obs.data());
   REQUIRE(env.buttons() == std::array<uint8_t, 2>{1, 1});
   PressSkill press(env);
@@ -108,7 +108,7 @@ TEST_CASE("scene: observation layout and task starts", "[manip][scene]") {
     REQUIRE(env->observation_space().dim == 28);
     REQUIRE(env->action_space().dim == 5);
     CHECK(env->max_episode_steps() == 750);
-    std::vector<float> obs(28);
+    std::vector<float> obs(40);
     env->reset(k, obs.data());
     const auto& task = dynamic_cast<SceneEnv&>(*env).task();
     for (int b = 0; b < 2; ++b) CHECK(obs[size_t(kRobotObs + 9 + 4 * b + 1)] == float(task.start.buttons[size_t(b)]));
@@ -124,7 +124,7 @@ TEST_CASE("scene: observation layout and task starts", "[manip][scene]") {
 TEST_CASE("scene: state round trip continues bit for bit (buttons and lock anchors included)", "[manip][scene]") {
   auto a = make_scene(2), b = make_scene(2);
   auto& sa = dynamic_cast<SceneEnv&>(*a);
-  std::vector<float> oa(28), ob(28), act(5);
+  std::vector<float> oa(40), ob(40), act(5);
   a->reset(11, oa.data());
   b->reset(12, ob.data());
   // Mid-episode: the expert has unlocked the drawer and is closing it; the window stays locked.
@@ -158,7 +158,7 @@ TEST_CASE("scene: state round trip continues bit for bit (buttons and lock ancho
 TEST_CASE("scene: rewards count subtasks with 'pre' timing", "[manip][scene]") {
   auto owned = make_scene(1);
   auto& env = dynamic_cast<SceneEnv&>(*owned);
-  std::vector<float> obs(28), prev;
+  std::vector<float> obs(40), prev;
   env.reset(4, obs.data());
   CHECK(env.reward_from_obs(obs.data()) == -2.0);  // drawer and window still closed
   auto expert = scene_family().expert(env);
@@ -189,7 +189,7 @@ TEST_CASE("scene: play subtasks from random starts stay on the table and stable"
   CHECK(expert->default_random_prob() == 0.1);
   std::mt19937_64 rng(9);
   std::uniform_real_distribution<double> u(-1, 1), p(0, 1);
-  std::vector<float> obs(28);
+  std::vector<float> obs(40);
   int subtasks = 0;
   for (int ep = 0; ep < 2; ++ep) {
     env.reset_dynamics(rng);
@@ -218,7 +218,7 @@ TEST_CASE("scene: the scripted expert solves every scene task (>= 95 of 100 epis
     auto& env = dynamic_cast<SceneEnv&>(*owned);
     auto expert = scene_family().expert(env);
     int solved = 0;
-    std::vector<float> obs(28);
+    std::vector<float> obs(40);
     for (uint64_t seed = 0; seed < 100; ++seed) {
       env.reset(1000 + seed, obs.data());
       expert->solve_task();
