@@ -109,8 +109,12 @@ void PickPlace::act(double a[5]) {
       if (std::abs(obj[2] - target_[2]) < 0.005 || phase_steps_ > 30) next(Phase::Open);
       break;
     case Phase::Open:
+      // Hold where the object was set down: OGBench's arm has no gravity compensation, so a zero
+      // action lets it sink (it would press the fingers into what is below them).
       grip = -1, yaw = hold_yaw_;
-      if (s.opening < 0.1) next(Phase::Rise);
+      if (phase_steps_ == 1) hold_pos_ = {s.pos[0], s.pos[1], s.pos[2]};
+      tgt[0] = hold_pos_[0], tgt[1] = hold_pos_[1], tgt[2] = hold_pos_[2];
+      if (s.opening < 0.1 || phase_steps_ > 20) next(Phase::Rise);
       break;
     case Phase::Rise:
       grip = -1;

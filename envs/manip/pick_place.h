@@ -34,6 +34,7 @@ class PickPlace {
   Phase phase_ = Phase::Done;
   int phase_steps_ = 0, steps_ = 0;
   double hold_yaw_ = 0;
+  std::array<double, 3> hold_pos_{};  // where the Open phase holds the pinch
 };
 
 // The proportional action that moves the pinch toward `target` and the yaw toward `yaw`.

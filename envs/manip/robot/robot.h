@@ -32,6 +32,8 @@ constexpr double kGripCtrlMax = 255;   // gripper ctrl = 255·target opening (en
 // (distal pad centre −6 mm at ctrl 128, pad half-height 9.4 mm; ../shared §10 †): where a closed
 // hand pressing a button touches it first.
 constexpr double kFingerReach = 0.015;
+// … and this far when closed (distal pad centre −8.3 mm at ctrl 255, † ../shared §10; pad half-height 9.375 mm).
+constexpr double kClosedFingerReach = 0.0177;
 // Observation transforms (env:385-395): positions (p − [0.425, 0, 0])·10, opening·3, contact =
 // clip(‖right pad's cfrc_ext‖/50, 0, 1).
 constexpr double kObsCentre[3] = {0.425, 0.0, 0.0};

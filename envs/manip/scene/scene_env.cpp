@@ -84,14 +84,15 @@ std::string scene_mjcf() {
       << "\" type=\"box\" size=\"0.03 0.03 0.01\" mass=\"0.02\" contype=\"1\" conaffinity=\"1\" rgba=\"0.9 0.9 0.9 1\"/>\n"
       << "    </body>\n";
   }
-  // Drawer: a fixed case (top at 0.15..0.162, open toward +y at y −0.278) around a drawer body
+  // Drawer: a fixed case (top at 0.15..0.162, open toward +y at y −0.32, OGBench's case front, so that
+  // the 2F-85's links clear it with the fingers at the handle) around a drawer body
   // that slides along −y (q ∈ [−0.16, 0]; frictionloss 2 and damping 2 as OGBench's unlocked
   // drawer). Case and drawer keep 2–12 mm apart, so they never touch. The drawer: floor (top
   // 0.046), walls to 0.1, a front panel to 0.115 and a handle bar 4.6 cm in front of it on two
   // posts; the closed fingers go into that gap and pull the bar or push the panel.
-  o << R"(    <geom name="case_top" type="box" pos="0.33 -0.374 0.156" size="0.095 0.096 0.006" rgba="0.45 0.3 0.2 1"/>
-    <geom name="case_l" type="box" pos="0.241 -0.374 0.075" size="0.006 0.096 0.075" rgba="0.45 0.3 0.2 1"/>
-    <geom name="case_r" type="box" pos="0.419 -0.374 0.075" size="0.006 0.096 0.075" rgba="0.45 0.3 0.2 1"/>
+  o << R"(    <geom name="case_top" type="box" pos="0.33 -0.395 0.156" size="0.095 0.075 0.006" rgba="0.45 0.3 0.2 1"/>
+    <geom name="case_l" type="box" pos="0.241 -0.395 0.075" size="0.006 0.075 0.075" rgba="0.45 0.3 0.2 1"/>
+    <geom name="case_r" type="box" pos="0.419 -0.395 0.075" size="0.006 0.075 0.075" rgba="0.45 0.3 0.2 1"/>
     <geom name="case_back" type="box" pos="0.33 -0.464 0.075" size="0.095 0.006 0.075" rgba="0.45 0.3 0.2 1"/>
     <body name="drawer" pos=")"
     << kDrawerX << " " << kDrawerY << R"( 0">

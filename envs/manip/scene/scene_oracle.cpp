@@ -34,14 +34,15 @@ double probe_yaw(double base, double current) {
 // The fingers hold (or touch) the cube: open them where the hand is, until they are clear.
 bool holding(SceneEnv& env) { return finger_touches(env.mj_model(), env.mj_data(), env.robot(), env.cube_body()); }
 
-// Travel to (x, y, z) without sweeping low through the scene: far from the target in xy and
-// below its height, rise in place first.
+// Travel to (x, y, z) without sweeping low through the scene: far from the target in xy, the hand
+// keeps rising (2 cm a step, up to the workspace top) while it moves, which also lifts the closed
+// fingers out of a handle's slot; below the target's height it rises in place first.
 void travel_target(const RobotState& s, const double goal[3], double tgt[3]) {
   const bool far = std::hypot(s.pos[0] - goal[0], s.pos[1] - goal[1]) > 0.02;
   const bool low = s.pos[2] < goal[2] - 0.02;
   tgt[0] = far && low ? s.pos[0] : goal[0];
   tgt[1] = far && low ? s.pos[1] : goal[1];
-  tgt[2] = goal[2];
+  tgt[2] = far ? std::max(goal[2], std::min(s.pos[2] + 0.02, kWorkHigh[2])) : goal[2];
 }
 }  // namespace
 
@@ -84,9 +85,12 @@ void DragSkill::start(int slide, double goal) {
   phase_ = holding(env_) ? Phase::Release : Phase::Above, phase_steps_ = 0, drag_steps_ = 0;
 }
 
+// The pinch above the hook point: the closed 2F-85's pad tips reach kClosedFingerReach below it, and
+// the hooks are placed for tips 1 cm below.
 void DragSkill::hook(double p[3]) const {
   if (slide_ == 0) drawer_handle(env_.slide(0), p);
   else window_handle(env_.slide(1), p);
+  p[2] += kClosedFingerReach - 0.01;
 }
 
 void DragSkill::act(double a[5]) {
@@ -214,9 +218,12 @@ bool SceneOracle::act(double a[5]) {
   const bool finished = (skill_ == Skill::Cube && pick_.done()) || (skill_ == Skill::Press && press_.done()) ||
                         (skill_ == Skill::Drag && drag_.done());
   if (finished) skill_ = Skill::None;
-  if (skill_ == Skill::None && task_) plan();
+  if (skill_ == Skill::None && task_) {
+    plan();
+  }
   switch (skill_) {
-    case Skill::Cube: pick_.act(a); return true;
+    case Skill::Cube: pick_.act(a);
+      return true;
     case Skill::Press: press_.act(a); return true;
     case Skill::Drag: drag_.act(a); return true;
     case Skill::None: break;

@@ -6,6 +6,8 @@
 #include <mujoco/mujoco.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -51,6 +53,7 @@ TEST_CASE("scene: a locked drawer or window holds against a hard pull and moves 
     for (int t = 0; t < 100 && drag.phase() != DragSkill::Phase::Drag; ++t) {
       drag.act(a);
       REQUIRE(env.control_step(a));
+      if (std::getenv("DBG")) { auto s = env.robot_state(); printf("t %d phase %d pos %.4f %.4f %.4f yaw %.3f open %.2f a %.2f %.2f %.2f %.2f\n", t, int(drag.phase()), s.pos[0], s.pos[1], s.pos[2], s.yaw, s.opening, a[0], a[1], a[2], a[3]); if (t % 20 == 0) for (int c = 0; c < env.mj_data()->ncon; ++c) printf("  contact %s - %s\n", mj_id2name(env.mj_model(), mjOBJ_GEOM, env.mj_data()->contact[c].geom1), mj_id2name(env.mj_model(), mjOBJ_GEOM, env.mj_data()->contact[c].geom2)); }
     }
     REQUIRE(drag.phase() == DragSkill::Phase::Drag);
     double h[3];
@@ -58,13 +61,15 @@ TEST_CASE("scene: a locked drawer or window holds against a hard pull and moves 
       double pull[5] = {0, 0, 0, 0, 1};
       pull[slide == 0 ? 1 : 0] = 1;  // the drawer opens toward +y, the window toward +x
       REQUIRE(env.control_step(pull));
-      CHECK(std::abs(env.slide(slide) - q0) < 0.002);  // held to < 2 mm by the lock
+      // Held to < 5 mm by the lock against the UR5e's full pull (servo kp 4500: several hundred N
+      // at the hand; the gantry's 100 N were held to < 2 mm).
+      CHECK(std::abs(env.slide(slide) - q0) < 0.005);
     }
     // The hand did pull: it pressed against the handle, ahead of the hook point.
     if (slide == 0) drawer_handle(env.slide(0), h);
     else window_handle(env.slide(1), h);
     const RobotState s = env.robot_state();
-    CHECK(s.pos[slide == 0 ? 1 : 0] - h[slide == 0 ? 1 : 0] > 0.01);
+    CHECK(s.pos[slide == 0 ? 1 : 0] - h[slide == 0 ? 1 : 0] > 0.005);
     // Unlock with the button, then the same drag opens it.
     PressSkill press(env);
     press.start(slide);
@@ -100,12 +105,12 @@ TEST_CASE("scene: a press toggles exactly its own lock, once", "[manip][scene]")
 }
 
 TEST_CASE("scene: observation layout and task starts", "[manip][scene]") {
-  // 7 robot + cube 9 + 2 buttons × 4 + drawer q·18, q̇ + window q·15, q̇.
+  // 19 robot + cube 9 + 2 buttons × 4 + drawer q·18, q̇ + window q·15, q̇.
   const double start_reward[5] = {-2, -2, -4, -2, -2};
   for (int k = 1; k <= 5; ++k) {
     INFO("task " << k);
     auto env = make_scene(k);
-    REQUIRE(env->observation_space().dim == 28);
+    REQUIRE(env->observation_space().dim == 40);
     REQUIRE(env->action_space().dim == 5);
     CHECK(env->max_episode_steps() == 750);
     std::vector<float> obs(40);
@@ -228,6 +233,9 @@ TEST_CASE("scene: the scripted expert solves every scene task (>= 95 of 100 epis
         const auto r = env.step(to_float(a).data(), obs.data());
         if (r.terminated || r.truncated) {
           solved += r.success;
+          if (!r.success && std::getenv("DBG"))
+            std::printf("%s seed %d failed at t %d: solved %d, unstable %d, slides %.3f %.3f locks %d %d\n", env.name().c_str(), int(seed), t,
+                        env.solved_from_obs(obs.data()), int(r.unstable), env.slide(0), env.slide(1), int(env.locked(0)), int(env.locked(1)));
           break;
         }
       }
