@@ -24,9 +24,18 @@ const std::vector<Family>& families() {
   return f;
 }
 
-std::unique_ptr<Expert> make_expert(ManipEnv& env) {
-  for (const auto& f : families())
-    if (auto e = f.expert(env)) return e;
+std::unique_ptr<Expert> make_expert(ManipEnv& env, Oracle oracle, const plan::PlanNoise& noise) {
+  for (const auto& f : families()) {
+    if (oracle == Oracle::Markov) {
+      if (auto e = f.expert(env)) return e;
+    } else if (f.plan_expert) {
+      if (auto e = f.plan_expert(env, noise)) return e;
+    }
+  }
+  if (oracle == Oracle::Plan)
+    throw std::invalid_argument(env.name() +
+                                ": this task family has no plan oracle (OGBench's cover cube, scene and puzzle; "
+                                "collect mode 'noisy' uses the closed-loop expert)");
   throw std::invalid_argument(env.name() + ": this task family has no scripted expert");
 }
 

@@ -1,8 +1,11 @@
-// The cube family's glue: its ten tasks and its data-collection expert.
+// The cube family's glue: its ten tasks and its data-collection experts (closed-loop and plan).
 #include <cmath>
 
 #include "envs/manip/cube/cube_oracle.h"
+#include "envs/manip/cube/cube_subtasks.h"
 #include "envs/manip/family.h"
+#include "envs/manip/plan/skill_plans.h"
+#include "envs/manip/plan_expert.h"
 
 namespace otql::manip {
 
@@ -10,70 +13,57 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
+// The closed-loop expert ('noisy' data, demos).
 class CubeExpert : public Expert {
  public:
-  explicit CubeExpert(CubeEnv& env) : env_(env), oracle_(env) {}
+  explicit CubeExpert(CubeEnv& env) : env_(env), sampler_(env), oracle_(env) {}
   double default_random_prob() const override { return 0.1; }
   int subtask_cap() const override { return 200; }
-  // OGBench: cubes ~ U([0.3, 0.55] × [−0.3, 0.3]) apart from each other, yaw U(0, 2π).
-  void random_start(std::mt19937_64& rng) override {
-    std::uniform_real_distribution<double> x(0.3, 0.55), y(-0.3, 0.3), yaw(0, 2 * kPi);
-    std::vector<std::array<double, 2>> placed;
-    for (int i = 0; i < env_.num_cubes(); ++i) {
-      double p[3] = {0, 0, 0.02};
-      for (int tries = 0; tries < 100; ++tries) {
-        p[0] = x(rng), p[1] = y(rng);
-        bool clear = true;
-        for (const auto& q : placed) clear = clear && std::hypot(q[0] - p[0], q[1] - p[1]) > 0.07;
-        if (clear) break;
-      }
-      placed.push_back({p[0], p[1]});
-      env_.set_cube(i, p, yaw(rng));
-    }
-    first_ = true;
-    mj_forward(env_.mj_model(), env_.data());
-  }
-  // A random top cube to a random spot, or (p_stack) onto another top cube: OGBench uses
-  // p_stack 0.5 for an episode's first target, then U(0, 0.25) for cube-double, 0 for single.
+  void random_start(std::mt19937_64& rng) override { sampler_.random_start(rng); }
   void new_subtask(std::mt19937_64& rng) override {
-    std::uniform_real_distribution<double> u(0, 1), x(0.3, 0.55), y(-0.3, 0.3);
-    const int n = env_.num_cubes();
-    std::vector<int> tops;
-    for (int i = 0; i < n; ++i) {
-      double p[3];
-      env_.cube_position(i, p);
-      bool covered = false;
-      for (int j = 0; j < n; ++j) {
-        double q[3];
-        env_.cube_position(j, q);
-        covered = covered || (j != i && std::hypot(q[0] - p[0], q[1] - p[1]) < 0.03 && q[2] > p[2] + 0.02);
-      }
-      if (!covered) tops.push_back(i);
-    }
-    const int cube = tops[size_t(u(rng) * double(tops.size())) % tops.size()];
-    if (first_) p_stack_ = n > 1 ? 0.5 : 0.0;
-    std::array<double, 3> target{x(rng), y(rng), 0.02};
-    if (n > 1 && u(rng) < p_stack_) {
-      for (int j : tops)
-        if (j != cube) {
-          double q[3];
-          env_.cube_position(j, q);
-          target = {q[0], q[1], q[2] + 0.04};
-          break;
-        }
-    }
-    if (first_ && n > 1) p_stack_ = 0.25 * u(rng);
-    first_ = false;
-    oracle_.set_subtask(cube, target);
+    const Subtask s = sampler_.sample(rng);
+    oracle_.set_subtask(s.index, s.target);
   }
   void solve_task() override { oracle_.set_goals(env_.task().goal); }
   bool act(double a[5]) override { return oracle_.act(a); }
 
  private:
   CubeEnv& env_;
+  CubeSampler sampler_;
   CubeOracle oracle_;
-  bool first_ = true;
-  double p_stack_ = 0;
+};
+
+// The plan-oracle expert ('play' data; OGBench CubePlanOracle, cube_plan.py:78-107).
+class CubePlanExpert : public PlanExpert {
+ public:
+  CubePlanExpert(CubeEnv& env, const plan::PlanNoise& noise) : PlanExpert(env, noise), cube_(env), sampler_(env), seq_(env) {}
+  void random_start(std::mt19937_64& rng) override { sampler_.random_start(rng); }
+
+ protected:
+  Subtask sample_subtask(std::mt19937_64& rng) override {
+    Subtask s = sampler_.sample(rng);
+    s.target_yaw = std::uniform_real_distribution<double>(0, 2 * kPi)(rng);  // cube_env.py:683
+    return s;
+  }
+  void begin_task() override { seq_.set_goals(cube_.task().goal); }
+  Subtask next_task_subtask() override { return seq_.next(); }  // task goals: identity quaternion, yaw 0 (cube_env.py:637-638)
+  std::vector<plan::Keyframe> keyframes(const Subtask& s, const plan::Pose& hand, std::mt19937_64& rng) override {
+    // The arm box of the final pose (manipspace_env.py:68, kept by cube_env.py).
+    static const plan::ArmBox box{{0.25, -0.35, 0.20}, {0.6, 0.35, 0.35}};
+    plan::CubePlanInput in;
+    in.effector = hand;
+    in.final = plan::random_final_pose(box, rng);
+    double p[3];
+    cube_.cube_position(s.index, p);
+    in.block = plan::pose_from({p[0], p[1], p[2]}, cube_.cube_yaw(s.index));
+    in.goal = plan::pose_from(s.target, s.target_yaw);
+    return plan::cube_keyframes(in, rng);
+  }
+
+ private:
+  CubeEnv& cube_;
+  CubeSampler sampler_;
+  CubeSequencer seq_;
 };
 
 }  // namespace
@@ -103,6 +93,10 @@ Family cube_family() {
   f.expert = [](ManipEnv& env) -> std::unique_ptr<Expert> {
     auto* c = dynamic_cast<CubeEnv*>(&env);
     return c ? std::make_unique<CubeExpert>(*c) : nullptr;
+  };
+  f.plan_expert = [](ManipEnv& env, const plan::PlanNoise& noise) -> std::unique_ptr<Expert> {
+    auto* c = dynamic_cast<CubeEnv*>(&env);
+    return c ? std::make_unique<CubePlanExpert>(*c, noise) : nullptr;
   };
   return f;
 }

@@ -1,13 +1,13 @@
-// The scripted expert of the cube tasks: the pick-and-place skill (envs/manip/pick_place.h) on
-// one cube at a time, in an order that respects occupancy: a cube whose target is taken by
-// another cube waits, a stacked target waits for its support; when every remaining cube waits
-// (a swap), the first goes to a free spot first.
+// The closed-loop ('markov') expert of the cube tasks: the pick-and-place skill
+// (envs/manip/pick_place.h) on one cube at a time, in the order of CubeSequencer
+// (cube_subtasks.h).
 #pragma once
 
 #include <array>
 #include <vector>
 
 #include "envs/manip/cube/cube_env.h"
+#include "envs/manip/cube/cube_subtasks.h"
 #include "envs/manip/pick_place.h"
 
 namespace otql::manip {
@@ -24,13 +24,9 @@ class CubeOracle {
   bool busy() const { return active_ >= 0; }
 
  private:
-  bool placed(int i) const;
-  int choose() const;
-  std::array<double, 3> free_spot(int cube) const;
   CubeEnv& env_;
+  CubeSequencer seq_;
   std::vector<PickPlace> skills_;
-  std::vector<std::array<double, 3>> goals_;
-  std::vector<char> wanted_;
   int active_ = -1;
 };
 

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "envs/manip/pick_place.h"
+#include "envs/manip/puzzle/puzzle_subtasks.h"
 
 namespace otql::manip {
 
@@ -19,25 +20,10 @@ void PuzzleOracle::set_goal(const Board& goal) {
 
 void PuzzleOracle::set_press(int button) { single_ = button, target_ = button, phase_ = 0, phase_steps_ = 0; }
 
-// The plan's button nearest to the hand.
-int PuzzleOracle::next_button() const {
-  const auto plan = solve_lights_out(env_.board(), goal_);
-  const RobotState s = env_.robot_state();
-  int best = -1;
-  double best_d = 1e9;
-  for (int k : plan) {
-    double p[3];
-    button_position(k, p);
-    const double d = std::hypot(p[0] - s.pos[0], p[1] - s.pos[1]);
-    if (d < best_d) best_d = d, best = k;
-  }
-  return best;
-}
-
 bool PuzzleOracle::act(double a[5]) {
   const RobotState s = env_.robot_state();
   if (target_ < 0 && single_ < 0) {
-    target_ = next_button();
+    target_ = puzzle_next_press(env_, goal_);
     phase_ = 0, phase_steps_ = 0;
   }
   if (target_ < 0) {  // solved: hold still

@@ -1,6 +1,6 @@
-// The scripted expert of the puzzle: solves Lights Out from the current board (fewest presses,
-// re-planned after every press, so a stray press is corrected) and presses the nearest button of
-// the plan with the closed gripper (OGBench oracles/markov button phases: 6 cm above the cap ->
+// The closed-loop ('markov') expert of the puzzle: solves Lights Out from the current board
+// (puzzle_next_press, puzzle_subtasks.h: re-planned after every press, so a stray press is
+// corrected) and presses the nearest button of the plan with the closed gripper (OGBench oracles/markov button phases: 6 cm above the cap ->
 // push toward 3 cm below its top, where the cap bottoms out at 2.4 cm -> rise).
 #pragma once
 
@@ -17,7 +17,6 @@ class PuzzleOracle {
   bool act(double a[5]);
 
  private:
-  int next_button() const;
   PuzzleEnv& env_;
   Board goal_{};
   int single_ = -1;   // a single-press subtask

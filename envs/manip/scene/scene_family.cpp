@@ -1,70 +1,106 @@
-// The scene family's glue: its five tasks and its data-collection expert.
+// The scene family's glue: its five tasks and its data-collection experts (closed-loop and plan).
 #include <cmath>
 
 #include "envs/manip/family.h"
+#include "envs/manip/plan/skill_plans.h"
+#include "envs/manip/plan_expert.h"
 #include "envs/manip/scene/scene_oracle.h"
+#include "envs/manip/scene/scene_subtasks.h"
 
 namespace otql::manip {
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-// OGBench scene_env.py: object (and cube target) sampling box.
-constexpr double kCubeLow[2] = {0.3, -0.07}, kCubeHigh[2] = {0.45, 0.18};
 
+// The closed-loop expert ('noisy' data, demos).
 class SceneExpert : public Expert {
  public:
-  explicit SceneExpert(SceneEnv& env) : env_(env), oracle_(env) {}
+  explicit SceneExpert(SceneEnv& env) : env_(env), sampler_(env), oracle_(env) {}
   double default_random_prob() const override { return 0.1; }
   int subtask_cap() const override { return 150; }
-  // OGBench data collection: the cube ~ U(box), yaw U(0, 2π); random button states; drawer
-  // U(−0.16, 0), window U(0, 0.2); each lock holds its slide where it is.
-  void random_start(std::mt19937_64& rng) override {
-    std::uniform_real_distribution<double> u(0, 1);
-    double p[3] = {kCubeLow[0] + (kCubeHigh[0] - kCubeLow[0]) * u(rng), kCubeLow[1] + (kCubeHigh[1] - kCubeLow[1]) * u(rng),
-                   0.02};
-    env_.set_cube(p, 2 * kPi * u(rng));
-    std::array<uint8_t, kLockButtons> b{};
-    for (auto& v : b) v = uint8_t(rng() & 1);
-    env_.set_slide(0, kDrawerOpen * u(rng));
-    env_.set_slide(1, kWindowOpen * u(rng));
-    env_.set_buttons(b);
-    mj_forward(env_.mj_model(), env_.data());
-  }
-  // OGBench's set_new_target: a subtask drawn with weights cube 1 (0 while it is in the drawer),
-  // buttons 1, drawer and window 1 each (0.25 while locked: the attempt fails, as in OGBench's
-  // data); the cube goes to a random spot, or w.p. 0.3 into the drawer when it is open
-  // (q < −0.12); a button is pressed; a slide goes to its other end.
-  void new_subtask(std::mt19937_64& rng) override {
-    std::uniform_real_distribution<double> u(0, 1);
-    const double w[4] = {env_.cube_in_drawer() ? 0.0 : 1.0, 1.0, env_.locked(0) ? 0.25 : 1.0,
-                         env_.locked(1) ? 0.25 : 1.0};
-    double r = u(rng) * (w[0] + w[1] + w[2] + w[3]);
-    int pick = 0;
-    while (pick < 3 && r >= w[pick]) r -= w[pick], ++pick;
-    if (pick == 0) {
-      std::array<double, 3> target{kCubeLow[0] + (kCubeHigh[0] - kCubeLow[0]) * u(rng),
-                                   kCubeLow[1] + (kCubeHigh[1] - kCubeLow[1]) * u(rng), 0.02};
-      if (env_.slide(0) < -0.12 && u(rng) < 0.3) {
-        // The drawer's middle where it is now (OGBench: a fixed point ± 0.005).
-        in_drawer_position(env_.slide(0), target.data());
-        target[0] += 0.01 * (u(rng) - 0.5), target[1] += 0.01 * (u(rng) - 0.5);
-      }
-      oracle_.set_cube_target(target);
-    } else if (pick == 1) {
-      oracle_.set_press(int(rng() % kLockButtons));
-    } else if (pick == 2) {
-      oracle_.set_drag(0, env_.slide(0) >= -0.08 ? kDrawerOpen : 0.0);
-    } else {
-      oracle_.set_drag(1, env_.slide(1) <= 0.1 ? kWindowOpen : 0.0);
-    }
-  }
+  void random_start(std::mt19937_64& rng) override { sampler_.random_start(rng); }
+  void new_subtask(std::mt19937_64& rng) override { oracle_.set_subtask(sampler_.sample(rng)); }
   void solve_task() override { oracle_.set_goal(env_.task().goal, env_.task().cube_in_drawer()); }
   bool act(double a[5]) override { return oracle_.act(a); }
 
  private:
   SceneEnv& env_;
+  SceneSampler sampler_;
   SceneOracle oracle_;
+};
+
+// Where the plan grasps a slide's handle at opening q, and the grasp's yaw. OGBench's plans go
+// to its handle sites (scene_env.py:588-598) and close the 2F-85 on the handle with the fingers
+// closing along the slide's axis (drawer site yaw ≈ π, window site yaw π/2, both 2-fold:
+// drawer.xml:32,45, window.xml:57). Our hand closes its fingers along its own y axis, so the same
+// grasp is yaw 0 (≡ π) for the drawer, which slides along y, and π/2 for the window, along x.
+// The points are this model's handles (scene_env.h): the window's slot between its two fins (the
+// open fingers straddle both fins and close on them); for the drawer, kDrawerGraspDy past the
+// hook point of the markov drag (the gap between front panel and bar).
+constexpr double kDrawerGraspDy = 0.0;
+constexpr double kHandleYaw[2] = {0.0, kPi / 2};
+void slide_grasp(int slide, double q, double p[3]) {
+  if (slide == 0) {
+    drawer_handle(q, p);
+    p[1] += kDrawerGraspDy;
+  } else {
+    window_handle(q, p);
+  }
+}
+
+// The plan-oracle expert ('play' data; OGBench's cube, button, drawer and window plan oracles,
+// generate_manipspace.py:67-72).
+class ScenePlanExpert : public PlanExpert {
+ public:
+  ScenePlanExpert(SceneEnv& env, const plan::PlanNoise& noise) : PlanExpert(env, noise), scene_(env), sampler_(env), seq_(env) {}
+  void random_start(std::mt19937_64& rng) override { sampler_.random_start(rng); }
+  // OGBench's health check of scene episodes (generate_manipspace.py:157-167): the cube never
+  // at y ≥ 0.29, nor at y ≤ −0.3 unless it is in the drawer (z in [0.06, 0.08]).
+  bool healthy() const override {
+    double c[3];
+    scene_.cube_position(c);
+    return !(c[1] >= 0.29) && !(c[1] <= -0.3 && (c[2] < 0.06 || c[2] > 0.08));
+  }
+
+ protected:
+  Subtask sample_subtask(std::mt19937_64& rng) override {
+    Subtask s = sampler_.sample(rng);
+    if (s.kind == Subtask::Kind::Cube) s.target_yaw = std::uniform_real_distribution<double>(0, 2 * kPi)(rng);  // scene_env.py:433
+    return s;
+  }
+  void begin_task() override { seq_.set_goal(scene_.task().goal, scene_.task().cube_in_drawer()); }
+  Subtask next_task_subtask() override { return seq_.next(); }
+  std::vector<plan::Keyframe> keyframes(const Subtask& s, const plan::Pose& hand, std::mt19937_64& rng) override {
+    static const plan::ArmBox box{{0.25, -0.2, 0.20}, {0.6, 0.2, 0.35}};  // scene_env.py:35
+    const plan::Pose final = plan::random_final_pose(box, rng);
+    if (s.kind == Subtask::Kind::Cube) {
+      double p[3];
+      scene_.cube_position(p);
+      return plan::cube_keyframes({hand, plan::pose_from({p[0], p[1], p[2]}, scene_.cube_yaw()),
+                                   plan::pose_from(s.target, s.target_yaw), final},
+                                  rng);
+    }
+    if (s.kind == Subtask::Kind::Button) {
+      const std::array<double, 3> top{kLockButtonXY[s.index][0], kLockButtonXY[s.index][1], kLockButtonTop};
+      // OGBench passes the top's x coordinate as the press yaw (button_plan.py:56-59); kept.
+      return plan::button_keyframes({hand, plan::pose_from(top, top[0]), final, false}, rng);
+    }
+    double h[3], g[3];
+    slide_grasp(s.index, scene_.slide(s.index), h);
+    slide_grasp(s.index, s.goal, g);
+    plan::SlidePlanInput in;
+    in.effector = hand, in.final = final;
+    in.handle = plan::pose_from({h[0], h[1], h[2]}, kHandleYaw[s.index]);
+    in.goal = plan::pose_from({g[0], g[1], g[2]}, kHandleYaw[s.index]);
+    in.approach = s.index == 0 ? plan::kDrawerApproach : plan::kWindowApproach;
+    return plan::slide_keyframes(in, rng);
+  }
+
+ private:
+  SceneEnv& scene_;
+  SceneSampler sampler_;
+  SceneSequencer seq_;
 };
 
 }  // namespace
@@ -92,6 +128,10 @@ Family scene_family() {
   f.expert = [](ManipEnv& env) -> std::unique_ptr<Expert> {
     auto* s = dynamic_cast<SceneEnv*>(&env);
     return s ? std::make_unique<SceneExpert>(*s) : nullptr;
+  };
+  f.plan_expert = [](ManipEnv& env, const plan::PlanNoise& noise) -> std::unique_ptr<Expert> {
+    auto* s = dynamic_cast<SceneEnv*>(&env);
+    return s ? std::make_unique<ScenePlanExpert>(*s, noise) : nullptr;
   };
   return f;
 }

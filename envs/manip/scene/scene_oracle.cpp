@@ -12,7 +12,6 @@ constexpr double kPressDepth = 0.03;   // fingertips aimed this far below the ca
 constexpr double kApproach[2] = {0.12, 0.06};  // above the drawer's / the window's hook (OGBench)
 constexpr double kXyTol = 0.006;       // aligned above a target before going down
 constexpr double kSlideDone = 0.01;    // a drag ends within 1 cm of its goal (OGBench drag: < 0.01)
-constexpr double kPlaced = 0.02;       // a table cube counts as placed well inside the 4 cm success radius
 constexpr int kDragCap = 40;           // steps of dragging before giving up (a locked slide)
 // How far the probe may stray across the slide's axis and still be in the handle's gap: the
 // drawer bar's posts are ±0.049 apart (probe ±0.015), the window's fins ±0.015 wide.
@@ -148,10 +147,10 @@ void DragSkill::act(double a[5]) {
 }
 
 SceneOracle::SceneOracle(SceneEnv& env)
-    : env_(env), pick_(env, env.cube_qpos(), env.cube_body()), press_(env), drag_(env) {}
+    : env_(env), seq_(env), pick_(env, env.cube_qpos(), env.cube_body()), press_(env), drag_(env) {}
 
 void SceneOracle::set_goal(const SceneState& goal, bool cube_in_drawer) {
-  goal_ = goal, goal_in_drawer_ = cube_in_drawer, task_ = true, skill_ = Skill::None;
+  seq_.set_goal(goal, cube_in_drawer), task_ = true, skill_ = Skill::None;
 }
 
 void SceneOracle::set_cube_target(const std::array<double, 3>& target) {
@@ -169,52 +168,25 @@ void SceneOracle::set_drag(int slide, double goal) {
   drag_.start(slide, goal);
 }
 
-void SceneOracle::unlock_or_drag(int slide, double goal) {
-  if (env_.locked(slide)) {  // button k locks slide k
-    skill_ = Skill::Press;
-    press_.start(slide);
-  } else {
-    skill_ = Skill::Drag;
-    drag_.start(slide, goal);
-  }
+void SceneOracle::set_subtask(const Subtask& s) {
+  task_ = false;
+  begin(s);
 }
 
-void SceneOracle::plan() {
-  skill_ = Skill::None;
-  double c[3];
-  env_.cube_position(c);
-  const bool in_drawer = env_.cube_in_drawer();
-  const bool drawer_open = env_.slide(0) < kDrawerOpen + kSlideDone;
-  // 1. The cube: into the drawer (opened first), or to its table goal (out of the drawer,
-  //    opened first, if it is in there).
-  if (goal_in_drawer_ ? !in_drawer
-                      : std::hypot(c[0] - goal_.cube[0], c[1] - goal_.cube[1], c[2] - goal_.cube[2]) > kPlaced) {
-    if ((goal_in_drawer_ || in_drawer) && !drawer_open) return unlock_or_drag(0, kDrawerOpen);
-    std::array<double, 3> target = goal_.cube;
-    if (goal_in_drawer_) in_drawer_position(env_.slide(0), target.data());
-    skill_ = Skill::Cube;
-    pick_.start(target);
-    return;
+void SceneOracle::begin(const Subtask& s) {
+  switch (s.kind) {
+    case Subtask::Kind::Cube: skill_ = Skill::Cube, pick_.start(s.target); break;
+    case Subtask::Kind::Button: skill_ = Skill::Press, press_.start(s.index); break;
+    case Subtask::Kind::Slide: skill_ = Skill::Drag, drag_.start(s.index, s.goal); break;
+    case Subtask::Kind::None: skill_ = Skill::None; break;
   }
-  // 2. The drawer and the window to their goal openings.
-  for (int k = 0; k < 2; ++k) {
-    const double goal = k == 0 ? goal_.drawer : goal_.window;
-    if (std::abs(env_.slide(k) - goal) > kSlideDone) return unlock_or_drag(k, goal);
-  }
-  // 3. The locks last.
-  for (int k = 0; k < kLockButtons; ++k)
-    if (env_.buttons()[size_t(k)] != goal_.buttons[size_t(k)]) {
-      skill_ = Skill::Press;
-      press_.start(k);
-      return;
-    }
 }
 
 bool SceneOracle::act(double a[5]) {
   const bool finished = (skill_ == Skill::Cube && pick_.done()) || (skill_ == Skill::Press && press_.done()) ||
                         (skill_ == Skill::Drag && drag_.done());
   if (finished) skill_ = Skill::None;
-  if (skill_ == Skill::None && task_) plan();
+  if (skill_ == Skill::None && task_) begin(seq_.next());
   switch (skill_) {
     case Skill::Cube: pick_.act(a); return true;
     case Skill::Press: press_.act(a); return true;

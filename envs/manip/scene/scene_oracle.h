@@ -10,14 +10,13 @@
 //     oracle, whose play data holds such failed attempts).
 // Press and drag first let go of the cube if the fingers hold it (a play subtask can start
 // while the previous one, cut off by the step cap, still grasps it).
-// The task planner orders the subtasks so that each is possible: a locked slide is unlocked
-// before it is dragged, the drawer opened before the cube goes in and closed after it if the
-// goal says so, and the buttons set to their goal states last (re-locking). It re-plans from
-// the state after every skill, so a disturbance or a stray press is corrected.
+// The task's subtasks come from SceneSequencer (scene_subtasks.h), asked again after every
+// skill.
 #pragma once
 
 #include "envs/manip/pick_place.h"
 #include "envs/manip/scene/scene_env.h"
+#include "envs/manip/scene/scene_subtasks.h"
 
 namespace otql::manip {
 
@@ -62,21 +61,20 @@ class SceneOracle {
   void set_cube_target(const std::array<double, 3>& target);
   void set_press(int button);
   void set_drag(int slide, double goal);
+  void set_subtask(const Subtask& s);  // one of the three above, as a sampler draws it
   // The next action; false once the goal is reached / the subtask is done (holds still then).
   bool act(double a[5]);
 
  private:
   enum class Skill { None, Cube, Press, Drag };
-  void plan();  // the next subtask toward goal_ (Skill::None when it is reached)
-  void unlock_or_drag(int slide, double goal);
+  void begin(const Subtask& s);  // starts the skill of `s` (Skill::None for kind None)
   SceneEnv& env_;
+  SceneSequencer seq_;
   PickPlace pick_;
   PressSkill press_;
   DragSkill drag_;
   Skill skill_ = Skill::None;
-  bool task_ = false;  // planning toward goal_ (else a single subtask)
-  SceneState goal_{};
-  bool goal_in_drawer_ = false;
+  bool task_ = false;  // sequencing toward the task's goal (else a single subtask)
 };
 
 }  // namespace otql::manip

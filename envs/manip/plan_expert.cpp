@@ -1,0 +1,47 @@
+#include "envs/manip/plan_expert.h"
+
+#include <mujoco/mujoco.h>
+
+namespace otql::manip {
+
+plan::Effector PlanExpert::effector() const {
+  const RobotState s = env_.robot_state();
+  return {{s.pos[0], s.pos[1], s.pos[2]}, s.yaw, s.opening};
+}
+
+void PlanExpert::begin(const Subtask& s, std::mt19937_64& rng) {
+  current_ = s;
+  const plan::Effector e = effector();
+  const plan::Pose hand = plan::pose_from({e.pos[0], e.pos[1], e.pos[2]}, e.yaw);
+  // The plan starts now (t_init = info['time'] at the oracle's reset, cube_plan.py:104).
+  follower_.start(plan::build_plan(keyframes(s, hand, rng), noise_, rng), env_.mj_data()->time);
+}
+
+void PlanExpert::new_subtask(std::mt19937_64& rng) {
+  task_ = false;
+  begin(sample_subtask(rng), rng);
+}
+
+void PlanExpert::solve_task() {
+  task_ = true;
+  follower_ = {};
+  current_ = {};
+  begin_task();
+}
+
+bool PlanExpert::act(double a[5]) {
+  if (task_ && (!follower_.active() || follower_.done())) {
+    const Subtask next = next_task_subtask();
+    if (next.kind != Subtask::Kind::None) begin(next, rng_);
+  }
+  if (!follower_.active()) {  // nothing to do from the start: hold still
+    for (int k = 0; k < 5; ++k) a[k] = 0;
+    return false;
+  }
+  const bool was_done = follower_.done();
+  follower_.action(effector(), env_.mj_data()->time, a);
+  if (task_) return !was_done;  // done and nothing new: the task is finished
+  return !follower_.done();
+}
+
+}  // namespace otql::manip
