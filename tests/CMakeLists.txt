@@ -17,12 +17,12 @@ set_tests_properties(cli_errors PROPERTIES TIMEOUT 300)
 add_test(NAME config_show COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/config_show.sh $<TARGET_FILE:otql_cli>)
 set_tests_properties(config_show PROPERTIES TIMEOUT 300)
 # Torch-free tests skip the torch PCH (see the top-level CMakeLists).
-set_source_files_properties(core/test_config.cpp envs/test_envs.cpp data/test_dataset.cpp envs/test_vec_env.cpp envs/test_render.cpp envs/manip/test_manip.cpp envs/manip/test_scene.cpp core/test_hostile_inputs.cpp core/test_fuzz.cpp core/test_process_setup.cpp main.cpp
+set_source_files_properties(core/test_config.cpp envs/test_envs.cpp data/test_dataset.cpp envs/test_vec_env.cpp envs/test_render.cpp envs/manip/test_manip.cpp envs/manip/test_scene.cpp envs/manip/test_plan.cpp core/test_hostile_inputs.cpp core/test_fuzz.cpp core/test_process_setup.cpp main.cpp
                             PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 # The torch tests are compiled in unity batches: each torch TU costs ~15–20 s here even with
 # the PCH, so 7 files in 2 batches save about a minute of a clean build.
 set_target_properties(otql_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
-set_source_files_properties(core/test_config.cpp envs/test_envs.cpp data/test_dataset.cpp envs/test_vec_env.cpp envs/test_render.cpp envs/manip/test_manip.cpp envs/manip/test_scene.cpp core/test_hostile_inputs.cpp core/test_fuzz.cpp core/test_process_setup.cpp main.cpp
+set_source_files_properties(core/test_config.cpp envs/test_envs.cpp data/test_dataset.cpp envs/test_vec_env.cpp envs/test_render.cpp envs/manip/test_manip.cpp envs/manip/test_scene.cpp envs/manip/test_plan.cpp core/test_hostile_inputs.cpp core/test_fuzz.cpp core/test_process_setup.cpp main.cpp
                             PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 # Kill-and-resume equivalence with the real binary and SIGKILL.
 add_test(NAME resume_sigkill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/resume_sigkill.sh $<TARGET_FILE:otql_cli>)

@@ -1,12 +1,16 @@
-# OGBench-style play data for the scene tasks: `otql collect --config configs/manip/collect_scene_play.yaml`.
-# The noisy scripted expert on random subtasks (xi ~ U(0, 0.1) per episode, sigma = [xi, xi, xi, 3xi,
-# 10xi], random actions with the family's probability), 1000-step episodes, no goal termination.
-# OGBench's datasets hold 1000 such episodes (1M transitions); 100 here (100k) to fit this
-# machine (1-2 min); raise `episodes` for the full size. Rewards are relabelled per task at load.
+# OGBench 'play' data for the scene tasks: `otql collect --config configs/manip/collect_scene_play.yaml`.
+# OGBench's plan oracle (envs/manip/plan_expert.h; ogbench oracles/plan/) on random subtasks:
+# keyframe plans with noise 0.1 smoothed over sigma 0.5 steps, no other noise, no random actions;
+# 1000 episodes of 1000 transitions (OGBench: 1001 states each), no goal termination, as
+# OGBench's commands.sh. Validation split (OGBench: 100 more episodes, *-val.npz): a second
+# collect with another seed, e.g.
+#   otql collect --config configs/manip/collect_scene_play.yaml episodes=100 seed=1 path=datasets/scene-play-val.h5
+# Rewards are relabelled per task at load. The closed-loop recipe: collect_scene_noisy.yaml.
 base: ../base.yaml
 task: scene-task1     # picks the family; any of its tasks trains on the same data
 mode: play
-episodes: 100
+episodes: 1000
 episode_steps: 1000
-max_noise: 0.1
+plan_noise: 0.1
+noise_smoothing: 0.5
 path: datasets/scene-play.h5

@@ -4,11 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <random>
 #include <stdexcept>
 
 #include "envs/manip/family.h"
+#include "envs/manip/plan_expert.h"
 #include "envs/registry.h"
 
 namespace otql::manip {
@@ -40,8 +42,8 @@ TransitionData empty_data(ManipEnv& env, const std::string& generator, uint64_t 
 }
 
 // Noise on the expert's 5-D action, then the action as the env applies it (clipped; 4-D tasks
-// drop Δyaw).
-void noisy_action(const double expert[5], double xi, double random_prob, std::mt19937_64& rng, ManipEnv& env,
+// drop Δyaw). True when the action is a uniformly random one.
+bool noisy_action(const double expert[5], double xi, double random_prob, std::mt19937_64& rng, ManipEnv& env,
                   float* out) {
   std::normal_distribution<double> g(0, 1);
   std::uniform_real_distribution<double> u(0, 1), r(-1, 1);
@@ -54,6 +56,13 @@ void noisy_action(const double expert[5], double xi, double random_prob, std::mt
   } else {
     out[0] = float(a[0]), out[1] = float(a[1]), out[2] = float(a[2]), out[3] = float(a[4]);
   }
+  return random;
+}
+
+// Appends a 5-D action as the env applies it (clipped; 4-D tasks drop Δyaw).
+void append_action(const double a[5], const ManipEnv& env, std::vector<float>& out) {
+  for (int k = 0; k < 5; ++k)
+    if (env.action_space().dim == 5 || k != 3) out.push_back(float(std::clamp(a[k], -1.0, 1.0)));
 }
 
 // Appends the env's current frames to `frames` (one vector per camera).
@@ -76,16 +85,16 @@ void record_state(ManipEnv& env, TransitionData& d) {
 
 }  // namespace
 
-TransitionData collect_play(const std::string& task, const PlayOptions& opt) {
+TransitionData collect_noisy(const std::string& task, const NoisyOptions& opt) {
   auto owned = make_task(task);
   ManipEnv& env = manip_env(owned, task);
   enable_pixels(env, opt.pixels);
   auto expert = make_expert(env);
   const double prand = opt.random_action_prob >= 0 ? opt.random_action_prob : expert->default_random_prob();
-  TransitionData d = empty_data(env, "otql play: noisy scripted expert on random subtasks, xi ~ U(0, " +
+  TransitionData d = empty_data(env, "otql noisy: closed-loop (markov) expert on random subtasks, xi ~ U(0, " +
                                          std::to_string(opt.max_noise) + "), random actions p " + std::to_string(prand),
                                 opt.seed);
-  d.instruction.clear();  // play data serve every task of the family: no one task's instruction
+  d.instruction.clear();  // noisy data serve every task of the family: no one task's instruction
   const int64_t n = int64_t(opt.episodes) * opt.episode_steps;
   d.observations.reserve(size_t(n * d.obs_dim));
   d.next_observations.reserve(size_t(n * d.obs_dim));
@@ -108,7 +117,9 @@ TransitionData collect_play(const std::string& task, const PlayOptions& opt) {
         sub_steps = 0;
         expert->act(a);
       }
-      noisy_action(a, xi, prand, rng, env, act.data());
+      const bool random = noisy_action(a, xi, prand, rng, env, act.data());
+      if (opt.noiseless_actions) append_action(a, env, *opt.noiseless_actions);
+      if (opt.random_actions) opt.random_actions->push_back(uint8_t(random));
       record_state(env, d);
       record_images(env, d.images);
       d.observations.insert(d.observations.end(), obs.begin(), obs.end());
@@ -129,12 +140,85 @@ TransitionData collect_play(const std::string& task, const PlayOptions& opt) {
   return d;
 }
 
+// OGBench generate_manipspace.py:94-176 with the plan oracle: the stored action is the oracle's
+// (already clipped, no noise or random actions on top); after a step whose action used the
+// plan's last sample, a new target is set and planned from the new state.
+TransitionData collect_play(const std::string& task, const PlayOptions& opt) {
+  auto owned = make_task(task);
+  ManipEnv& env = manip_env(owned, task);
+  enable_pixels(env, opt.pixels);
+  auto expert = make_expert(env, Oracle::Plan, opt.noise);
+  const auto* plan_expert = dynamic_cast<const PlanExpert*>(expert.get());
+  TransitionData d = empty_data(env, "", opt.seed);
+  d.instruction.clear();  // play data serve every task of the family: no one task's instruction
+  const int64_t n = int64_t(opt.episodes) * opt.episode_steps;
+  d.observations.reserve(size_t(n * d.obs_dim));
+  d.next_observations.reserve(size_t(n * d.obs_dim));
+  d.actions.reserve(size_t(n * d.act_dim));
+  std::mt19937_64 rng(opt.seed);
+  std::vector<float> obs(size_t(d.obs_dim)), next(size_t(d.obs_dim)), act(size_t(d.act_dim));
+  int redone = 0;
+  for (int ep = 0; ep < opt.episodes; ++ep) {
+    // Where this episode's rows start, to drop them if it is redone.
+    const size_t n_obs = d.observations.size(), n_act = d.actions.size(), n_qpos = d.qpos.size(), n_qvel = d.qvel.size();
+    std::vector<size_t> n_img;
+    for (const auto& f : d.images) n_img.push_back(f.size());
+    for (int attempt = 0;; ++attempt) {
+      if (attempt > 100) throw std::runtime_error(task + ": episode " + std::to_string(ep) + " redone 100 times");
+      env.reset_dynamics(rng);
+      expert->random_start(rng);
+      env.observe(obs.data());
+      env.render_images();
+      expert->new_subtask(rng);  // the reset's first target (cube_env.py:589, p_stack 0.5)
+      bool healthy = true;
+      for (int t = 0; t < opt.episode_steps && healthy; ++t) {
+        double a[5];
+        const bool more = expert->act(a);
+        healthy = expert->healthy();  // checked on the stored (pre-step) states, as OGBench's qpos rows
+        for (int k = 0; k < d.act_dim; ++k) act[size_t(k)] = float(a[d.act_dim == 5 ? k : (k == 3 ? 4 : k)]);
+        if (opt.noiseless_actions) append_action(plan_expert->noiseless_action(), env, *opt.noiseless_actions);
+        record_state(env, d);
+        record_images(env, d.images);
+        d.observations.insert(d.observations.end(), obs.begin(), obs.end());
+        d.actions.insert(d.actions.end(), act.begin(), act.end());
+        env.step(act.data(), next.data());  // rewards are relabelled at load; the episode runs on
+        record_images(env, d.next_images);
+        healthy = healthy && !env.last_step_out_of_bounds();
+        d.next_observations.insert(d.next_observations.end(), next.begin(), next.end());
+        obs.swap(next);
+        if (!more) expert->new_subtask(rng);  // generate_manipspace.py:139-143
+      }
+      if (healthy) break;
+      ++redone;
+      d.observations.resize(n_obs), d.next_observations.resize(n_obs), d.actions.resize(n_act);
+      if (opt.noiseless_actions) opt.noiseless_actions->resize(n_act);
+      d.qpos.resize(n_qpos), d.qvel.resize(n_qvel);
+      for (size_t c = 0; c < d.images.size(); ++c) d.images[c].resize(n_img[c]), d.next_images[c].resize(n_img[c]);
+    }
+    d.n += opt.episode_steps;
+    d.timeouts.resize(size_t(d.n), 0);
+    d.episode_ends.resize(size_t(d.n), 0);
+    d.timeouts.back() = d.episode_ends.back() = 1;
+  }
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "otql play: plan oracle (OGBench keyframe plans) on random subtasks, plan noise %g smoothed sigma %g "
+                "steps, no random actions; %d episodes redone",
+                opt.noise.level, opt.noise.smoothing, redone);
+  d.generator = buf;
+  return d;
+}
+
 TransitionData collect_demos(const std::string& task, const DemoOptions& opt) {
   auto owned = make_task(task);
   ManipEnv& env = manip_env(owned, task);
   enable_pixels(env, opt.pixels);
-  auto expert = make_expert(env);
-  TransitionData d = empty_data(env, "otql demos: scripted expert on the task, xi " + std::to_string(opt.noise), opt.seed);
+  const bool plan = opt.oracle == Oracle::Plan;
+  auto expert = make_expert(env, opt.oracle, {opt.noise, 0.5});
+  TransitionData d = empty_data(env,
+                                plan ? "otql demos: plan oracle on the task, plan noise " + std::to_string(opt.noise)
+                                     : "otql demos: scripted expert on the task, xi " + std::to_string(opt.noise),
+                                opt.seed);
   std::mt19937_64 rng(opt.seed);
   std::vector<float> obs(size_t(d.obs_dim)), next(size_t(d.obs_dim)), act(size_t(d.act_dim));
   const int attempts = opt.max_attempts > 0 ? opt.max_attempts : 10 * opt.episodes;
@@ -142,12 +226,13 @@ TransitionData collect_demos(const std::string& task, const DemoOptions& opt) {
   for (int attempt = 0; attempt < attempts && kept < opt.episodes; ++attempt) {
     TransitionData ep = empty_data(env, "", 0);
     env.reset(rng(), obs.data());
+    if (plan) expert->set_seed(rng());
     expert->solve_task();
     StepResult r;
     for (int t = 0; t < env.max_episode_steps(); ++t) {
       double a[5];
       expert->act(a);
-      noisy_action(a, opt.noise, 0.0, rng, env, act.data());
+      noisy_action(a, plan ? 0.0 : opt.noise, 0.0, rng, env, act.data());
       record_state(env, ep);
       record_images(env, ep.images);
       ep.observations.insert(ep.observations.end(), obs.begin(), obs.end());
@@ -182,6 +267,15 @@ TransitionData collect_demos(const std::string& task, const DemoOptions& opt) {
     throw std::runtime_error(task + ": only " + std::to_string(kept) + " of " + std::to_string(opt.episodes) +
                              " demonstrations succeeded in " + std::to_string(attempts) + " attempts");
   return d;
+}
+
+bool has_plan_oracle(const std::string& task) {
+  auto owned = make_task(task);
+  auto* env = dynamic_cast<ManipEnv*>(owned.get());
+  if (!env) return false;
+  for (const auto& f : families())
+    if (f.plan_expert && f.plan_expert(*env, {})) return true;
+  return false;
 }
 
 }  // namespace otql::manip

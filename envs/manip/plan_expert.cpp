@@ -14,7 +14,10 @@ void PlanExpert::begin(const Subtask& s, std::mt19937_64& rng) {
   const plan::Effector e = effector();
   const plan::Pose hand = plan::pose_from({e.pos[0], e.pos[1], e.pos[2]}, e.yaw);
   // The plan starts now (t_init = info['time'] at the oracle's reset, cube_plan.py:104).
-  follower_.start(plan::build_plan(keyframes(s, hand, rng), noise_, rng), env_.mj_data()->time);
+  auto clean = plan::sample_plan(keyframes(s, hand, rng), plan::kControlDt);
+  auto noisy = clean;
+  plan::add_plan_noise(noisy, noise_.level, noise_.smoothing, rng);
+  follower_.start(std::move(noisy), env_.mj_data()->time, std::move(clean));
 }
 
 void PlanExpert::new_subtask(std::mt19937_64& rng) {
@@ -35,11 +38,13 @@ bool PlanExpert::act(double a[5]) {
     if (next.kind != Subtask::Kind::None) begin(next, rng_);
   }
   if (!follower_.active()) {  // nothing to do from the start: hold still
-    for (int k = 0; k < 5; ++k) a[k] = 0;
+    for (int k = 0; k < 5; ++k) a[k] = clean_action_[k] = 0;
     return false;
   }
   const bool was_done = follower_.done();
-  follower_.action(effector(), env_.mj_data()->time, a);
+  const plan::Effector e = effector();
+  follower_.action(e, env_.mj_data()->time, a);
+  follower_.noiseless_action(e, env_.mj_data()->time, clean_action_);
   if (task_) return !was_done;  // done and nothing new: the task is finished
   return !follower_.done();
 }

@@ -33,6 +33,8 @@ class PlanExpert : public Expert {
   void set_seed(uint64_t seed) override { rng_.seed(seed); }
 
   const plan::PlanFollower& follower() const { return follower_; }
+  // The action of the last act() without the plan's noise (for analysis: play vs noisy data).
+  const double* noiseless_action() const { return clean_action_; }
   const Subtask& subtask() const { return current_; }
   void set_noise(const plan::PlanNoise& noise) { noise_ = noise; }
 
@@ -54,6 +56,7 @@ class PlanExpert : public Expert {
   Subtask current_;
   std::mt19937_64 rng_{0};
   bool task_ = false;
+  double clean_action_[5] = {0, 0, 0, 0, 0};
 };
 
 }  // namespace otql::manip

@@ -1,5 +1,6 @@
 // `otql collect`: writes an HDF5 dataset for a task: navigate-style data for the point mazes,
-// play data or demonstrations for the manipulation tasks (envs/manip/collect.h).
+// play data (plan oracle), noisy data (closed-loop expert) or demonstrations for the manipulation
+// tasks (envs/manip/collect.h).
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -27,10 +28,16 @@ int run_collect() {
   register_custom_maze(cfg.maze, g_args.config);
   make_task(cfg.task);  // an unknown task stops before the run directory exists
   const bool maze = cfg.task.rfind("pointmaze-", 0) == 0;
-  if (cfg.mode.empty()) cfg.mode = maze ? "navigate" : "play";
+  const bool plans = !maze && manip::has_plan_oracle(cfg.task);
+  if (cfg.mode.empty()) cfg.mode = maze ? "navigate" : plans ? "play" : "noisy";
   if (maze != (cfg.mode == "navigate"))
     throw ConfigError(g_args.config + ": mode: '" + cfg.mode + "' does not apply to " + cfg.task +
-                      (maze ? " (point mazes collect 'navigate' data)" : " (manipulation tasks collect 'play' or 'demos')"));
+                      (maze ? " (point mazes collect 'navigate' data)"
+                            : " (manipulation tasks collect 'play', 'noisy' or 'demos')"));
+  if (!plans && (cfg.mode == "play" || (cfg.mode == "demos" && cfg.demo_oracle == "plan")))
+    throw ConfigError(g_args.config + ": " + cfg.task +
+                      " has no plan oracle (OGBench's plan oracles cover cube, scene and puzzle): use mode 'noisy'" +
+                      (cfg.mode == "demos" ? " or demo_oracle 'markov'" : ""));
   validate_observation(cfg.observation, cfg.task, g_args.config);
   if (cfg.path.empty())
     cfg.path = "datasets/" + cfg.task + "-" + cfg.mode + (cfg.observation.pixels() ? "-pixels" : "") + "-seed" +
@@ -43,11 +50,17 @@ int run_collect() {
   } else {
     manip::PixelOptions pixels;
     if (cfg.observation.pixels()) pixels = {int(cfg.observation.image_size), cfg.observation.cameras};
-    if (cfg.mode == "play")
-      data = manip::collect_play(cfg.task, {int(cfg.episodes), int(cfg.episode_steps), cfg.max_noise,
-                                            cfg.random_action_prob, seed, pixels});
-    else
-      data = manip::collect_demos(cfg.task, {int(cfg.episodes), cfg.demo_noise, 0, seed, pixels});
+    if (cfg.mode == "play") {
+      data = manip::collect_play(cfg.task, {int(cfg.episodes), int(cfg.episode_steps),
+                                            {cfg.plan_noise, cfg.noise_smoothing}, seed, pixels});
+    } else if (cfg.mode == "noisy") {
+      data = manip::collect_noisy(cfg.task, {int(cfg.episodes), int(cfg.episode_steps), cfg.max_noise,
+                                             cfg.random_action_prob, seed, pixels});
+    } else {
+      data = manip::collect_demos(cfg.task, {int(cfg.episodes), cfg.demo_noise,
+                                             cfg.demo_oracle == "plan" ? manip::Oracle::Plan : manip::Oracle::Markov, 0,
+                                             seed, pixels});
+    }
   }
   const double gen_s = run_dir.elapsed_s();
   if (auto dir = std::filesystem::path(cfg.path).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
@@ -69,7 +82,7 @@ int run_collect() {
 }  // namespace
 
 void register_collect(CLI::App& app, std::function<int()>& action) {
-  auto* c = app.add_subcommand("collect", "write an HDF5 dataset: navigate (point mazes), play or demos (manipulation)");
+  auto* c = app.add_subcommand("collect", "write an HDF5 dataset: navigate (point mazes), play, noisy or demos (manipulation)");
   add_run_options(c, g_args, "collect");
   c->callback([&action] { action = run_collect; });
 }

@@ -15,11 +15,16 @@ struct CollectConfig {
   std::string task = "pointmaze-medium-task1";
   int64_t episodes = 1000;
   int64_t episode_steps = 1000;
-  std::string mode;  // navigate (point mazes), play or demos (manipulation); "" = the family's first
+  // navigate (point mazes); play, noisy or demos (manipulation); "" = navigate / play (noisy for
+  // the families without a plan oracle: arrange-boxes, open-microwave)
+  std::string mode;
   double noise = 0.5;             // navigate: Gaussian action noise σ
-  double max_noise = 0.1;         // play: ξ ~ U(0, max_noise) per episode
-  double random_action_prob = -1; // play: < 0 = the family's default (0.1 cubes, 0.2 puzzle)
-  double demo_noise = 0.02;       // demos: ξ of the action noise
+  double plan_noise = 0.1;        // play: the plan's noise level (OGBench --noise)
+  double noise_smoothing = 0.5;   // play: its Gaussian smoothing σ in steps (OGBench --noise_smoothing)
+  double max_noise = 0.1;         // noisy: ξ ~ U(0, max_noise) per episode
+  double random_action_prob = -1; // noisy: < 0 = the family's default (0.1 cubes, 0.2 puzzle)
+  double demo_noise = 0.02;       // demos: ξ of the action noise (markov) / the plan's noise level (plan)
+  std::string demo_oracle = "markov";  // demos: markov (closed-loop expert) or plan
   ObservationConfig observation;  // manipulation: state, or pixels (frames stored next to the states)
   std::string path;  // default: datasets/<task>-<mode>-seed<seed>.h5
   MazeConfig maze;   // optional custom grid
@@ -31,11 +36,14 @@ struct CollectConfig {
     v.section("maze", maze);
     v("episodes", episodes, at_least(1));
     v("episode_steps", episode_steps, at_least(2));
-    v("mode", mode, one_of({"", "navigate", "play", "demos"}));
+    v("mode", mode, one_of({"", "navigate", "play", "noisy", "demos"}));
     v("noise", noise, at_least(0));
+    v("plan_noise", plan_noise, in_range(0, 1));
+    v("noise_smoothing", noise_smoothing, in_range(0, 10));
     v("max_noise", max_noise, in_range(0, 1));
     v("random_action_prob", random_action_prob, in_range(-1, 1));
     v("demo_noise", demo_noise, in_range(0, 1));
+    v("demo_oracle", demo_oracle, one_of({"markov", "plan"}));
     observation.visit(v);
     v("path", path);
   }

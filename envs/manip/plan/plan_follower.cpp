@@ -27,26 +27,35 @@ std::vector<Sample> build_plan(const std::vector<Keyframe>& k, const PlanNoise& 
   return plan;
 }
 
-void PlanFollower::start(std::vector<Sample> plan, double t_start) {
+void PlanFollower::start(std::vector<Sample> plan, double t_start, std::vector<Sample> clean) {
   if (plan.empty()) throw std::invalid_argument("plan: no samples");
+  if (!clean.empty() && clean.size() != plan.size()) throw std::invalid_argument("plan: clean plan of another length");
   plan_ = std::move(plan);
+  clean_ = std::move(clean);
   t_start_ = t_start;
   done_ = false;
 }
 
 int PlanFollower::index(double t) const { return int(std::floor((t - t_start_ + kIndexEps) / kControlDt)); }
 
-void PlanFollower::action(const Effector& e, double t, double a[5]) {
-  if (plan_.empty()) throw std::logic_error("plan: action before start");
-  int idx = index(t);
-  if (idx >= int(plan_.size()) - 1) {  // plan_oracle.py:113-115
-    idx = int(plan_.size()) - 1;
-    done_ = true;
-  }
-  idx = std::max(idx, 0);
-  const Sample& p = plan_[size_t(idx)];
+int PlanFollower::clamped_index(double t) const { return std::clamp(index(t), 0, int(plan_.size()) - 1); }
+
+namespace {
+void normalized(const Sample& p, const Effector& e, double a[5]) {
   const double cur[5] = {e.pos[0], e.pos[1], e.pos[2], e.yaw, e.opening};
   for (int k = 0; k < 5; ++k) a[k] = std::clamp((p[size_t(k)] - cur[k]) / kActionScale[k], -1.0, 1.0);
+}
+}  // namespace
+
+void PlanFollower::action(const Effector& e, double t, double a[5]) {
+  if (plan_.empty()) throw std::logic_error("plan: action before start");
+  if (index(t) >= int(plan_.size()) - 1) done_ = true;  // plan_oracle.py:113-115: hold the last sample
+  normalized(plan_[size_t(clamped_index(t))], e, a);
+}
+
+void PlanFollower::noiseless_action(const Effector& e, double t, double a[5]) const {
+  if (plan_.empty()) throw std::logic_error("plan: action before start");
+  normalized((clean_.empty() ? plan_ : clean_)[size_t(clamped_index(t))], e, a);
 }
 
 }  // namespace otql::manip::plan

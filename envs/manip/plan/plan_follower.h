@@ -41,16 +41,20 @@ struct Effector {
 
 class PlanFollower {
  public:
-  void start(std::vector<Sample> plan, double t_start);
+  // `clean`: the same plan without its noise (optional: for the noiseless action, analysis only).
+  void start(std::vector<Sample> plan, double t_start, std::vector<Sample> clean = {});
   bool active() const { return !plan_.empty(); }
   bool done() const { return done_; }
   // The action for sim time t; marks the plan done when it uses the last sample.
   void action(const Effector& e, double t, double a[5]);
+  // The action the noiseless plan would give now (the clean plan; the noisy one if none was given).
+  void noiseless_action(const Effector& e, double t, double a[5]) const;
   const std::vector<Sample>& samples() const { return plan_; }
   int index(double t) const;  // the plan index for time t (unclamped)
 
  private:
-  std::vector<Sample> plan_;
+  int clamped_index(double t) const;
+  std::vector<Sample> plan_, clean_;
   double t_start_ = 0;
   bool done_ = false;
 };

@@ -230,10 +230,10 @@ TEST_CASE("manipulation rewards count subtasks with 'pre' timing, as the relabel
   CHECK(env->progress_from_obs(obs.data()) == 1.0);
 }
 
-TEST_CASE("play data and demonstrations: valid, deterministic, and the demos succeed", "[manip]") {
-  PlayOptions po;
+TEST_CASE("noisy data and demonstrations: valid, deterministic, and the demos succeed", "[manip]") {
+  NoisyOptions po;
   po.episodes = 2, po.episode_steps = 150, po.seed = 9;
-  const auto d = collect_play("cube-double-task1", po);
+  const auto d = collect_noisy("cube-double-task1", po);
   REQUIRE(d.n == 300);
   CHECK(d.obs_dim == 25);
   CHECK(d.act_dim == 5);
@@ -243,9 +243,9 @@ TEST_CASE("play data and demonstrations: valid, deterministic, and the demos suc
     if (!d.timeouts[size_t(t)])
       for (int k = 0; k < 25; ++k) REQUIRE(d.next_observations[size_t(t * 25 + k)] == d.observations[size_t((t + 1) * 25 + k)]);
   for (float a : d.actions) REQUIRE(std::abs(a) <= 1.f);
-  CHECK(collect_play("cube-double-task1", po).actions == d.actions);
+  CHECK(collect_noisy("cube-double-task1", po).actions == d.actions);
   po.seed = 10;
-  CHECK(collect_play("cube-double-task1", po).actions != d.actions);
+  CHECK(collect_noisy("cube-double-task1", po).actions != d.actions);
   // qpos rows are the state before each action: the cube's stored position matches the observation.
   CHECK(d.qpos[size_t(6)] == Approx(d.observations[7] / 10 + 0.425).margin(1e-5));
 
@@ -256,7 +256,7 @@ TEST_CASE("play data and demonstrations: valid, deterministic, and the demos suc
   for (int64_t t = 0; t < demos.n; ++t) ends += demos.terminals[size_t(t)];
   CHECK(ends == 3);  // each kept episode ends in its success step
   CHECK(demos.terminals.back() == 1);
-  CHECK_THROWS_WITH(collect_play("pointmaze-medium-task1", po), Catch::Contains("not a manipulation task"));
+  CHECK_THROWS_WITH(collect_noisy("pointmaze-medium-task1", po), Catch::Contains("not a manipulation task"));
 }
 
 TEST_CASE("LeRobot-style tasks: 10 Hz, 4-D actions, sparse success of the whole arrangement", "[manip]") {
