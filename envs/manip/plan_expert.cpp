@@ -2,11 +2,15 @@
 
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
+
 namespace otql::manip {
 
 plan::Effector PlanExpert::effector() const {
   const RobotState s = env_.robot_state();
-  return {{s.pos[0], s.pos[1], s.pos[2]}, s.yaw, s.opening};
+  // OGBench's oracle reads the opening as the observation gives it, clipped to [0, 1]
+  // (manipspace_env.py:434-436); ours can leave that range when a finger is pushed open.
+  return {{s.pos[0], s.pos[1], s.pos[2]}, s.yaw, std::clamp(s.opening, 0.0, 1.0)};
 }
 
 void PlanExpert::begin(const Subtask& s, std::mt19937_64& rng) {

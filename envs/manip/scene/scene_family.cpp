@@ -83,7 +83,8 @@ class ScenePlanExpert : public PlanExpert {
     }
     if (s.kind == Subtask::Kind::Button) {
       const std::array<double, 3> top{kLockButtonXY[s.index][0], kLockButtonXY[s.index][1], kLockButtonTop};
-      // OGBench passes the top's x coordinate as the press yaw (button_plan.py:56-59); kept.
+      // OGBench passes the top's x coordinate as the press yaw (button_plan.py:56-59); kept. The
+      // scene's button oracle opens and closes the gripper (generate_manipspace.py:69).
       return plan::button_keyframes({hand, plan::pose_from(top, top[0]), final, false}, rng);
     }
     double h[3], g[3];
