@@ -161,6 +161,7 @@ TransitionData collect_play(const std::string& task, const PlayOptions& opt) {
   for (int ep = 0; ep < opt.episodes; ++ep) {
     // Where this episode's rows start, to drop them if it is redone.
     const size_t n_obs = d.observations.size(), n_act = d.actions.size(), n_qpos = d.qpos.size(), n_qvel = d.qvel.size();
+    const size_t n_clean = opt.noiseless_actions ? opt.noiseless_actions->size() : 0;
     std::vector<size_t> n_img;
     for (const auto& f : d.images) n_img.push_back(f.size());
     for (int attempt = 0;; ++attempt) {
@@ -191,7 +192,7 @@ TransitionData collect_play(const std::string& task, const PlayOptions& opt) {
       if (healthy) break;
       ++redone;
       d.observations.resize(n_obs), d.next_observations.resize(n_obs), d.actions.resize(n_act);
-      if (opt.noiseless_actions) opt.noiseless_actions->resize(n_act);
+      if (opt.noiseless_actions) opt.noiseless_actions->resize(n_clean);
       d.qpos.resize(n_qpos), d.qvel.resize(n_qvel);
       for (size_t c = 0; c < d.images.size(); ++c) d.images[c].resize(n_img[c]), d.next_images[c].resize(n_img[c]);
     }

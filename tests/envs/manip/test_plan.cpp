@@ -19,6 +19,7 @@
 #include "envs/manip/plan/skill_plans.h"
 #include "envs/manip/plan/smoothing.h"
 #include "envs/manip/plan_expert.h"
+#include "envs/manip/scene/scene_env.h"
 #include "envs/registry.h"
 
 using namespace otql;
@@ -424,6 +425,25 @@ TEST_CASE("play data: layout, recipe attribute, OGBench sizes, determinism per s
   const auto a1 = run(1);
   CHECK(run(1) == a1);
   CHECK(run(2) != a1);
+}
+
+TEST_CASE("the scene's health check of play episodes (OGBench generate_manipspace.py:157-167)", "[plan]") {
+  auto env = make_task("scene-task1");
+  auto& scene = dynamic_cast<SceneEnv&>(*env);
+  std::vector<float> obs(size_t(env->observation_space().dim));
+  env->reset(0, obs.data());
+  auto expert = make_expert(scene, Oracle::Plan);
+  const auto at = [&](double x, double y, double z) {
+    const double p[3] = {x, y, z};
+    scene.set_cube(p, 0.0);
+    return expert->healthy();
+  };
+  CHECK(at(0.4, 0.0, 0.02));
+  CHECK(!at(0.4, 0.29, 0.02));    // too far toward the window
+  CHECK(!at(0.33, -0.31, 0.02));  // too far toward the drawer, not in it
+  CHECK(at(0.33, -0.356, 0.066));  // in the drawer
+  CHECK(!at(0.33, -0.356, 0.09));
+  CHECK(make_expert(dynamic_cast<ManipEnv&>(*make_task("cube-single-task1")), Oracle::Plan)->healthy());
 }
 
 TEST_CASE("plan demos: successful episodes from the plan oracle", "[plan]") {
