@@ -220,7 +220,11 @@ for data in "${needed[@]+"${needed[@]}"}"; do
     echo "dataset $data: missing, $([ "$dry" = 1 ] && echo "would collect" || echo collecting): $cmd"
     collects+=("$cmd")
   else
-    hint=$(ls configs/manip/collect_"$maze"_*.yaml configs/pointmaze/collect_"$maze".yaml 2>/dev/null | head -1 || true)
+    # The family's play config first (its noisy and demos configs sort before or after it).
+    hint=""
+    for c in configs/manip/collect_"$maze"_play.yaml configs/manip/collect_"$maze"_*.yaml configs/pointmaze/collect_"$maze".yaml; do
+      if [ -f "$c" ]; then hint=$c; break; fi
+    done
     echo "sweep.sh: dataset $data (from ${data_from[$data]}, for $task) does not exist; collect it first:" \
       "$OTQL collect --config ${hint:-<collect config of $task>} path=$data" >&2
     exit 2
