@@ -101,6 +101,7 @@ void ManipEnv::reset_dynamics(std::mt19937_64& rng) {
   const double yaw = opt_.random_arm && opt_.random_yaw ? -kPi + 2 * kPi * u(rng) : 0.0;
   last_ik_ = place_robot(model_.get(), data_.get(), ids_, ik_, pos, yaw);
   contact_ = 0;
+  setpoint_ = Setpoint{{pos[0], pos[1], pos[2]}, yaw, 0.0};
   place_objects(rng);
   mj_forward(model_.get(), data_.get());
   t_ = 0;
@@ -109,9 +110,20 @@ void ManipEnv::reset_dynamics(std::mt19937_64& rng) {
   render_images();
 }
 
+RobotState ManipEnv::control_state() const {
+  RobotState s = robot_state();
+  if (opt_.control == ManipOptions::Control::GymHil) {
+    for (int k = 0; k < 3; ++k) s.pos[k] = setpoint_.pos[k];
+    s.yaw = setpoint_.yaw;
+    s.step = kHilStep;
+  }
+  return s;
+}
+
 void ManipEnv::place_robot_at(const double pos[3], double yaw) {
   for (int k = 0; k < model_->nv; ++k) data_->qvel[k] = 0;
   last_ik_ = place_robot(model_.get(), data_.get(), ids_, ik_, pos, yaw);
+  setpoint_ = Setpoint{{pos[0], pos[1], pos[2]}, yaw, 0.0};
   for (int k = 0; k < model_->nq; ++k)
     if (k >= ids_.qpos_arm + kArmJoints && k < ids_.qpos_arm + kArmJoints + 8) data_->qpos[k] = 0;  // gripper open
   contact_ = 0;
@@ -144,12 +156,24 @@ void ManipEnv::observe(float* obs) const {
 bool ManipEnv::control_step(const double a_in[5]) {
   double a[5];
   for (int k = 0; k < 5; ++k) a[k] = std::isfinite(a_in[k]) ? std::clamp(a_in[k], -1.0, 1.0) : 0.0;
-  last_ik_ = apply_action(model_.get(), data_.get(), ids_, ik_, a, opt_.yaw_action);
+  const bool hil = opt_.control == ManipOptions::Control::GymHil;
+  if (hil) {
+    const double a4[4] = {a[0], a[1], a[2], a[4]};
+    last_ik_ = apply_setpoint_action(model_.get(), data_.get(), ids_, ik_, setpoint_, a4);
+  } else {
+    last_ik_ = apply_action(model_.get(), data_.get(), ids_, ik_, a, opt_.yaw_action);
+  }
   before_control_step();
   data_->warning[mjWARN_BADQACC].number = 0;
   for (int s = 0; s < substeps_; ++s) {
     before_substep();
-    mj_step(model_.get(), data_.get());
+    if (hil) {  // the arm's bias forces at this substep's state, compensated (mj_step in two halves)
+      mj_step1(model_.get(), data_.get());
+      compensate_arm_bias(model_.get(), data_.get(), ids_);
+      mj_step2(model_.get(), data_.get());
+    } else {
+      mj_step(model_.get(), data_.get());
+    }
   }
   mj_rnePostConstraint(model_.get(), data_.get());  // contact forces (cfrc_ext), as OGBench's step
   contact_ = ::otql::manip::gripper_contact(data_.get(), ids_);
@@ -202,7 +226,7 @@ std::vector<double> ManipEnv::get_state() const {
   const mjModel* m = model_.get();
   const mjData* d = data_.get();
   std::vector<double> s;
-  s.reserve(size_t(m->nq + 3 * m->nv + m->nu + 7 * m->nmocap + 3) + 16);
+  s.reserve(size_t(m->nq + 3 * m->nv + m->nu + 7 * m->nmocap + 8) + 16);
   s.insert(s.end(), d->qpos, d->qpos + m->nq);
   s.insert(s.end(), d->qvel, d->qvel + m->nv);
   s.insert(s.end(), d->qacc_warmstart, d->qacc_warmstart + m->nv);
@@ -213,6 +237,7 @@ std::vector<double> ManipEnv::get_state() const {
   s.push_back(d->time);
   s.push_back(double(t_));
   s.push_back(contact_);
+  s.insert(s.end(), {setpoint_.pos[0], setpoint_.pos[1], setpoint_.pos[2], setpoint_.yaw, setpoint_.grip});
   const auto extra = extra_state();
   s.insert(s.end(), extra.begin(), extra.end());
   return s;
@@ -221,7 +246,7 @@ std::vector<double> ManipEnv::get_state() const {
 void ManipEnv::set_state(const std::vector<double>& s) {
   const mjModel* m = model_.get();
   mjData* d = data_.get();
-  const size_t base = size_t(m->nq + 3 * m->nv + m->nu + 7 * m->nmocap + 3), extra = extra_state().size();
+  const size_t base = size_t(m->nq + 3 * m->nv + m->nu + 7 * m->nmocap + 8), extra = extra_state().size();
   if (s.size() != base + extra)
     throw std::invalid_argument(name_ + ": env state has " + std::to_string(s.size()) + " values, expected " +
                                 std::to_string(base + extra));
@@ -235,12 +260,13 @@ void ManipEnv::set_state(const std::vector<double>& s) {
   std::copy(p, p + m->nu, d->ctrl), p += m->nu;
   std::copy(p, p + 3 * m->nmocap, d->mocap_pos), p += 3 * m->nmocap;
   std::copy(p, p + 4 * m->nmocap, d->mocap_quat), p += 4 * m->nmocap;
-  set_extra_state(p + 3, extra);
+  set_extra_state(p + 8, extra);
   mj_forward(m, d);
   std::copy(warm, warm + m->nv, d->qacc_warmstart);
   d->time = p[0];
   t_ = int(p[1]);
   contact_ = p[2];
+  setpoint_ = Setpoint{{p[3], p[4], p[5]}, p[6], p[7]};
   out_of_bounds_ = false;
   observe(obs_.data());
   render_images();

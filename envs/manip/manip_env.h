@@ -42,6 +42,9 @@ struct ManipOptions {
   // from the home joints.
   double arm_low[3] = {0.25, -0.35, 0.20}, arm_high[3] = {0.60, 0.35, 0.35};
   bool random_yaw = true;  // yaw ~ U(−π, π) at reset; else 0
+  // OGBench's controller (measured pose + Δ), or gym-hil's integrated setpoint with gravity
+  // compensation (robot.h: apply_setpoint_action); the latter takes 4-D actions.
+  enum class Control { OGBench, GymHil } control = Control::OGBench;
   // LeRobot-style tasks start from a fixed pinch pose instead (gym-hil resets to its home q).
   bool random_arm = true;
   double home[3] = {0.35, 0.0, 0.25};
@@ -72,6 +75,10 @@ class ManipEnv : public Env {
   RobotState robot_state() const { return read_robot(model_.get(), data_.get(), ids_); }
   double gripper_contact() const { return contact_; }  // the observed contact value
   const IkResult& last_ik() const { return last_ik_; }  // of the last reset or control step
+  const Setpoint& setpoint() const { return setpoint_; }  // gym-hil control only
+  // The pose the next action is added to: the measured pinch (OGBench's control) or the
+  // integrated setpoint (gym-hil's). Experts servo from it (pick_place.h: servo_action).
+  RobotState control_state() const;
   DiffIk& ik() { return ik_; }
   // Puts the arm at rest with the pinch at `pos` and `yaw` (IK from the home joints), the gripper
   // open, the objects where they are (tests, and the family resets of LeRobot-style tasks).
@@ -132,6 +139,7 @@ class ManipEnv : public Env {
   DiffIk ik_;
   IkResult last_ik_;
   double contact_ = 0;  // gripper_contact after the last step (cfrc_ext is not kept in the state)
+  Setpoint setpoint_;   // gym-hil control's integrated target
   BoxSpace obs_space_, act_space_;
   int substeps_ = 25;
   int t_ = 0;

@@ -9,8 +9,6 @@ namespace otql::manip {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kCarryZ = 0.20;     // travel height of the pinch (OGBench: 0.18 above, rise to 0.16+)
-constexpr double kApproach = 0.12;   // pinch this far above the object before descending
 constexpr double kXyTol = 0.008, kZTol = 0.008;
 
 double wrap(double x) { return std::remainder(x, 2 * kPi); }
@@ -30,7 +28,7 @@ double aligned_yaw(double obj, double sym, double current) {
 }  // namespace
 
 void servo_action(const RobotState& s, const double target[3], double yaw, double a[5]) {
-  for (int k = 0; k < 3; ++k) a[k] = std::clamp((target[k] - s.pos[k]) / kMaxStep, -1.0, 1.0);
+  for (int k = 0; k < 3; ++k) a[k] = std::clamp((target[k] - s.pos[k]) / s.step, -1.0, 1.0);
   a[3] = std::clamp((yaw - s.yaw) / kMaxYawStep, -1.0, 1.0);
 }
 
@@ -68,7 +66,7 @@ void PickPlace::act(double a[5]) {
   switch (phase_) {
     case Phase::Above: {
       yaw = aligned_yaw(obj_yaw, symmetry_, s.yaw);
-      tgt[0] = obj[0], tgt[1] = obj[1], tgt[2] = std::min(obj[2] + kApproach, kWorkHigh[2]);
+      tgt[0] = obj[0], tgt[1] = obj[1], tgt[2] = std::min(obj[2] + approach_, kWorkHigh[2]);
       const bool xy_ok = std::hypot(s.pos[0] - obj[0], s.pos[1] - obj[1]) < kXyTol;
       // 4-D tasks cannot turn the hand: the fingers close on the object as they find it.
       const bool yaw_ok = !env_.options().yaw_action || std::abs(s.yaw - yaw) < 0.05;
@@ -91,14 +89,14 @@ void PickPlace::act(double a[5]) {
       break;
     case Phase::Lift:
       grip = 1, yaw = hold_yaw_;
-      tgt[2] = std::max(kCarryZ, target_[2] + kApproach);
+      tgt[2] = std::max(carry_z_, target_[2] + approach_);
       if (s.pos[2] > tgt[2] - 0.04) next(Phase::Carry);
       break;
     case Phase::Carry: {
       grip = 1, yaw = hold_yaw_;
       // Move the pinch so that the object (not the pinch) lands above the target.
       tgt[0] = s.pos[0] + target_[0] - obj[0], tgt[1] = s.pos[1] + target_[1] - obj[1];
-      tgt[2] = std::max(kCarryZ, target_[2] + kApproach);
+      tgt[2] = std::max(carry_z_, target_[2] + approach_);
       if (std::hypot(obj[0] - target_[0], obj[1] - target_[1]) < kXyTol) next(Phase::Lower);
       break;
     }
@@ -118,14 +116,14 @@ void PickPlace::act(double a[5]) {
       break;
     case Phase::Rise:
       grip = -1;
-      tgt[2] = kCarryZ;
-      if (s.pos[2] > obj[2] + 0.08) next(Phase::Done);
+      tgt[2] = carry_z_;
+      if (s.pos[2] > std::min(obj[2] + 0.08, carry_z_ - 0.01)) next(Phase::Done);
       break;
     case Phase::Done:
       grip = -1;
       break;
   }
-  servo_action(s, tgt, yaw, a);
+  servo_action(env_.control_state(), tgt, yaw, a);
   a[4] = grip;
 }
 

@@ -17,6 +17,9 @@ class PickPlace {
   // rotational symmetry about z (π/2 for a cube); `object_body` for contact tests.
   PickPlace(ManipEnv& env, int body_qpos, int object_body, double yaw_symmetry = 1.5707963267948966);
   void start(const std::array<double, 3>& target);  // a new subtask: the object's centre goes to target
+  // Travel height of the pinch (default 0.2 m; OGBench's markov cube oracle: 0.18 above, rise
+  // to 0.16+) and how far above the object it stops before descending (default 0.12 m).
+  void set_heights(double carry_z, double approach) { carry_z_ = carry_z, approach_ = approach; }
   bool done() const { return phase_ == Phase::Done; }
   int steps() const { return steps_; }
   // The next action (5-D: Δxyz, Δyaw, Δgrip in [−1, 1]).
@@ -35,6 +38,7 @@ class PickPlace {
   int phase_steps_ = 0, steps_ = 0;
   double hold_yaw_ = 0;
   std::array<double, 3> hold_pos_{};  // where the Open phase holds the pinch
+  double carry_z_ = 0.20, approach_ = 0.12;
 };
 
 // The proportional action that moves the pinch toward `target` and the yaw toward `yaw`.

@@ -160,7 +160,7 @@ TEST_CASE("pixel rollouts show the agent the env's frames and record them in the
   CHECK(std::equal(want.begin(), want.end(), first.data_ptr<uint8_t>()));
   // Within an episode the successor frame of step t is the frame of step t + 1, and the
   // random actions move the robot, so the frames change.
-  const auto f0 = frames_at(rb, 0, 1, 16), f1 = frames_at(rb, 1, 1, 16), f50 = frames_at(rb, 50, 1, 16);
+  const auto f0 = frames_at(rb, 0, 1, 28), f1 = frames_at(rb, 1, 1, 28), f50 = frames_at(rb, 50, 1, 28);
   CHECK(f0.next_image == f1.image);
   CHECK(f0.image != f50.image);
 }
@@ -193,7 +193,7 @@ TEST_CASE("a pixel collector resumes its unfinished episodes with their frames",
     std::vector<uint8_t> frames;
     std::vector<float> states;
     for (int64_t t = 0; t < 200; ++t) {
-      const auto f = frames_at(rb, t, 1, 16);
+      const auto f = frames_at(rb, t, 1, 28);
       frames.insert(frames.end(), f.image.begin(), f.image.end());
       std::vector<float> o(28), no(28), act(5), valid(1);
       float r, d, boot;

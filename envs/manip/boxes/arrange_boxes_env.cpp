@@ -2,9 +2,11 @@
 
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace otql::manip {
 
@@ -28,7 +30,7 @@ std::string arrange_boxes_mjcf() {
       << " rgba=\"" << kBoxRgba[i] << "\"/>\n"
       << "    </body>\n";
   }
-  return scene_mjcf({"", o.str(), "", 0.002});
+  return scene_mjcf({"", o.str(), "", 0.002, 5});  // noslip_iterations 5 (gym-hil mujoco_gym_env.py)
 }
 
 ArrangeBoxesEnv::ArrangeBoxesEnv(std::string name, MjModelPtr model, ManipOptions opt)
@@ -42,13 +44,18 @@ ArrangeBoxesEnv::ArrangeBoxesEnv(std::string name, MjModelPtr model, ManipOption
   }
 }
 
+// gym-hil's reset (panda_arrange_boxes_gym_env.py): every box at x 0.3, z 0.02, upright, the y of
+// its slot from a random permutation of gym-hil's five slots (y −0.3 … 0.3 by 0.15); the two
+// boxes take the permutation's first two (20 distinct starts).
 void ArrangeBoxesEnv::place_objects(std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> x(0.28, 0.40), y(-0.25, 0.25);
-  double first[3] = {0, 0, 0.02};
+  std::array<int, kBoxSlots> slot{};
+  for (int i = 0; i < kBoxSlots; ++i) slot[size_t(i)] = i;
+  for (int i = kBoxSlots - 1; i > 0; --i) {  // Fisher-Yates
+    const int j = int(std::uniform_int_distribution<int>(0, i)(rng));
+    std::swap(slot[size_t(i)], slot[size_t(j)]);
+  }
   for (int i = 0; i < kArrangeBoxes; ++i) {
-    double p[3] = {x(rng), y(rng), 0.02};
-    while (i > 0 && std::hypot(p[0] - first[0], p[1] - first[1]) < 0.08) p[0] = x(rng), p[1] = y(rng);
-    if (i == 0) first[0] = p[0], first[1] = p[1];
+    const double p[3] = {kBoxStartX, kBoxSlotY[slot[size_t(i)]], 0.02};
     set_free_pose(qpos_[size_t(i)], p, 0.0);
   }
 }

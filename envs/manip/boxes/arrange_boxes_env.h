@@ -1,14 +1,16 @@
 // LeRobot-style `arrange-boxes` (the OTQL paper's ArrangeBoxes-v0: two boxes onto the pads of
 // their colour; gym-hil's public PandaArrangeBoxes has five boxes on five pads,
-// gym_hil/envs/panda_arrange_boxes_gym_env.py). 10 Hz control, 4-D action (Δxyz, grip; the
-// yaw is held), 100 steps as gym-hil. Boxes: 4 cm, 0.1 kg (gym-hil), upright, at random spots
-// in x [0.28, 0.4] × y [−0.25, 0.25], 8 cm apart at least; pads: 10 cm squares fixed at
-// (0.5, −0.15) red and (0.5, 0.15) blue, flush with the table. Success (gym-hil): every box
+// gym_hil/envs/panda_arrange_boxes_gym_env.py). gym-hil's control (robot.h Setpoint: 10 Hz,
+// 4-D action Δxyz·0.025 m + an integrated gripper command, the tool down at a fixed yaw,
+// noslip 5), 100 steps as gym-hil. Boxes: 4 cm, 0.1 kg (gym-hil), upright, reset as gym-hil's:
+// x 0.3, y from a random permutation of gym-hil's five slots (y −0.3 … 0.3 by 0.15); pads: 10 cm
+// squares fixed at (0.5, −0.15) red and (0.5, 0.15) blue (two of gym-hil's pad slots), flush with
+// the table. Success (gym-hil): every box
 // centre within 3 cm of its pad's centre (3-D, pad centre at z 0, so |xy| < ≈ 2.2 cm);
 // sparse reward success − 1 (the paper's tasks: 0 on success, else −1).
 //
 // Object observation, 9 values per box (red first): position as the pinch's transform,
-// quaternion wxyz, cos/sin yaw. 7 + 18 = 25 values.
+// quaternion wxyz, cos/sin yaw. 19 + 18 = 37 values.
 #pragma once
 
 #include <array>
@@ -20,6 +22,9 @@ namespace otql::manip {
 
 constexpr int kArrangeBoxes = 2;
 constexpr double kPadTolerance = 0.03;
+constexpr double kBoxStartX = 0.3;  // gym-hil's reset x
+constexpr int kBoxSlots = 5;        // gym-hil's slots (its five pads' y)
+constexpr double kBoxSlotY[kBoxSlots] = {-0.3, -0.15, 0.0, 0.15, 0.3};
 std::array<double, 3> pad_centre(int box);
 std::string arrange_boxes_mjcf();
 

@@ -19,7 +19,12 @@ std::array<double, 3> on_pad(int box) {
 class ArrangeBoxesExpert : public Expert {
  public:
   explicit ArrangeBoxesExpert(ArrangeBoxesEnv& env) : env_(env) {
-    for (int i = 0; i < kArrangeBoxes; ++i) skills_.emplace_back(env, env.box_qpos(i), env.box_body(i));
+    // Low carries: 100 steps of at most 2.5 cm hold two pick-and-places only if the hand travels
+    // 8 cm above the table (over a 4 cm box) and stops 6 cm above a box.
+    for (int i = 0; i < kArrangeBoxes; ++i) {
+      skills_.emplace_back(env, env.box_qpos(i), env.box_body(i));
+      skills_.back().set_heights(0.08, 0.06);
+    }
   }
   double default_random_prob() const override { return 0.1; }
   int subtask_cap() const override { return 60; }
@@ -39,8 +44,7 @@ class ArrangeBoxesExpert : public Expert {
         if (!resting_on_pad(i)) active_ = i, skills_[size_t(i)].start(on_pad(i));
     }
     if (active_ < 0 || skills_[size_t(active_)].done()) {
-      const RobotState s = env_.robot_state();
-      hold_still(s, -1, a);
+      hold_still(env_.control_state(), -1, a);
       return false;
     }
     skills_[size_t(active_)].act(a);
@@ -71,6 +75,7 @@ Family boxes_family() {
          []() -> std::unique_ptr<ManipEnv> {
            ManipOptions opt;
            opt.control_hz = 10, opt.max_steps = 100, opt.yaw_action = false, opt.random_arm = false;
+           opt.control = ManipOptions::Control::GymHil;
            return std::make_unique<ArrangeBoxesEnv>("arrange-boxes", shared_scene_model("arrange-boxes", arrange_boxes_mjcf),
                                                     opt);
          }}};

@@ -10,8 +10,9 @@ namespace otql::manip {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
-const char* kCubeRgba[2] = {"0.85 0.2 0.2 1", "0.2 0.35 0.9 1"};
-const char* kGoalRgba[2] = {"0.85 0.2 0.2 0.25", "0.2 0.35 0.9 0.25"};
+// Red, blue, orange (cube_env.py:45-49 with manipspace_env.py's colour table).
+const char* kCubeRgba[3] = {"0.96 0.26 0.33 1", "0.35 0.55 0.91 1", "1 0.69 0.21 1"};
+const char* kGoalRgba[3] = {"0.96 0.26 0.33 0.25", "0.35 0.55 0.91 0.25", "1 0.69 0.21 0.25"};
 }  // namespace
 
 // OGBench cube_env.py, singletask tasks (../shared/manipulation-reference.md §2); z 0.02
@@ -31,16 +32,33 @@ const std::vector<CubeTask>& cube_tasks(int cubes) {
       {{{0.425, -0.1, 0.02}, {0.425, 0.1, 0.02}}, {{0.425, 0.1, 0.02}, {0.425, -0.1, 0.02}}},
       {{{0.425, -0.2, 0.02}, {0.425, 0.2, 0.02}}, {{0.425, 0.0, 0.02}, {0.425, 0.0, 0.06}}},
   };
+  // cube-triple (cube_env.py:182-269, ../shared/manipulation-reference.md §11): stacks at
+  // (0.425, 0.2) with z 0.02 / 0.06 / 0.10.
+  static const std::vector<CubeTask> triple = {
+      {{{0.35, -0.1, 0.02}, {0.35, 0.1, 0.02}, {0.50, -0.1, 0.02}},
+       {{0.35, -0.1, 0.02}, {0.35, 0.1, 0.02}, {0.50, 0.1, 0.02}}},  // task1 single_pnp
+      {{{0.35, -0.2, 0.02}, {0.35, 0.0, 0.02}, {0.35, 0.2, 0.02}},
+       {{0.50, 0.0, 0.02}, {0.50, 0.2, 0.02}, {0.50, -0.2, 0.02}}},  // task2 triple_pnp
+      {{{0.425, 0.2, 0.02}, {0.425, 0.2, 0.06}, {0.425, 0.2, 0.10}},
+       {{0.35, -0.1, 0.02}, {0.50, -0.2, 0.02}, {0.50, 0.0, 0.02}}},  // task3 pnp_from_stack
+      {{{0.35, 0.0, 0.02}, {0.50, -0.1, 0.02}, {0.50, 0.1, 0.02}},
+       {{0.50, -0.1, 0.02}, {0.50, 0.1, 0.02}, {0.35, 0.0, 0.02}}},  // task4 cycle
+      {{{0.35, -0.1, 0.02}, {0.50, -0.2, 0.02}, {0.50, 0.0, 0.02}},
+       {{0.425, 0.2, 0.02}, {0.425, 0.2, 0.06}, {0.425, 0.2, 0.10}}},  // task5 stack
+  };
   if (cubes == 1) return single;
   if (cubes == 2) return dbl;
-  throw std::invalid_argument("cube tasks exist for 1 or 2 cubes");
+  if (cubes == 3) return triple;
+  throw std::invalid_argument("cube tasks exist for 1, 2 or 3 cubes");
 }
 
 std::string cube_mjcf(int cubes) {
   std::ostringstream o;
   for (int i = 0; i < cubes; ++i) {
     // OGBench cube_inner.xml: half-size 0.02, density 1240 (≈ 0.079 kg), solref 0.004 1.
-    o << "    <body name=\"cube" << i << "\" pos=\"0.425 " << 0.1 * i << " 0.02\">\n"
+    // Spawn as the XML: (0.3, −0.1 / 0 / 0.1) for three cubes (cube_env.py:516-521), else (0.425, 0.1·i).
+    const double x = cubes == 3 ? 0.3 : 0.425, y = cubes == 3 ? 0.1 * (i - 1) : 0.1 * i;
+    o << "    <body name=\"cube" << i << "\" pos=\"" << x << ' ' << y << " 0.02\">\n"
       << "      <freejoint name=\"cube" << i << "\"/>\n"
       << "      <geom name=\"cube" << i << "\" type=\"box\" size=\"0.02 0.02 0.02\" density=\"1240\" solref=\"0.004 1\""
       << " contype=\"3\" conaffinity=\"1\" rgba=\"" << kCubeRgba[i] << "\"/>\n"

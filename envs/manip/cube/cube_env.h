@@ -1,10 +1,10 @@
-// OGBench-style cube tasks (cube-single-task1..5, cube-double-task1..5; OGBench
-// ogbench/manipspace/envs/cube_env.py): move one or two 4 cm cubes to target positions.
-// A cube is solved when its centre is within 4 cm of its target (3-D, orientation free);
-// reward = #solved − #cubes; episodes of 200 (single) / 500 (double) steps.
+// OGBench-style cube tasks (cube-single-task1..5, cube-double-task1..5, cube-triple-task1..5;
+// OGBench ogbench/manipspace/envs/cube_env.py): move one, two or three 4 cm cubes to target
+// positions. A cube is solved when its centre is within 4 cm of its target (3-D, orientation
+// free); reward = #solved − #cubes; episodes of 200 (single) / 500 (double) / 1000 (triple) steps.
 //
 // Object observation, 9 values per cube (cube order = task order): position as the pinch's
-// transform, quaternion wxyz, cos/sin yaw. Single 7 + 9 = 16 values, double 25.
+// transform, quaternion wxyz, cos/sin yaw. Single 19 + 9 = 28 values, double 37, triple 46.
 #pragma once
 
 #include <array>
@@ -21,7 +21,7 @@ constexpr double kCubeTolerance = 0.04;
 struct CubeTask {
   std::vector<std::array<double, 3>> start, goal;  // per cube; start yaw is random
 };
-// OGBench's five tasks of each family (`cubes` 1 or 2).
+// OGBench's five tasks of each family (`cubes` 1, 2 or 3).
 const std::vector<CubeTask>& cube_tasks(int cubes);
 // The scene's MJCF with `cubes` cubes and their goal markers (shown, never touched).
 std::string cube_mjcf(int cubes);
@@ -35,7 +35,9 @@ class CubeEnv : public ManipEnv {
   int solved_from_obs(const float* obs) const override;
   const CubeTask& task() const { return task_; }
   std::string instruction() const override {
-    return num_cubes() == 1 ? "move the red cube to its target" : "move the red and the blue cube to their targets";
+    if (num_cubes() == 1) return "move the red cube to its target";
+    return num_cubes() == 2 ? "move the red and the blue cube to their targets"
+                            : "move the red, the blue and the orange cube to their targets";
   }
   // Live state for oracles and data collection.
   void cube_position(int i, double pos[3]) const;

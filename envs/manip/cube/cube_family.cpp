@@ -72,9 +72,9 @@ Family cube_family() {
   Family f;
   f.tasks = [] {
     std::vector<TaskEntry> out;
-    for (int cubes : {1, 2}) {
-      const std::string family = cubes == 1 ? "cube-single" : "cube-double";
-      const int steps = cubes == 1 ? 200 : 500;  // OGBench max_episode_steps
+    for (int cubes : {1, 2, 3}) {
+      const std::string family = cubes == 1 ? "cube-single" : cubes == 2 ? "cube-double" : "cube-triple";
+      const int steps = cubes == 1 ? 200 : cubes == 2 ? 500 : 1000;  // OGBench max_episode_steps (__init__.py)
       for (int k = 0; k < 5; ++k) {
         const std::string name = family + "-task" + std::to_string(k + 1);
         out.push_back({name,

@@ -59,7 +59,9 @@ Subtask CubeSampler::sample(std::mt19937_64& rng) {
         break;
       }
   }
-  if (first_ && n > 1) p_stack_ = 0.25 * u(rng);
+  // After the first target: U(0, 0.25) for two cubes, U(0.05, 0.35) for three
+  // (generate_manipspace.py:102-105).
+  if (first_ && n > 1) p_stack_ = n == 2 ? 0.25 * u(rng) : 0.05 + 0.3 * u(rng);
   first_ = false;
   Subtask s;
   s.kind = Subtask::Kind::Cube, s.index = cube, s.target = target;

@@ -22,7 +22,8 @@ class CubeSampler {
   // OGBench: cubes ~ U([0.3, 0.55] × [−0.3, 0.3]) apart from each other, yaw U(0, 2π).
   void random_start(std::mt19937_64& rng);
   // A random top cube to a random spot, or (p_stack) onto another top cube: OGBench uses
-  // p_stack 0.5 for an episode's first target, then U(0, 0.25) for cube-double, 0 for single.
+  // p_stack 0.5 for an episode's first target, then U(0, 0.25) for cube-double, U(0.05, 0.35)
+  // for cube-triple, 0 for single.
   Subtask sample(std::mt19937_64& rng);
 
  private:

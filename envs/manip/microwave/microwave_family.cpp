@@ -11,6 +11,10 @@ namespace otql::manip {
 
 namespace {
 
+// The pads close on the bar's upper half: centred on the bar, the 2F-85's pads (3.75 cm tall) reach
+// down to its foot, which turns into them as the door swings.
+constexpr double kGraspAbove = 0.02;
+
 class MicrowaveExpert : public Expert {
  public:
   explicit MicrowaveExpert(MicrowaveEnv& env) : env_(env) {}
@@ -32,6 +36,7 @@ class MicrowaveExpert : public Expert {
     const double q = env_.door_angle();
     double h[3];
     env_.handle_at(q, h);
+    h[2] += kGraspAbove;
     double tgt[3] = {h[0], h[1], h[2] + 0.12};
     double grip = -1;
     ++phase_steps_;
@@ -51,8 +56,9 @@ class MicrowaveExpert : public Expert {
         break;
       case 3: {  // drag the bar along the arc toward the target angle, 0.25 rad ahead at most
         grip = 1;
-        const double step = std::clamp(goal_ - q, -0.25, 0.25);
+        const double step = std::clamp(goal_ - q, -0.1, 0.1);
         env_.handle_at(q + step, tgt);
+        tgt[2] += kGraspAbove;
         if (!touching) next(0);
         else if (std::abs(goal_ - q) < 0.03) next(4);
         break;
@@ -60,12 +66,12 @@ class MicrowaveExpert : public Expert {
       case 4:  // let go and rise
         tgt[0] = s.pos[0], tgt[1] = s.pos[1], tgt[2] = s.opening < 0.15 ? h[2] + 0.12 : s.pos[2];
         if (s.opening < 0.15 && s.pos[2] > h[2] + 0.08) {
-          hold_still(s, -1, a);
+          hold_still(env_.control_state(), -1, a);
           return false;
         }
         break;
     }
-    servo_action(s, tgt, s.yaw, a);
+    servo_action(env_.control_state(), tgt, s.yaw, a);
     a[4] = grip;
     return true;
   }
@@ -89,6 +95,7 @@ Family microwave_family() {
          []() -> std::unique_ptr<ManipEnv> {
            ManipOptions opt;
            opt.control_hz = 10, opt.max_steps = 150, opt.yaw_action = false, opt.random_arm = false;
+           opt.control = ManipOptions::Control::GymHil;
            return std::make_unique<MicrowaveEnv>("open-microwave", shared_scene_model("open-microwave", microwave_mjcf),
                                                  opt);
          }}};

@@ -11,12 +11,12 @@
 #include <vector>
 
 #include "envs/manip/plan/keyframes.h"
+#include "envs/manip/robot/robot.h"
 
 namespace otql::manip::plan {
 
 constexpr double kControlDt = 0.05;  // plan sample period = the control step (manipspace_env.py:27)
-// Action scale (manipspace_env.py:114: action_range [0.05, 0.05, 0.05, 0.3, 1.0]).
-constexpr double kActionScale[5] = {0.05, 0.05, 0.05, 0.3, 1.0};
+using ::otql::manip::kActionScale;  // the robot's action scale (robot/robot.h)
 constexpr double kIndexEps = 1e-7;  // plan_oracle.py:112
 
 // Adds noise N(0, 1)·kActionScale·level per sample and dimension (drawn sample by sample),

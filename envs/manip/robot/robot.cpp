@@ -114,6 +114,24 @@ IkResult place_robot(const mjModel* m, mjData* d, const RobotIds& ids, DiffIk& i
   return r;
 }
 
+IkResult apply_setpoint_action(const mjModel* m, mjData* d, const RobotIds& ids, DiffIk& ik, Setpoint& sp,
+                               const double a[4]) {
+  (void)m;
+  for (int k = 0; k < 3; ++k) sp.pos[k] = std::clamp(sp.pos[k] + kHilStep * a[k], kHilLow[k], kHilHigh[k]);
+  sp.grip = std::clamp(sp.grip + a[3], 0.0, 1.0);
+  double pos[3], quat[4], q[kArmJoints];
+  attachment_target(ids, sp.pos, sp.yaw, pos, quat);
+  const IkResult r = ik.solve(pos, quat, d->qpos + ids.qpos_arm, q);
+  for (int k = 0; k < kArmJoints; ++k) d->ctrl[ids.act_arm + k] = q[k];
+  d->ctrl[ids.act_grip] = kGripCtrlMax * sp.grip;
+  return r;
+}
+
+void compensate_arm_bias(const mjModel* m, mjData* d, const RobotIds& ids) {
+  (void)m;
+  for (int k = 0; k < kArmJoints; ++k) d->qfrc_applied[ids.dof_arm + k] = d->qfrc_bias[ids.dof_arm + k];
+}
+
 bool finger_touches(const mjModel* m, const mjData* d, const RobotIds& ids, int body) {
   for (int c = 0; c < d->ncon; ++c) {
     const int b1 = m->geom_bodyid[d->contact[c].geom1], b2 = m->geom_bodyid[d->contact[c].geom2];

@@ -56,6 +56,7 @@ struct RobotState {
   double yaw;         // of the pinch frame (ZYX yaw, lie SO3.compute_yaw_radians)
   double opening;     // 0 open … 1 closed
   double opening_vel; // right driver's q̇ / 0.8
+  double step = 0.05;  // m the pinch target moves per control step at |a| = 1 (gym-hil's control: 0.025)
 };
 RobotState read_robot(const mjModel_* m, const mjData_* d, const RobotIds& ids);
 // clip(‖cfrc_ext of the right pad‖ / 50, 0, 1); needs mj_rnePostConstraint after the step.
@@ -71,6 +72,25 @@ IkResult apply_action(const mjModel_* m, mjData_* d, const RobotIds& ids, DiffIk
 // OGBench's initialize_arm (env:282-297): IK from the home joints to the pinch at `pos` with
 // `yaw`, the arm set there at rest with its servos holding, the gripper open.
 IkResult place_robot(const mjModel_* m, mjData_* d, const RobotIds& ids, DiffIk& ik, const double pos[3], double yaw);
+
+// gym-hil's end-effector control (the online tasks; gym_hil/envs/, wrappers/, ../shared §6, §8):
+// the 4-D action (Δx, Δy, Δz, grip) moves an integrated pinch setpoint by Δ·0.025 m, clipped to
+// gym-hil's mocap box; the grip value is added to the gripper command (a fraction of 255,
+// clipped to [0, 1]: +1 closes, −1 opens, 0 holds); the tool points down at a fixed yaw. Here the
+// setpoint is reached by the same IK and servos as OGBench's, with the arm's gravity and
+// Coriolis forces compensated before every physics step (gym-hil's operational-space controller
+// compensates them too), so the hand holds the commanded pose, a payload included.
+constexpr double kHilStep = 0.025;  // m per control step at |a| = 1 (gym-hil's EEActionWrapper)
+constexpr double kHilLow[3] = {0.2, -0.5, 0.0}, kHilHigh[3] = {0.6, 0.5, 0.5};  // mocap clip (mujoco_gym_env.py)
+struct Setpoint {
+  double pos[3] = {0, 0, 0};
+  double yaw = 0;
+  double grip = 0;  // gripper command, 0 open … 1 closed (ctrl / 255)
+};
+IkResult apply_setpoint_action(const mjModel_* m, mjData_* d, const RobotIds& ids, DiffIk& ik, Setpoint& sp,
+                               const double a[4]);
+// qfrc_applied = qfrc_bias on the arm's joints (between mj_step1 and mj_step2 of each physics step).
+void compensate_arm_bias(const mjModel_* m, mjData_* d, const RobotIds& ids);
 
 // True when a pad touches the body `body` (for the oracles and the grasp tests).
 bool finger_touches(const mjModel_* m, const mjData_* d, const RobotIds& ids, int body);

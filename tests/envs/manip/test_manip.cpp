@@ -121,10 +121,12 @@ TEST_CASE("the fingers do not pass through a cube when squeezing it", "[manip]")
   CHECK(ce.robot_state().opening == Approx(0.55).margin(0.05));  // † a 4 cm cube stops the driver at q ≈ 0.44
 }
 
-TEST_CASE("the scripted experts solve every manipulation task (>= 95 of 100 episodes, no noise)", "[manip][slow]") {
+// 20 episodes per task here (the suite's time); the README's 100-episode figures come from
+// OTQL_EXPERT_EPISODES=100 build/tests/otql_tests "the scripted experts*" (OTQL_EXPERT_TASK picks tasks).
+TEST_CASE("the scripted experts solve every manipulation task (>= 95 % of 20 episodes per task, no noise)", "[manip][slow]") {
   const char* only = std::getenv("OTQL_EXPERT_TASK");
   const char* count = std::getenv("OTQL_EXPERT_EPISODES");
-  const int episodes = count ? std::atoi(count) : 100;
+  const int episodes = count ? std::atoi(count) : 20;
   for (const auto& t : manip_tasks()) {
     if (only && t.name.find(only) == std::string::npos) continue;
     INFO(t.name);
@@ -241,19 +243,19 @@ TEST_CASE("noisy data and demonstrations: valid, deterministic, and the demos su
   po.episodes = 2, po.episode_steps = 150, po.seed = 9;
   const auto d = collect_noisy("cube-double-task1", po);
   REQUIRE(d.n == 300);
-  CHECK(d.obs_dim == 25);
+  CHECK(d.obs_dim == 37);
   CHECK(d.act_dim == 5);
   CHECK(d.timeouts[149] == 1);
   CHECK(d.timeouts[299] == 1);
   for (int64_t t = 0; t + 1 < d.n; ++t)
     if (!d.timeouts[size_t(t)])
-      for (int k = 0; k < 25; ++k) REQUIRE(d.next_observations[size_t(t * 25 + k)] == d.observations[size_t((t + 1) * 25 + k)]);
+      for (int k = 0; k < 37; ++k) REQUIRE(d.next_observations[size_t(t * 37 + k)] == d.observations[size_t((t + 1) * 37 + k)]);
   for (float a : d.actions) REQUIRE(std::abs(a) <= 1.f);
   CHECK(collect_noisy("cube-double-task1", po).actions == d.actions);
   po.seed = 10;
   CHECK(collect_noisy("cube-double-task1", po).actions != d.actions);
   // qpos rows are the state before each action: the cube's stored position matches the observation.
-  CHECK(d.qpos[size_t(6)] == Approx(d.observations[7] / 10 + 0.425).margin(1e-5));
+  CHECK(d.qpos[size_t(14)] == Approx(d.observations[size_t(kRobotObs)] / 10 + 0.425).margin(1e-5));
 
   DemoOptions dm;
   dm.episodes = 3, dm.seed = 1;
@@ -268,7 +270,7 @@ TEST_CASE("noisy data and demonstrations: valid, deterministic, and the demos su
 TEST_CASE("LeRobot-style tasks: 10 Hz, 4-D actions, sparse success of the whole arrangement", "[manip]") {
   auto boxes = make_task("arrange-boxes");
   CHECK(boxes->action_space().dim == 4);
-  CHECK(boxes->observation_space().dim == 25);
+  CHECK(boxes->observation_space().dim == 37);
   CHECK(boxes->max_episode_steps() == 100);
   auto& be = dynamic_cast<ArrangeBoxesEnv&>(*boxes);
   CHECK(be.substeps() == 50);  // 0.1 s of 0.002 s physics steps
@@ -289,11 +291,16 @@ TEST_CASE("LeRobot-style tasks: 10 Hz, 4-D actions, sparse success of the whole 
   put(1);
   CHECK(boxes->reward_from_obs(placed.data()) == 0.0);
   CHECK(boxes->progress_from_obs(placed.data()) == 1.0);
-  // The yaw is held: a 4-D action never turns the hand.
+  // The yaw is held: a 4-D action never turns the hand (gym-hil: the tool down at a fixed yaw).
   const float turn[4] = {0.5f, -0.5f, 0.2f, 1.f};
   const double yaw0 = be.robot_state().yaw;
   for (int k = 0; k < 10; ++k) boxes->step(turn, obs.data());
+  for (int k = 0; k < 15; ++k) {  // settled (the wrist servos' kd/kp is 0.2 s)
+    const float still[4] = {0, 0, 0, 0};
+    boxes->step(still, obs.data());
+  }
   CHECK(be.robot_state().yaw == Approx(yaw0).margin(1e-3));
+  CHECK(be.setpoint().yaw == Approx(yaw0).margin(1e-6));
 
   auto mw = make_task("open-microwave");
   auto& me = dynamic_cast<MicrowaveEnv&>(*mw);
@@ -359,11 +366,11 @@ TEST_CASE("pixel datasets round-trip as uint8 and a damaged one is refused namin
   CHECK(std::equal(d.next_images[0].begin(), d.next_images[0].begin() + 24 * 24 * 3, d.images[0].begin() + 24 * 24 * 3));
   const std::string path = "/tmp/otql_test_pixels.h5";
   write_dataset(path, d);
-  const auto back = read_dataset(path, 25, 4, true);
+  const auto back = read_dataset(path, 37, 4, true);
   CHECK(back.images == d.images);
   CHECK(back.next_images == d.next_images);
   CHECK(back.instruction == d.instruction);
-  CHECK(read_dataset(path, 25, 4, false).images.empty());  // state-only loading skips the frames
+  CHECK(read_dataset(path, 37, 4, false).images.empty());  // state-only loading skips the frames
   // Flip one byte inside a compressed chunk of images/front: the checksum catches it.
   std::ifstream in(path, std::ios::binary);
   std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -385,7 +392,7 @@ TEST_CASE("pixel datasets round-trip as uint8 and a damaged one is refused namin
   bytes[size_t(chunk_addr + chunk_size / 2)] ^= 0x5a;
   const std::string bad = "/tmp/otql_test_pixels_bad.h5";
   std::ofstream(bad, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
-  CHECK_THROWS_WITH(read_dataset(bad, 25, 4, true), Catch::Contains(bad) && Catch::Contains("images/front"));
+  CHECK_THROWS_WITH(read_dataset(bad, 37, 4, true), Catch::Contains(bad) && Catch::Contains("images/front"));
   // A frame dataset of the wrong type is refused naming it.
   {
     H5Writer w("/tmp/otql_test_pixels_type.h5");
@@ -403,7 +410,7 @@ TEST_CASE("pixel datasets round-trip as uint8 and a damaged one is refused namin
     w.attr("cameras", std::string("front"));
     w.close();
   }
-  CHECK_THROWS_WITH(read_dataset("/tmp/otql_test_pixels_type.h5", 25, 4, true),
+  CHECK_THROWS_WITH(read_dataset("/tmp/otql_test_pixels_type.h5", 37, 4, true),
                     Catch::Contains("images/front") && Catch::Contains("uint8"));
   std::remove(path.c_str());
   std::remove(bad.c_str());

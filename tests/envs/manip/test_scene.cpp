@@ -6,8 +6,6 @@
 #include <mujoco/mujoco.h>
 
 #include <cmath>
-#include <cstdlib>
-#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -53,7 +51,6 @@ TEST_CASE("scene: a locked drawer or window holds against a hard pull and moves 
     for (int t = 0; t < 100 && drag.phase() != DragSkill::Phase::Drag; ++t) {
       drag.act(a);
       REQUIRE(env.control_step(a));
-      if (std::getenv("DBG")) { auto s = env.robot_state(); printf("t %d phase %d pos %.4f %.4f %.4f yaw %.3f open %.2f a %.2f %.2f %.2f %.2f\n", t, int(drag.phase()), s.pos[0], s.pos[1], s.pos[2], s.yaw, s.opening, a[0], a[1], a[2], a[3]); if (t % 20 == 0) for (int c = 0; c < env.mj_data()->ncon; ++c) printf("  contact %s - %s\n", mj_id2name(env.mj_model(), mjOBJ_GEOM, env.mj_data()->contact[c].geom1), mj_id2name(env.mj_model(), mjOBJ_GEOM, env.mj_data()->contact[c].geom2)); }
     }
     REQUIRE(drag.phase() == DragSkill::Phase::Drag);
     double h[3];
@@ -233,9 +230,6 @@ TEST_CASE("scene: the scripted expert solves every scene task (>= 95 of 100 epis
         const auto r = env.step(to_float(a).data(), obs.data());
         if (r.terminated || r.truncated) {
           solved += r.success;
-          if (!r.success && std::getenv("DBG"))
-            std::printf("%s seed %d failed at t %d: solved %d, unstable %d, slides %.3f %.3f locks %d %d\n", env.name().c_str(), int(seed), t,
-                        env.solved_from_obs(obs.data()), int(r.unstable), env.slide(0), env.slide(1), int(env.locked(0)), int(env.locked(1)));
           break;
         }
       }
