@@ -53,7 +53,7 @@ pre_sets=(arrange-boxes:demos:40:1:vla-arrange-boxes-demos cube-single-task1:dem
   cube-single-task1:play:4:9:vla-cube-single-play)
 if [[ $tiny == 1 ]]; then
   pre_sets=(arrange-boxes:demos:2:1:vla-arrange-boxes-demos cube-single-task1:demos:2:1:vla-cube-single-task1-demos)
-  s_pre="steps=6 batch=8 log_every=2 patch=8 d_model=32 heads=2 layers=1 head.d_model=16 head.heads=2 head.layers=2"
+  s_pre="steps=6 batch=8 log_every=2 patch=8 d_model=64 heads=2 layers=1 head.d_model=16 head.heads=2 head.layers=2"
   s_head="agent.flow.head.d_model=16 agent.flow.head.heads=2 agent.flow.head.layers=2 agent.flow.head.token_dim=32"
   s_sft="runner.steps=4 runner.batch=8 runner.log_every=2 runner.eval_every=4 runner.checkpoint_every=4 runner.eval_episodes=2"
   s_rounds="runner.batch=8 runner.rounds.episodes_per_round=2 runner.rounds.total_episodes=2"

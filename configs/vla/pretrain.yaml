@@ -22,7 +22,7 @@ d_model: 64
 heads: 4
 layers: 2
 max_words: 16
-state_dim: 32     # the largest state here is scene's 28
+state_dim: 64     # the largest state here is puzzle-3x3's 55 (UR5e robot: 19 values)
 head: {d_model: 64, heads: 4, layers: 4}
 horizon: 10
 act_dim: 5        # 4-D tasks (arrange-boxes) zero-padded

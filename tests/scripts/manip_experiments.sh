@@ -92,7 +92,7 @@ expect 0 "would archive runs/{manip-offline,manip-online,manip-nfe,manip-target-
 # report: the online archive aggregated and drawn (against environment steps).
 cp "$src/scripts/"{aggregate,archive_results,plot.py,family_table.py} "$tmp/repo/scripts/"
 rm -rf "$tmp/repo/docs/results" && mkdir -p "$tmp/repo/docs/results/manip-online/open-microwave"
-cp -r "$src/docs/results/manip-online/open-microwave/"{flow_bc,qc} "$tmp/repo/docs/results/manip-online/open-microwave/"
+cp -r "$src/docs/results/gantry/manip-online/open-microwave/"{flow_bc,qc} "$tmp/repo/docs/results/manip-online/open-microwave/"
 expect 0 "== report" -- "$me" report
 [ -s "$tmp/repo/docs/plots/manip-online/open-microwave.png" ] || { echo "FAIL: report did not draw docs/plots/manip-online/open-microwave.png"; fail=1; }
 [ -f "$tmp/repo/runs/manip-online/aggregate.csv" ] || { echo "FAIL: report did not aggregate manip-online"; fail=1; }

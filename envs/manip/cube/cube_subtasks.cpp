@@ -91,22 +91,27 @@ bool CubeSequencer::placed(int i) const {
   return std::hypot(p[0] - g[0], p[1] - g[1], p[2] - g[2]) < kPlaced;
 }
 
-// The first wanted, unplaced cube whose target is free (and, if stacked, supported).
+// The first wanted, unplaced, uncovered cube whose target is free (and, if stacked, supported).
 int CubeSequencer::choose() const {
   const int n = env_.num_cubes();
   for (int i = 0; i < n; ++i) {
     if (!wanted_[size_t(i)] || placed(i)) continue;
     const auto& g = goals_[size_t(i)];
-    bool blocked = false, supported = g[2] < 0.04;
+    double c[3];
+    env_.cube_position(i, c);
+    bool blocked = false, covered = false, supported = g[2] < 0.04;
     for (int j = 0; j < n; ++j) {
       if (j == i) continue;
       double p[3];
       env_.cube_position(j, p);
       const double dxy = std::hypot(p[0] - g[0], p[1] - g[1]);
       if (dxy < kOccupied && std::abs(p[2] - (g[2] - 2 * kCubeHalf)) < 0.01) supported = true;
-      else if (dxy < kOccupied && p[2] < g[2] + 0.01) blocked = true;  // taking the target's place
+      // Taking the target's place: a cube at the target's level (cubes further below are the stack under it).
+      else if (dxy < kOccupied && p[2] < g[2] + 0.01 && g[2] - p[2] < 2 * kCubeHalf - 0.005) blocked = true;
+      // A cube on top of this one (a stack is taken apart from the top).
+      if (std::hypot(p[0] - c[0], p[1] - c[1]) < kOccupied && p[2] > c[2] + kCubeHalf) covered = true;
     }
-    if (!blocked && supported) return i;
+    if (!blocked && !covered && supported) return i;
   }
   return -1;
 }

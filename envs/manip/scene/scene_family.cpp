@@ -38,7 +38,7 @@ class SceneExpert : public Expert {
 // The points are this model's handles (scene_env.h): the window's slot between its two fins (the
 // open fingers straddle both fins and close on them); for the drawer, kDrawerGraspDy past the
 // hook point of the markov drag (the gap between front panel and bar).
-constexpr double kDrawerGraspDy = 0.037;
+constexpr double kDrawerGraspDy = 0.029;  // the bar's centre (the 2F-85's open fingers straddle it)
 constexpr double kHandleYaw[2] = {0.0, kPi / 2};
 void slide_grasp(int slide, double q, double p[3]) {
   if (slide == 0) {

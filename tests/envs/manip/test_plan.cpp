@@ -64,7 +64,7 @@ bool plan_episode(Env& env, Expert& expert, uint64_t seed, int* steps = nullptr)
 const std::vector<std::string>& solve_tasks() {
   static const std::vector<std::string> t = [] {
     std::vector<std::string> out;
-    for (const char* f : {"cube-single", "cube-double", "scene", "puzzle-3x3"})
+    for (const char* f : {"cube-single", "cube-double", "cube-triple", "scene", "puzzle-3x3"})
       for (int k = 1; k <= 5; ++k) out.push_back(std::string(f) + "-task" + std::to_string(k));
     return out;
   }();
