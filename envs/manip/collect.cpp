@@ -83,6 +83,13 @@ void record_state(ManipEnv& env, TransitionData& d) {
   for (int k = 0; k < d.nv; ++k) d.qvel.push_back(float(s->qvel[k]));
 }
 
+// Room for n transitions of a family dataset (states and actions; frames grow as recorded).
+void reserve_rows(TransitionData& d, int64_t n) {
+  d.observations.reserve(size_t(n * d.obs_dim));
+  d.next_observations.reserve(size_t(n * d.obs_dim));
+  d.actions.reserve(size_t(n * d.act_dim));
+}
+
 }  // namespace
 
 TransitionData collect_noisy(const std::string& task, const NoisyOptions& opt) {
@@ -95,10 +102,7 @@ TransitionData collect_noisy(const std::string& task, const NoisyOptions& opt) {
                                          std::to_string(opt.max_noise) + "), random actions p " + std::to_string(prand),
                                 opt.seed);
   d.instruction.clear();  // noisy data serve every task of the family: no one task's instruction
-  const int64_t n = int64_t(opt.episodes) * opt.episode_steps;
-  d.observations.reserve(size_t(n * d.obs_dim));
-  d.next_observations.reserve(size_t(n * d.obs_dim));
-  d.actions.reserve(size_t(n * d.act_dim));
+  reserve_rows(d, int64_t(opt.episodes) * opt.episode_steps);
   std::mt19937_64 rng(opt.seed);
   std::uniform_real_distribution<double> u(0, 1);
   std::vector<float> obs(size_t(d.obs_dim)), next(size_t(d.obs_dim)), act(size_t(d.act_dim));
@@ -151,10 +155,7 @@ TransitionData collect_play(const std::string& task, const PlayOptions& opt) {
   const auto* plan_expert = dynamic_cast<const PlanExpert*>(expert.get());
   TransitionData d = empty_data(env, "", opt.seed);
   d.instruction.clear();  // play data serve every task of the family: no one task's instruction
-  const int64_t n = int64_t(opt.episodes) * opt.episode_steps;
-  d.observations.reserve(size_t(n * d.obs_dim));
-  d.next_observations.reserve(size_t(n * d.obs_dim));
-  d.actions.reserve(size_t(n * d.act_dim));
+  reserve_rows(d, int64_t(opt.episodes) * opt.episode_steps);
   std::mt19937_64 rng(opt.seed);
   std::vector<float> obs(size_t(d.obs_dim)), next(size_t(d.obs_dim)), act(size_t(d.act_dim));
   int redone = 0;
