@@ -224,8 +224,8 @@ TransitionData collect_demos(const std::string& task, const DemoOptions& opt) {
   std::mt19937_64 rng(opt.seed);
   std::vector<float> obs(size_t(d.obs_dim)), next(size_t(d.obs_dim)), act(size_t(d.act_dim));
   const int attempts = opt.max_attempts > 0 ? opt.max_attempts : 10 * opt.episodes;
-  int kept = 0;
-  for (int attempt = 0; attempt < attempts && kept < opt.episodes; ++attempt) {
+  int kept = 0, attempt = 0;
+  for (; attempt < attempts && kept < opt.episodes; ++attempt) {
     TransitionData ep = empty_data(env, "", 0);
     env.reset(rng(), obs.data());
     if (plan) expert->set_seed(rng());
@@ -268,6 +268,7 @@ TransitionData collect_demos(const std::string& task, const DemoOptions& opt) {
   if (kept < opt.episodes)
     throw std::runtime_error(task + ": only " + std::to_string(kept) + " of " + std::to_string(opt.episodes) +
                              " demonstrations succeeded in " + std::to_string(attempts) + " attempts");
+  if (opt.attempts_used) *opt.attempts_used = attempt;
   return d;
 }
 

@@ -73,6 +73,7 @@ struct DemoOptions {
   int max_attempts = 0;  // 0: 10 × episodes
   uint64_t seed = 0;
   PixelOptions pixels;
+  int* attempts_used = nullptr;  // if set: how many episodes were run to keep `episodes` successes
 };
 TransitionData collect_demos(const std::string& task, const DemoOptions& opt);
 

@@ -45,6 +45,7 @@ int run_collect() {
   RunDir run_dir({g_args.out, "collect", g_args.overwrite}, dump_config(cfg));
   const uint64_t seed = uint64_t(cfg.runtime.seed);
   TransitionData data;
+  int demo_attempts = 0;
   if (cfg.mode == "navigate") {
     data = pointmaze::collect_navigate(cfg.task, {int(cfg.episodes), int(cfg.episode_steps), cfg.noise, seed});
   } else {
@@ -59,7 +60,9 @@ int run_collect() {
     } else {
       data = manip::collect_demos(cfg.task, {int(cfg.episodes), cfg.demo_noise,
                                              cfg.demo_oracle == "plan" ? manip::Oracle::Plan : manip::Oracle::Markov, 0,
-                                             seed, pixels});
+                                             seed, pixels, &demo_attempts});
+      spdlog::info("the expert succeeded in {} of {} episodes at demo noise {} ({:.2f})", cfg.episodes, demo_attempts,
+                   cfg.demo_noise, double(cfg.episodes) / std::max(demo_attempts, 1));
     }
   }
   const double gen_s = run_dir.elapsed_s();
@@ -74,6 +77,7 @@ int run_collect() {
   summary.set("generation_s", gen_s);
   summary.set("bytes", int64_t(std::filesystem::file_size(cfg.path)));
   summary.set("total_s", run_dir.elapsed_s());
+  if (demo_attempts > 0) summary.set("demo_attempts", int64_t(demo_attempts));
   run_dir.write_summary(summary);
   write_summary_json(g_args.json, summary);
   return 0;
