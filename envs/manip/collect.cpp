@@ -83,6 +83,22 @@ void record_state(ManipEnv& env, TransitionData& d) {
   for (int k = 0; k < d.nv; ++k) d.qvel.push_back(float(s->qvel[k]));
 }
 
+// One data step of a family dataset: the pre-step state, frames and observation, the action, the
+// step (rewards are relabelled at load; the episode runs on), the successor's frames and
+// observation; `obs` becomes the successor. True if an object left the workspace.
+bool step_and_record(ManipEnv& env, TransitionData& d, const std::vector<float>& act, std::vector<float>& obs,
+                     std::vector<float>& next) {
+  record_state(env, d);
+  record_images(env, d.images);
+  d.observations.insert(d.observations.end(), obs.begin(), obs.end());
+  d.actions.insert(d.actions.end(), act.begin(), act.end());
+  env.step(act.data(), next.data());
+  record_images(env, d.next_images);
+  d.next_observations.insert(d.next_observations.end(), next.begin(), next.end());
+  obs.swap(next);
+  return env.last_step_out_of_bounds();
+}
+
 // Room for n transitions of a family dataset (states and actions; frames grow as recorded).
 void reserve_rows(TransitionData& d, int64_t n) {
   d.observations.reserve(size_t(n * d.obs_dim));
@@ -124,17 +140,9 @@ TransitionData collect_noisy(const std::string& task, const NoisyOptions& opt) {
       const bool random = noisy_action(a, xi, prand, rng, env, act.data());
       if (opt.noiseless_actions) append_action(a, env, *opt.noiseless_actions);
       if (opt.random_actions) opt.random_actions->push_back(uint8_t(random));
-      record_state(env, d);
-      record_images(env, d.images);
-      d.observations.insert(d.observations.end(), obs.begin(), obs.end());
-      d.actions.insert(d.actions.end(), act.begin(), act.end());
-      env.step(act.data(), next.data());  // rewards are relabelled at load; the episode runs on
-      record_images(env, d.next_images);
-      if (env.last_step_out_of_bounds())
+      if (step_and_record(env, d, act, obs, next))
         throw std::runtime_error(task + ": an object left the workspace during collection (episode " +
                                  std::to_string(ep) + ", step " + std::to_string(t) + ")");
-      d.next_observations.insert(d.next_observations.end(), next.begin(), next.end());
-      obs.swap(next);
     }
     d.n += opt.episode_steps;  // no rewards/terminals: relabelled per task at load time
     d.timeouts.resize(size_t(d.n), 0);
@@ -179,15 +187,7 @@ TransitionData collect_play(const std::string& task, const PlayOptions& opt) {
         healthy = expert->healthy();  // checked on the stored (pre-step) states, as OGBench's qpos rows
         for (int k = 0; k < d.act_dim; ++k) act[size_t(k)] = float(a[d.act_dim == 5 ? k : (k == 3 ? 4 : k)]);
         if (opt.noiseless_actions) append_action(plan_expert->noiseless_action(), env, *opt.noiseless_actions);
-        record_state(env, d);
-        record_images(env, d.images);
-        d.observations.insert(d.observations.end(), obs.begin(), obs.end());
-        d.actions.insert(d.actions.end(), act.begin(), act.end());
-        env.step(act.data(), next.data());  // rewards are relabelled at load; the episode runs on
-        record_images(env, d.next_images);
-        healthy = healthy && !env.last_step_out_of_bounds();
-        d.next_observations.insert(d.next_observations.end(), next.begin(), next.end());
-        obs.swap(next);
+        healthy = !step_and_record(env, d, act, obs, next) && healthy;
         if (!more) expert->new_subtask(rng);  // generate_manipspace.py:139-143
       }
       if (healthy) break;
