@@ -56,7 +56,7 @@ struct RobotState {
   double yaw;         // of the pinch frame (ZYX yaw, lie SO3.compute_yaw_radians)
   double opening;     // 0 open … 1 closed
   double opening_vel; // right driver's q̇ / 0.8
-  double step = 0.05;  // m the pinch target moves per control step at |a| = 1 (gym-hil's control: 0.025)
+  double step = kMaxStep;  // m the pinch target moves per control step at |a| = 1 (gym-hil's control: 0.025)
 };
 RobotState read_robot(const mjModel_* m, const mjData_* d, const RobotIds& ids);
 // clip(‖cfrc_ext of the right pad‖ / 50, 0, 1); needs mj_rnePostConstraint after the step.
