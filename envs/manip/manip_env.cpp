@@ -101,13 +101,21 @@ void ManipEnv::reset_dynamics(std::mt19937_64& rng) {
   const double yaw = opt_.random_arm && opt_.random_yaw ? -kPi + 2 * kPi * u(rng) : 0.0;
   last_ik_ = place_robot(model_.get(), data_.get(), ids_, ik_, pos, yaw);
   contact_ = 0;
-  setpoint_ = Setpoint{{pos[0], pos[1], pos[2]}, yaw, 0.0};
+  setpoint_ = placed_setpoint(pos, yaw);
   place_objects(rng);
   mj_forward(model_.get(), data_.get());
   t_ = 0;
   out_of_bounds_ = false;
   observe(obs_.data());
   render_images();
+}
+
+// The gym-hil setpoint of a robot just placed at rest: the pose, gripper open, the servo targets
+// (ctrl, set by place_robot) at rest on the IK solution.
+Setpoint ManipEnv::placed_setpoint(const double pos[3], double yaw) const {
+  Setpoint sp{{pos[0], pos[1], pos[2]}, yaw, 0.0};
+  for (int k = 0; k < kArmJoints; ++k) sp.target[k] = data_->ctrl[ids_.act_arm + k];
+  return sp;
 }
 
 RobotState ManipEnv::control_state() const {
@@ -123,7 +131,7 @@ RobotState ManipEnv::control_state() const {
 void ManipEnv::place_robot_at(const double pos[3], double yaw) {
   for (int k = 0; k < model_->nv; ++k) data_->qvel[k] = 0;
   last_ik_ = place_robot(model_.get(), data_.get(), ids_, ik_, pos, yaw);
-  setpoint_ = Setpoint{{pos[0], pos[1], pos[2]}, yaw, 0.0};
+  setpoint_ = placed_setpoint(pos, yaw);
   for (int k = 0; k < model_->nq; ++k)
     if (k >= ids_.qpos_arm + kArmJoints && k < ids_.qpos_arm + kArmJoints + 8) data_->qpos[k] = 0;  // gripper open
   contact_ = 0;
@@ -167,7 +175,8 @@ bool ManipEnv::control_step(const double a_in[5]) {
   data_->warning[mjWARN_BADQACC].number = 0;
   for (int s = 0; s < substeps_; ++s) {
     before_substep();
-    if (hil) {  // the arm's bias forces at this substep's state, compensated (mj_step in two halves)
+    if (hil) {  // servo targets filtered; the arm's bias forces at this substep's state compensated
+      filter_servo_targets(data_.get(), ids_, setpoint_, model_->opt.timestep);
       mj_step1(model_.get(), data_.get());
       compensate_arm_bias(model_.get(), data_.get(), ids_);
       mj_step2(model_.get(), data_.get());
@@ -226,7 +235,7 @@ std::vector<double> ManipEnv::get_state() const {
   const mjModel* m = model_.get();
   const mjData* d = data_.get();
   std::vector<double> s;
-  s.reserve(size_t(m->nq + 3 * m->nv + m->nu + 7 * m->nmocap + 8) + 16);
+  s.reserve(size_t(m->nq + 3 * m->nv + m->nu + 7 * m->nmocap + kScalarState) + 16);
   s.insert(s.end(), d->qpos, d->qpos + m->nq);
   s.insert(s.end(), d->qvel, d->qvel + m->nv);
   s.insert(s.end(), d->qacc_warmstart, d->qacc_warmstart + m->nv);
@@ -238,6 +247,8 @@ std::vector<double> ManipEnv::get_state() const {
   s.push_back(double(t_));
   s.push_back(contact_);
   s.insert(s.end(), {setpoint_.pos[0], setpoint_.pos[1], setpoint_.pos[2], setpoint_.yaw, setpoint_.grip});
+  s.insert(s.end(), setpoint_.target, setpoint_.target + kArmJoints);
+  s.insert(s.end(), setpoint_.servo_vel, setpoint_.servo_vel + kArmJoints);
   const auto extra = extra_state();
   s.insert(s.end(), extra.begin(), extra.end());
   return s;
@@ -246,7 +257,7 @@ std::vector<double> ManipEnv::get_state() const {
 void ManipEnv::set_state(const std::vector<double>& s) {
   const mjModel* m = model_.get();
   mjData* d = data_.get();
-  const size_t base = size_t(m->nq + 3 * m->nv + m->nu + 7 * m->nmocap + 8), extra = extra_state().size();
+  const size_t base = size_t(m->nq + 3 * m->nv + m->nu + 7 * m->nmocap + kScalarState), extra = extra_state().size();
   if (s.size() != base + extra)
     throw std::invalid_argument(name_ + ": env state has " + std::to_string(s.size()) + " values, expected " +
                                 std::to_string(base + extra));
@@ -260,13 +271,15 @@ void ManipEnv::set_state(const std::vector<double>& s) {
   std::copy(p, p + m->nu, d->ctrl), p += m->nu;
   std::copy(p, p + 3 * m->nmocap, d->mocap_pos), p += 3 * m->nmocap;
   std::copy(p, p + 4 * m->nmocap, d->mocap_quat), p += 4 * m->nmocap;
-  set_extra_state(p + 8, extra);
+  set_extra_state(p + kScalarState, extra);
   mj_forward(m, d);
   std::copy(warm, warm + m->nv, d->qacc_warmstart);
   d->time = p[0];
   t_ = int(p[1]);
   contact_ = p[2];
   setpoint_ = Setpoint{{p[3], p[4], p[5]}, p[6], p[7]};
+  std::copy(p + 8, p + 8 + kArmJoints, setpoint_.target);
+  std::copy(p + 8 + kArmJoints, p + 8 + 2 * kArmJoints, setpoint_.servo_vel);
   out_of_bounds_ = false;
   observe(obs_.data());
   render_images();

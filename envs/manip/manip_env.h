@@ -140,6 +140,9 @@ class ManipEnv : public Env {
   IkResult last_ik_;
   double contact_ = 0;  // gripper_contact after the last step (cfrc_ext is not kept in the state)
   Setpoint setpoint_;   // gym-hil control's integrated target
+  // time, step counter, contact, setpoint pose and grip (5), its servo targets' goal and rate (12)
+  static constexpr int kScalarState = 8 + 2 * kArmJoints;
+  Setpoint placed_setpoint(const double pos[3], double yaw) const;
   BoxSpace obs_space_, act_space_;
   int substeps_ = 25;
   int t_ = 0;

@@ -53,6 +53,15 @@ void PickPlace::start(const std::array<double, 3>& target) {
 
 void PickPlace::act(double a[5]) {
   const RobotState s = env_.robot_state();
+  // Arrival of the hand is judged at the commanded pose: under gym-hil's control the setpoint,
+  // which the hand follows with gym-hil's lag (≈ 0.14 s at full speed; robot.h); the closing
+  // gripper and the next phase's first steps give it that time. Under OGBench's control c = s.
+  const RobotState c = env_.control_state();
+  // gym-hil's 100-step task has no time for OGBench's margins: the object is let go 1 cm above
+  // its target, and the hand rises as soon as the fingers clear a 4 cm box.
+  const bool hil = env_.options().control == ManipOptions::Control::GymHil;
+  const double release_dz = hil ? 0.01 : 0.005, opened = hil ? 0.3 : 0.1;
+  const double descend_xy = hil ? kHilStep : kXyTol;  // hil: the descent starts one step early in xy
   double obj[3];
   object_position(obj);
   const double obj_yaw = quat_yaw(env_.mj_data()->qpos + qpos_ + 3);
@@ -67,7 +76,7 @@ void PickPlace::act(double a[5]) {
     case Phase::Above: {
       yaw = aligned_yaw(obj_yaw, symmetry_, s.yaw);
       tgt[0] = obj[0], tgt[1] = obj[1], tgt[2] = std::min(obj[2] + approach_, kWorkHigh[2]);
-      const bool xy_ok = std::hypot(s.pos[0] - obj[0], s.pos[1] - obj[1]) < kXyTol;
+      const bool xy_ok = std::hypot(c.pos[0] - obj[0], c.pos[1] - obj[1]) < descend_xy;
       // 4-D tasks cannot turn the hand: the fingers close on the object as they find it.
       const bool yaw_ok = !env_.options().yaw_action || std::abs(s.yaw - yaw) < 0.05;
       if (xy_ok && yaw_ok && s.opening < 0.15) next(Phase::Descend);
@@ -76,8 +85,8 @@ void PickPlace::act(double a[5]) {
     case Phase::Descend:
       yaw = aligned_yaw(obj_yaw, symmetry_, s.yaw);
       tgt[0] = obj[0], tgt[1] = obj[1], tgt[2] = obj[2];
-      if (std::abs(s.pos[2] - obj[2]) < kZTol) next(Phase::Close);
-      else if (std::hypot(s.pos[0] - obj[0], s.pos[1] - obj[1]) > 3 * kXyTol) next(Phase::Above);
+      if (std::abs(c.pos[2] - obj[2]) < kZTol) next(Phase::Close);
+      else if (std::hypot(c.pos[0] - obj[0], c.pos[1] - obj[1]) > std::max(3 * kXyTol, descend_xy)) next(Phase::Above);
       break;
     case Phase::Close:
       tgt[0] = obj[0], tgt[1] = obj[1], tgt[2] = obj[2];
@@ -90,21 +99,24 @@ void PickPlace::act(double a[5]) {
     case Phase::Lift:
       grip = 1, yaw = hold_yaw_;
       tgt[2] = std::max(carry_z_, target_[2] + approach_);
-      if (s.pos[2] > tgt[2] - 0.04) next(Phase::Carry);
+      if (c.pos[2] > tgt[2] - 0.04) next(Phase::Carry);
       break;
     case Phase::Carry: {
       grip = 1, yaw = hold_yaw_;
       // Move the pinch so that the object (not the pinch) lands above the target.
       tgt[0] = s.pos[0] + target_[0] - obj[0], tgt[1] = s.pos[1] + target_[1] - obj[1];
       tgt[2] = std::max(carry_z_, target_[2] + approach_);
-      if (std::hypot(obj[0] - target_[0], obj[1] - target_[1]) < kXyTol) next(Phase::Lower);
+      // Where the held object comes to rest once the hand reaches the commanded pose (the object
+      // itself under OGBench's control, where c = s).
+      const double rest[2] = {obj[0] + c.pos[0] - s.pos[0], obj[1] + c.pos[1] - s.pos[1]};
+      if (std::hypot(rest[0] - target_[0], rest[1] - target_[1]) < kXyTol) next(Phase::Lower);
       break;
     }
     case Phase::Lower:
       grip = 1, yaw = hold_yaw_;
       tgt[0] = s.pos[0] + target_[0] - obj[0], tgt[1] = s.pos[1] + target_[1] - obj[1];
       tgt[2] = s.pos[2] + target_[2] - obj[2];
-      if (std::abs(obj[2] - target_[2]) < 0.005 || phase_steps_ > 30) next(Phase::Open);
+      if (std::abs(obj[2] - target_[2]) < release_dz || phase_steps_ > 30) next(Phase::Open);
       break;
     case Phase::Open:
       // Hold where the object was set down: OGBench's arm has no gravity compensation, so a zero
@@ -112,18 +124,18 @@ void PickPlace::act(double a[5]) {
       grip = -1, yaw = hold_yaw_;
       if (phase_steps_ == 1) hold_pos_ = {s.pos[0], s.pos[1], s.pos[2]};
       tgt[0] = hold_pos_[0], tgt[1] = hold_pos_[1], tgt[2] = hold_pos_[2];
-      if (s.opening < 0.1 || phase_steps_ > 20) next(Phase::Rise);
+      if (s.opening < opened || phase_steps_ > 20) next(Phase::Rise);
       break;
     case Phase::Rise:
       grip = -1;
       tgt[2] = carry_z_;
-      if (s.pos[2] > std::min(obj[2] + 0.08, carry_z_ - 0.01)) next(Phase::Done);
+      if (c.pos[2] > std::min(obj[2] + 0.08, carry_z_ - 0.01)) next(Phase::Done);
       break;
     case Phase::Done:
       grip = -1;
       break;
   }
-  servo_action(env_.control_state(), tgt, yaw, a);
+  servo_action(c, tgt, yaw, a);
   a[4] = grip;
 }
 

@@ -39,9 +39,8 @@ class ArrangeBoxesExpert : public Expert {
   void solve_task() override { solving_ = true, active_ = -1; }
   bool act(double a[5]) override {
     if (solving_ && (active_ < 0 || skills_[size_t(active_)].done())) {
-      active_ = -1;
-      for (int i = 0; i < kArrangeBoxes && active_ < 0; ++i)
-        if (!resting_on_pad(i)) active_ = i, skills_[size_t(i)].start(on_pad(i));
+      active_ = next_box();
+      if (active_ >= 0) skills_[size_t(active_)].start(on_pad(active_));
     }
     if (active_ < 0 || skills_[size_t(active_)].done()) {
       hold_still(env_.control_state(), -1, a);
@@ -52,6 +51,27 @@ class ArrangeBoxesExpert : public Expert {
   }
 
  private:
+  // The box to place next: the first of the shorter tour (hand → box → its pad → the other box →
+  // its pad, in xy) over the boxes not yet on their pads; −1 when none is left. 100 steps of at
+  // most 2.5 cm leave no time for the longer tour (gym-hil's slots reach y ±0.3).
+  int next_box() const {
+    const RobotState c = env_.control_state();
+    std::array<std::array<double, 3>, kArrangeBoxes> box;
+    for (int i = 0; i < kArrangeBoxes; ++i) env_.box_position(i, box[size_t(i)].data());
+    const auto dist = [](const double* a, const double* b) { return std::hypot(a[0] - b[0], a[1] - b[1]); };
+    int best = -1;
+    double best_cost = 0;
+    for (int i = 0; i < kArrangeBoxes; ++i) {
+      if (resting_on_pad(i)) continue;
+      const auto pad = on_pad(i);
+      double cost = dist(c.pos, box[size_t(i)].data()) + dist(box[size_t(i)].data(), pad.data());
+      for (int j = 0; j < kArrangeBoxes; ++j)
+        if (j != i && !resting_on_pad(j))
+          cost += dist(pad.data(), box[size_t(j)].data()) + dist(box[size_t(j)].data(), on_pad(j).data());
+      if (best < 0 || cost < best_cost) best = i, best_cost = cost;
+    }
+    return best;
+  }
   // Placed well inside the success radius (the expert never stops on its edge).
   bool resting_on_pad(int i) const {
     double p[3];

@@ -122,9 +122,17 @@ IkResult apply_setpoint_action(const mjModel* m, mjData* d, const RobotIds& ids,
   double pos[3], quat[4], q[kArmJoints];
   attachment_target(ids, sp.pos, sp.yaw, pos, quat);
   const IkResult r = ik.solve(pos, quat, d->qpos + ids.qpos_arm, q);
-  for (int k = 0; k < kArmJoints; ++k) d->ctrl[ids.act_arm + k] = q[k];
+  for (int k = 0; k < kArmJoints; ++k) sp.target[k] = q[k];  // the arm's ctrl follows (filter_servo_targets)
   d->ctrl[ids.act_grip] = kGripCtrlMax * sp.grip;
   return r;
+}
+
+void filter_servo_targets(mjData* d, const RobotIds& ids, Setpoint& sp, double dt) {
+  for (int k = 0; k < kArmJoints; ++k) {
+    double& c = d->ctrl[ids.act_arm + k];
+    sp.servo_vel[k] += dt * (kHilKp * (sp.target[k] - c) - kHilKd * sp.servo_vel[k]);
+    c += dt * sp.servo_vel[k];
+  }
 }
 
 void compensate_arm_bias(const mjModel* m, mjData* d, const RobotIds& ids) {

@@ -79,16 +79,28 @@ IkResult place_robot(const mjModel_* m, mjData_* d, const RobotIds& ids, DiffIk&
 // clipped to [0, 1]: +1 closes, −1 opens, 0 holds); the tool points down at a fixed yaw. Here the
 // setpoint is reached by the same IK and servos as OGBench's, with the arm's gravity and
 // Coriolis forces compensated before every physics step (gym-hil's operational-space controller
-// compensates them too), so the hand holds the commanded pose, a payload included.
+// compensates them too), so the hand holds the commanded pose, a payload included. The arm's
+// servo targets follow the IK solution through gym-hil's critically damped response (its
+// operational-space gains kp 200, ζ 1: controllers/opspace.py), integrated per physics step in
+// joint space (filter_servo_targets), instead of jumping to it at the control step's start: the
+// hand then accelerates as gym-hil's does (≈ 5 m/s² for a full 2.5 cm step) and a box held by
+// the 2F-85's pads does not slip under full-speed moves.
 constexpr double kHilStep = 0.025;  // m per control step at |a| = 1 (gym-hil's EEActionWrapper)
 constexpr double kHilLow[3] = {0.2, -0.5, 0.0}, kHilHigh[3] = {0.6, 0.5, 0.5};  // mocap clip (mujoco_gym_env.py)
 struct Setpoint {
   double pos[3] = {0, 0, 0};
   double yaw = 0;
   double grip = 0;  // gripper command, 0 open … 1 closed (ctrl / 255)
+  double target[6] = {0, 0, 0, 0, 0, 0};     // the IK solution for pos/yaw (servo targets' goal)
+  double servo_vel[6] = {0, 0, 0, 0, 0, 0};  // the filtered servo targets' rate (the targets are ctrl)
 };
+constexpr double kHilKp = 200.0;  // gym-hil opspace.py: pos gain 200, damping ratio 1
+constexpr double kHilKd = 28.284271247461902;  // 2·ζ·√kp
 IkResult apply_setpoint_action(const mjModel_* m, mjData_* d, const RobotIds& ids, DiffIk& ik, Setpoint& sp,
                                const double a[4]);
+// One physics step (dt) of the servo-target filter: ctrl'' = kp·(target − ctrl) − kd·ctrl'
+// (semi-implicit Euler), on the arm's actuators.
+void filter_servo_targets(mjData_* d, const RobotIds& ids, Setpoint& sp, double dt);
 // qfrc_applied = qfrc_bias on the arm's joints (between mj_step1 and mj_step2 of each physics step).
 void compensate_arm_bias(const mjModel_* m, mjData_* d, const RobotIds& ids);
 

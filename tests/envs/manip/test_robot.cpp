@@ -268,6 +268,12 @@ TEST_CASE("gym-hil control: a held box stays where commanded at zero action, and
   CHECK(sp.pos[2] == Approx(0.02 + 0.1).margin(0.021));
   const double b0[3] = {box[0], box[1], box[2]};
   const RobotState h0 = be.robot_state();
+  const auto in_hand = [&] {
+    be.box_position(0, box);
+    const RobotState s = be.robot_state();
+    return std::array<double, 3>{box[0] - s.pos[0], box[1] - s.pos[1], box[2] - s.pos[2]};
+  };
+  const auto ih0 = in_hand();
   for (int k = 0; k < 50; ++k) {  // 5 s at 10 Hz
     const float zero[4] = {0, 0, 0, 0};
     env->step(zero, obs.data());
@@ -294,11 +300,16 @@ TEST_CASE("gym-hil control: a held box stays where commanded at zero action, and
     const float zero[4] = {0, 0, 0, 0};
     env->step(zero, obs.data());
   }
+  const auto ih1 = in_hand();
+  const RobotState h2 = be.robot_state();
   be.box_position(0, box);
   const double back = std::hypot(box[0] - b0[0], box[1] - b0[1], box[2] - b0[2]);
-  WARN("gym-hil control, after 60 random full-speed moves and back: box " << back * 1000 << " mm from where it was");
+  const double slip = std::hypot(ih1[0] - ih0[0], ih1[1] - ih0[1], ih1[2] - ih0[2]);
+  WARN("gym-hil control, after 60 random full-speed moves and back: box " << back * 1000 << " mm from where it was, "
+       << slip * 1000 << " mm in the hand (" << (ih1[0]-ih0[0])*1000 << ", " << (ih1[1]-ih0[1])*1000 << ", " << (ih1[2]-ih0[2])*1000 << "); hand " << std::hypot(h2.pos[0] - h0.pos[0], h2.pos[1] - h0.pos[1], h2.pos[2] - h0.pos[2]) * 1000 << " mm");
   CHECK(finger_touches(be.mj_model(), be.mj_data(), be.robot(), be.box_body(0)));
-  // Measured 2.4 mm (the box shifts between the 2F-85's pads, noslip 5 as gym-hil's): above the
-  // 2 mm asked for; the bound here keeps it from growing.
-  CHECK(back < 0.003);
+  // Measured 0.4 mm with the servo targets filtered as gym-hil's response (2.8 mm when they
+  // jumped to each step's IK solution: the box slid between the pads).
+  CHECK(back < 0.002);
+  CHECK(slip < 0.002);
 }
