@@ -8,7 +8,10 @@ namespace otql::manip {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kSlideDone = 0.01;  // a drag ends within 1 cm of its goal (OGBench drag: < 0.01)
+// A slide counts as at its goal within 2 cm (half the success radius): the plan oracle drags
+// open loop and stops 1-2 cm short of a closed drawer as often as not (scene-task5 was 81/100 with
+// 1 cm, every failure a drawer close retried to the time limit).
+constexpr double kSlideDone = 0.02;
 constexpr double kPlaced = 0.02;     // a table cube counts as placed well inside the 4 cm success radius
 }  // namespace
 

@@ -55,8 +55,14 @@ bool plan_episode(Env& env, Expert& expert, uint64_t seed, int* steps = nullptr)
     const float f[5] = {float(a[0]), float(a[1]), float(a[2]), float(a[3]), float(a[4])};
     const auto r = env.step(f, obs.data());
     if (steps) *steps = t + 1;
+
     if (r.unstable) return false;
-    if (r.terminated || r.truncated) return r.success;
+    if (r.terminated || r.truncated) {
+      if (!r.success && std::getenv("OTQL_PLAN_DEBUG"))
+        std::printf("  seed %llu failed: progress %.2f after %d steps\n", (unsigned long long)seed,
+                    dynamic_cast<ManipEnv&>(env).progress_from_obs(obs.data()), t + 1);
+      return r.success;
+    }
   }
   return false;
 }
@@ -467,9 +473,12 @@ TEST_CASE("the plan experts solve the tasks at zero noise (5 episodes per task)"
   CHECK(total >= 0.95 * n);
 }
 
-// 100 episodes per task (seeds 0..99): `otql_tests "[plan-success]"` prints the rates.
+// 100 episodes per task (seeds 0..99): `otql_tests "[plan-success]"` prints the rates
+// (OTQL_PLAN_TASK=<substring> picks tasks; OTQL_PLAN_DEBUG=1 prints each failed episode).
 TEST_CASE("plan expert success rates, 100 episodes per task", "[.slow][plan-success]") {
+  const char* only = std::getenv("OTQL_PLAN_TASK");
   for (const auto& task : solve_tasks()) {
+    if (only && task.find(only) == std::string::npos) continue;
     double steps = 0;
     const int ok = solved(task, 100, &steps);
     std::printf("%-18s %3d/100  mean episode %.1f steps\n", task.c_str(), ok, steps);
