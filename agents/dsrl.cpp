@@ -90,7 +90,7 @@ Metrics DSRLAgent::update(const ChunkBatch& b) {
   {
     torch::NoGradGuard g;
     auto a_next = model_->decode(s_next, model_->sample_noise(s_next).first);
-    y = td_target(model_->target_q_a, b, s_next, a_next, cfg_.critic.rho, cfg_.fast_sampling);
+    y = td_target(model_->target_q_a, b, s_next, a_next, cfg_.critic.target_rho(), cfg_.fast_sampling);
     w0 = torch::randn({B, D}, s.options());                           // N(0, I), unclipped (qam)
     qw_target = model_->q_a->forward(s, model_->decode(s, w0));      // [K, B]: head k for head k
   }
@@ -128,9 +128,10 @@ Metrics DSRLAgent::update(const ChunkBatch& b) {
   // 7. Q_A on the real chunks.
   auto m = critic_step(model_->q_a, qa_opt_, s, b.actions, y, cfg_.fast_gradients);
 
-  // 8. The BC flow, every step (joint mode).
+  // 8. The BC flow, every step (joint mode), on qam's whole-chunk mask (dsrl.py: valid[..., -1]).
   double bc_loss = 0.0;
-  if (model_->joint) bc_loss = cfm_step(base, bc_opt_, independent_coupling(), b, {}, {}, cfg_.fast_gradients).front().second;
+  if (model_->joint)
+    bc_loss = cfm_step(base, bc_opt_, independent_coupling(), whole_chunk_mask(b), {}, {}, cfg_.fast_gradients).front().second;
   model_->updates += 1;
   m.push_back({"noise_critic_loss", qw_loss.item<double>()});
   m.push_back({"actor_loss", actor_loss.item<double>()});

@@ -53,6 +53,12 @@ CFMPairs cfm_pairs(FlowPolicy& policy, const CouplingConfig& coupling, const Chu
   return p;
 }
 
+ChunkBatch whole_chunk_mask(const ChunkBatch& batch) {
+  ChunkBatch b = batch;
+  b.valid = batch.valid.narrow(1, batch.valid.size(1) - 1, 1).expand_as(batch.valid).contiguous();
+  return b;
+}
+
 torch::Tensor pairs_loss(FlowPolicy& policy, const CFMPairs& p, int64_t lo, int64_t hi) {
   return cfm_loss(policy->field, rows(p.z, lo, hi), rows(p.a, lo, hi), rows(p.c, lo, hi), rows(p.t, lo, hi),
                   rows(p.w, lo, hi), rows(p.mask, lo, hi));

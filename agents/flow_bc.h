@@ -72,6 +72,10 @@ Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const Couplin
                  const ChunkBatch& batch, const torch::Tensor& advantage = {}, const torch::Tensor& weights = {},
                  bool fused = false, const std::function<void()>& beside_coupling = {});
 
+// The batch with qam's chunk mask: a chunk's every step counts iff its last step is valid
+// (qam agents/*.py: `valid[..., -1]` on every loss), instead of the per-step tail mask.
+ChunkBatch whole_chunk_mask(const ChunkBatch& batch);
+
 // Loads a flow_bc checkpoint into `policy` (the base flow v_θ̄ of otql, ewfm and dsrl);
 // throws std::invalid_argument naming agent.base_checkpoint and the file.
 void load_base_flow(FlowPolicy& policy, const std::string& path);

@@ -90,7 +90,7 @@ Metrics FQLAgent::update(const ChunkBatch& b) {
     torch::NoGradGuard g;
     a_next = model_->one_step(s_next, torch::randn({B, D}, s.options()));
   }
-  auto y = td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.rho, cfg_.fast_sampling);
+  auto y = td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.target_rho(), cfg_.fast_sampling);
   // 2. Target network, from the critic before this step.
   ema_update(*model_->target_critic, *model_->critic, cfg_.critic.tau);
   // 3. Actor: flow BC + distillation + Q under the pre-step critic, in row blocks (otql/nn/row_blocks.h).

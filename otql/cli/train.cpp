@@ -75,7 +75,7 @@ int run_train() {
 struct EvalArgs {
   std::string run, checkpoint, json, device = "cpu";
   int64_t episodes = 0;  // 0: the run's runner.eval_episodes
-  int64_t seed = -1;  // -1: the run's own evaluation seed (runtime.seed + 1)
+  int64_t seed = -1;  // -1: the seed training evaluated this checkpoint's step with (eval_seed)
   int64_t nfe = 0, num_samples = 0;  // 0: the run's agent.flow.nfe / agent.num_samples
 } g_eval;
 
@@ -96,9 +96,10 @@ int run_eval() {
   std::vector<std::string> overrides;
   if (g_eval.nfe > 0) overrides.push_back("agent.flow.nfe=" + std::to_string(g_eval.nfe));
   if (g_eval.num_samples > 0) overrides.push_back("agent.num_samples=" + std::to_string(g_eval.num_samples));
-  auto agent = load_run_agent(g_eval.run, checkpoint, cfg, device, overrides);
+  int64_t step = 0;
+  auto agent = load_run_agent(g_eval.run, checkpoint, cfg, device, overrides, &step);
   const int64_t episodes = g_eval.episodes > 0 ? g_eval.episodes : cfg.runner.eval_episodes;
-  auto opt = eval_options(cfg, uint64_t(g_eval.seed >= 0 ? g_eval.seed : cfg.runtime.seed + 1));
+  auto opt = eval_options(cfg, g_eval.seed >= 0 ? uint64_t(g_eval.seed) : eval_seed(cfg, step));
   opt.episodes = episodes;
   const auto r = evaluate(*agent, cfg.task, opt, device);
   std::cout << fmt::format("{} {}: success {:.3f}, return {:.1f}, length {:.1f}, NFE/action {:g}, {:.2f} ms/chunk\n",

@@ -36,6 +36,7 @@ const std::map<std::string, std::string>& config_docs() {
       {"runner.eval_every", "gradient steps between evaluations"},
       {"runner.eval_episodes", "episodes per evaluation"},
       {"runner.eval_envs", "envs stepped at once in evaluation; 0 = one per episode"},
+      {"runner.eval_starts", "fresh: each evaluation draws its own starts, seeded from (seed, step); fixed: the same starts every time (seed + 1)"},
       {"runner.checkpoint_every", "gradient steps between checkpoints"},
       {"runner.online.env_steps", "environment steps of the online phase"},
       {"runner.online.warmup_steps", "first online env steps: base policy only, no updates"},
@@ -101,6 +102,7 @@ const std::map<std::string, std::string>& config_docs() {
       {"agent.noise_critic.layer_norm", "Q_W(s, w): LayerNorm after each hidden layer"},
       {"agent.noise_critic.tau", "Q_W(s, w): EMA rate of the target"},
       {"agent.noise_critic.rho", "Q_W(s, w): pessimism, mean - rho * std over the heads"},
+      {"agent.noise_critic.pessimism", "Q_W(s, w): std or std_over_sqrt_k, as critic.pessimism"},
       // ---- the flow (agent.flow.*, toy moons flow.*) ----
       {"flow.architecture", "the vector field: an MLP, or action_head (a small transformer, one token per chunk step)"},
       {"flow.hidden", "hidden widths of the MLP vector field"},
@@ -126,6 +128,7 @@ const std::map<std::string, std::string>& config_docs() {
       {"critic.layer_norm", "LayerNorm after each hidden layer"},
       {"critic.tau", "EMA rate of the target critics"},
       {"critic.rho", "pessimism: the target is mean - rho * std over the heads (0: the mean)"},
+      {"critic.pessimism", "std: mean - rho * std (qam's); std_over_sqrt_k: mean - rho * std / sqrt(K) (the paper's eq. 6 read literally)"},
       // ---- the coupling (agent.coupling.*, toy moons coupling.*) ----
       {"coupling.kind", "noise-target pairing: I-CFM, minibatch OT, exact OT (Hungarian) or weighted conditional OT"},
       {"coupling.lambda", "tilt lambda of the target weights p ~ min(e^(lambda A), w_max)"},

@@ -5,6 +5,7 @@
 
 #include <torch/torch.h>
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,11 @@ struct CriticConfig {
   bool layer_norm = true;
   double tau = 0.005;  // EMA rate of the target
   double rho = 0.0;    // pessimism: mean − ρ·std (ρ = 0: the mean)
+  // std: mean − ρ·std_k Q̄, qam's (agents/*.py, q_agg "mean" − rho·std) and the default;
+  // std_over_sqrt_k: mean − ρ·std_k Q̄/√K, the OTQL paper's eq. (6) read literally
+  // (γ/K·(ΣQ̄ − ρ·√Σ(Q̄ − mean)²)), i.e. √K times less pessimistic.
+  std::string pessimism = "std";
+  double target_rho() const { return pessimism == "std_over_sqrt_k" ? rho / std::sqrt(double(num_critics)) : rho; }
 
   template <class V>
   void visit(V& v) {
@@ -28,6 +34,7 @@ struct CriticConfig {
     v("layer_norm", layer_norm);
     v("tau", tau, in_range(0, 1));
     v("rho", rho, at_least(0));
+    v("pessimism", pessimism, one_of({"std", "std_over_sqrt_k"}));
   }
 };
 

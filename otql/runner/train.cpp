@@ -31,6 +31,16 @@ void add_eval_fields(Json& j, const EvalResult& r) {
   j.set("progress", r.mean_progress);
 }
 
+uint64_t eval_seed(const TrainConfig& cfg, int64_t step) {
+  const uint64_t run = uint64_t(cfg.runtime.seed);
+  if (cfg.runner.eval_starts == "fixed") return run + 1;
+  // splitmix64 of (run, step): distinct, well-spread start seeds per evaluation.
+  uint64_t z = (run + 1) * 0x9E3779B97F4A7C15ull + uint64_t(step) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return (z ^ (z >> 31)) >> 16;  // well inside the episode seeds' range (seed·100003 + e)
+}
+
 RolloutOptions eval_options(const TrainConfig& cfg, uint64_t seed) {
   RolloutOptions o;
   o.episodes = cfg.runner.eval_episodes;
@@ -221,7 +231,8 @@ void validate_train_config(const TrainConfig& cfg, const std::string& file) {
 }
 
 std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::string& checkpoint, TrainConfig& cfg,
-                                      const torch::Device& device, const std::vector<std::string>& overrides) {
+                                      const torch::Device& device, const std::vector<std::string>& overrides,
+                                      int64_t* step) {
   const std::string file = run_dir + "/config.yaml";
   cfg = load_config<TrainConfig>(file, overrides);
   register_custom_maze(cfg.maze, file);
@@ -230,8 +241,10 @@ std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::str
   ctx.obs_dim = env->observation_space().dim, ctx.act_dim = env->action_space().dim;
   ctx.horizon = cfg.runner.horizon, ctx.gamma = cfg.runner.gamma, ctx.device = device;
   auto agent = make_run_agent(cfg, *env, ctx, *cfg.agent.params);  // statistics come from the checkpoint
-  load_checkpoint(checkpoint.empty() ? last_checkpoint(run_dir) : checkpoint, *agent, nullptr, nullptr, nullptr,
-                  device);
+  TrainState state;
+  load_checkpoint(checkpoint.empty() ? last_checkpoint(run_dir) : checkpoint, *agent, step ? &state : nullptr, nullptr,
+                  nullptr, device);
+  if (step) *step = state.step;
   return agent;
 }
 
@@ -531,7 +544,7 @@ class Trainer {
   }
 
   void evaluate_now() {
-    const auto r = evaluate(*agent_, cfg_.task, eval_options(cfg_, uint64_t(cfg_.runtime.seed) + 1), device_);
+    const auto r = evaluate(*agent_, cfg_.task, eval_options(cfg_, eval_seed(cfg_, st_.step)), device_);
     const bool fresh = !fs::exists(run_dir_.file("eval.csv"));
     // A run resumed from before the progress column existed keeps its file's columns.
     bool with_progress = true;

@@ -74,6 +74,10 @@ struct RunnerConfig {
   int64_t eval_every = 5000;
   int64_t eval_episodes = 20;
   int64_t eval_envs = 0;      // envs stepped at once in evaluation; 0: one per episode
+  // fresh: every evaluation draws its own starts, seeded from (runtime.seed, step) (fql resets
+  // afresh per episode); fixed: every evaluation reuses the same starts (runtime.seed + 1; the
+  // project's rule before 2026-12-24).
+  std::string eval_starts = "fresh";
   int64_t checkpoint_every = 5000;
   OnlineConfig online;
   RoundsConfig rounds;
@@ -91,6 +95,7 @@ struct RunnerConfig {
     v("eval_every", eval_every, at_least(1));
     v("eval_episodes", eval_episodes, at_least(1));
     v("eval_envs", eval_envs, at_least(0));
+    v("eval_starts", eval_starts, one_of({"fresh", "fixed"}));
     v("checkpoint_every", checkpoint_every, at_least(1));
     v.section("online", online);
     v.section("rounds", rounds);
@@ -132,6 +137,11 @@ struct TrainConfig {
   }
 };
 
+// The seed of the evaluation after `step` gradient steps (runner.eval_starts): the same for a
+// resumed run as for an uninterrupted one, and in `otql eval` of that step's checkpoint.
+uint64_t eval_seed(const TrainConfig& cfg, int64_t step);
+
+
 // rounds.source: external: one episode as the robot sent it (the dataset layout, one episode).
 struct ExternalEpisode {
   TransitionData data;  // terminals[t]: the task was solved by action t; rewards as sent
@@ -166,9 +176,11 @@ void add_eval_fields(Json& j, const EvalResult& r);
 
 // Re-creates the agent of a run directory (its config.yaml, then `overrides` "key=value" on
 // top: inference settings such as agent.flow.nfe; a key that changes a network's shape fails
-// at the checkpoint load) and loads `checkpoint` (default: the one named by checkpoints/last).
+// at the checkpoint load) and loads `checkpoint` (default: the one named by checkpoints/last);
+// `step`, when given, receives the checkpoint's gradient step.
 std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::string& checkpoint, TrainConfig& cfg,
-                                      const torch::Device& device, const std::vector<std::string>& overrides = {});
+                                      const torch::Device& device, const std::vector<std::string>& overrides = {},
+                                      int64_t* step = nullptr);
 
 // The run's agent for `env` and `ctx` (the task's): the configured agent, or with vla.backbone
 // set that agent built for the backbone's features inside a VLAAgent. Throws

@@ -2,6 +2,8 @@
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
+#include <cmath>
+
 #include "otql/nn/critic.h"
 
 using namespace otql;
@@ -38,6 +40,19 @@ TEST_CASE("pessimistic target is mean - rho * std over heads", "[critic]") {
   auto v = pessimistic_value(q, 0.5);
   CHECK(v[0].item<float>() == Approx(2.0 - 0.5 * 1.0));  // population std of {1,3} = 1
   CHECK(v[1].item<float>() == Approx(2.0 - 0.5 * 2.0));  // {4,0}: std 2
+}
+
+TEST_CASE("critic.pessimism: qam's mean - rho*std, or the paper's formula read literally (std / sqrt K)", "[critic]") {
+  CriticConfig c;
+  c.num_critics = 4, c.rho = 0.5;
+  CHECK(c.pessimism == "std");
+  CHECK(c.target_rho() == 0.5);
+  c.pessimism = "std_over_sqrt_k";
+  CHECK(c.target_rho() == Approx(0.25));
+  // Against the formula γ/K·(ΣQ − ρ·√Σ(Q − Q̄)²) without γ: K = 4 heads {0, 2, 4, 6}.
+  auto q = torch::tensor({{0.0f}, {2.0f}, {4.0f}, {6.0f}});
+  const double sum = 12, dev = std::sqrt(9.0 + 1 + 1 + 9);
+  CHECK(pessimistic_value(q, c.target_rho())[0].item<float>() == Approx((sum - 0.5 * dev) / 4));
 }
 
 TEST_CASE("EMA moves the target by tau toward the online network", "[critic]") {

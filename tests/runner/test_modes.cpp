@@ -260,3 +260,37 @@ TEST_CASE("the online buffer survives a save and load", "[buffer]") {
   in2.load_from(ss2);
   CHECK_THROWS_WITH(c.load_online(in2), Catch::Contains("capacity"));
 }
+
+TEST_CASE("evaluations draw fresh starts per step, and a checkpoint re-evaluates to training's figures", "[runner]") {
+  TrainConfig cfg = load_config<TrainConfig>("", {"seed=3"});
+  REQUIRE(cfg.runner.eval_starts == "fresh");
+  CHECK(eval_seed(cfg, 10) != eval_seed(cfg, 20));
+  CHECK(eval_seed(cfg, 10) == eval_seed(cfg, 10));
+  TrainConfig other = load_config<TrainConfig>("", {"seed=4"});
+  CHECK(eval_seed(other, 10) != eval_seed(cfg, 10));
+  TrainConfig fixed = load_config<TrainConfig>("", {"seed=3", "runner.eval_starts=fixed"});
+  CHECK(eval_seed(fixed, 10) == 4);
+  CHECK(eval_seed(fixed, 20) == 4);
+
+  // The run's last evaluation (step 20) again from its checkpoint, as `otql eval` does.
+  auto o = tiny("offline");
+  o.insert(o.end(), {"dataset.path=" + dataset(), "runner.steps=20", "runner.eval_every=10",
+                     "runner.checkpoint_every=10", "runner.eval_episodes=3"});
+  train("fresh_eval", o);
+  TrainConfig back;
+  int64_t step = 0;
+  auto agent = load_run_agent((kDir / "fresh_eval").string(), "", back, torch::kCPU, {}, &step);
+  REQUIRE(step == 20);
+  const auto r = evaluate(*agent, back.task, eval_options(back, eval_seed(back, step)), torch::kCPU);
+  std::ifstream in(kDir / "fresh_eval" / "eval.csv");
+  std::string header, row, last;
+  std::getline(in, header);
+  while (std::getline(in, row)) last = row;
+  std::vector<std::string> names, values;
+  for (std::stringstream hs(header); std::getline(hs, row, ',');) names.push_back(row);
+  for (std::stringstream ls(last); std::getline(ls, row, ',');) values.push_back(row);
+  const auto col = [&](const std::string& n) { return std::stod(values[size_t(std::find(names.begin(), names.end(), n) - names.begin())]); };
+  CHECK(col("step") == 20);
+  CHECK(col("mean_return") == Approx(r.mean_return).margin(1e-3));
+  CHECK(col("mean_length") == Approx(r.mean_length).margin(1e-3));
+}
