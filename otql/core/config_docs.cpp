@@ -127,6 +127,11 @@ const std::map<std::string, std::string>& config_docs() {
       {"critic.activation", "activation of the critics"},
       {"critic.layer_norm", "LayerNorm after each hidden layer"},
       {"critic.tau", "EMA rate of the target critics"},
+      {"agent.inv_temp", "qam: the tilt's inverse temperature (adjoint start -inv_temp * grad Q)"},
+      {"agent.target_base", "qam: the base drift v_beta is the EMA of the BC flow (else the BC flow itself)"},
+      {"agent.clip_adjoint", "qam: grad Q taken at the clipped final action"},
+      {"agent.target_critic_grad", "qam: grad Q of the target critic (else the online one)"},
+      {"agent.grad_clip", "qam: global gradient-norm clip per optimizer (0: none)"},
       {"critic.rho", "pessimism: the target is mean - rho * std over the heads (0: the mean)"},
       {"critic.pessimism", "std: mean - rho * std (qam's); std_over_sqrt_k: mean - rho * std / sqrt(K) (the paper's eq. 6 read literally)"},
       // ---- the coupling (agent.coupling.*, toy moons coupling.*) ----

@@ -1,0 +1,77 @@
+// QAM, Q-learning with adjoint matching (Li et al., arXiv 2601.14234; qam agents/qam.py at
+// f93efd2, facts in ../shared/qam-reference.md §1), with fql_alpha = edit_scale = 0:
+//   1. critic:  a′ = the fine flow's ODE sample (clipped), y = R + γ^h·m·(mean − ρ·std)Q̄(s′, a′)
+//               (qam.py:24-47; the shared chunked target)
+//   2. BC flow: CFM on v_β's online copy, per-dimension mean (qam.py:113-122)
+//   3. forward: the memoryless SDE of the fine flow, x_{i+1} = x_i + h(2v_f − x_i/(t_i + h)) +
+//               √h·σ(t_i)·ε, σ(t) = √(2(1 − t + h)/(t + h)), h = 1/T; the last step plain Euler
+//               with the base flow v_β (the EMA of the BC flow) (qam.py:49-77, 132)
+//   4. adjoint: ã_T = −inv_temp·∇_a mean_k Q̄_k(s, clip(a)) at x_T (qam.py:78-85); backward
+//               ã ← ã + h·ãᵀ∂b/∂x at x_i, b(x) = 2v_β(s, x, t_i + h) − x/(t_i + h) (qam.py:91-102)
+//   5. actor:   L = mean_b Σ_i Σ_d ((v_f − v_β)(s, x_i, t_i)·2/σ_i + σ_i·ã_i)² on the fine flow
+//               (qam.py:131-145)
+//   6. targets: Q̄ ← EMA of Q, v_β ← EMA of the BC flow (τ; qam.py:244-245)
+// Inference: the fine flow's deterministic Euler ODE (flow.nfe steps, clipped), best of N by
+// mean_k Q when num_samples > 1 (qam.py:258-320).
+// Deviations (docs/agents.md): separate Adam optimizers for critic, BC flow and fine flow, each
+// with its own global-norm clip (qam: one optimizer on the summed loss, one clip over all of
+// them); the chunk mask is the buffer's per-step one in the critic (as every agent here) and
+// qam's whole-chunk one in the BC flow; time enters the flow as the configured features.
+#pragma once
+
+#include "agents/flow_critic.h"
+
+namespace otql {
+
+struct QAMConfig : FlowCriticConfig {
+  double inv_temp = 0.3;          // qam.py:434
+  bool target_base = true;        // v_β = EMA of the BC flow (qam.py:439 target_actor)
+  bool clip_adjoint = true;       // ∇Q at clip(x_T) (qam.py:441 clip_adj)
+  bool target_critic_grad = true; // ∇Q of the target critic (qam.py:443 use_target_grad)
+  double grad_clip = 1.0;         // global gradient-norm clip per optimizer, 0: none (qam.py:442, 387-391)
+  double bc_lr = 3e-4;            // the BC flow's Adam (qam.py:412 lr)
+
+  QAMConfig() : FlowCriticConfig(/*nfe=*/10, /*num_samples=*/1) {}  // flow_steps 10, best_of_n 1 (qam.py:429-431)
+  template <class V>
+  void visit(V& v) {
+    visit_flow_critic(v);
+    v("inv_temp", inv_temp, at_least(0));
+    v("target_base", target_base);
+    v("clip_adjoint", clip_adjoint);
+    v("target_critic_grad", target_critic_grad);
+    v("grad_clip", grad_clip, at_least(0));
+    v("bc_lr", bc_lr, positive());
+  }
+};
+
+// flow: the fine flow (acts); bc_flow: the BC flow; target_bc_flow: its EMA (v_β).
+class QAMModelImpl : public FlowCriticModelImpl {
+ public:
+  QAMModelImpl(const AgentContext& ctx, const QAMConfig& cfg);
+  FlowPolicy bc_flow{nullptr}, target_bc_flow{nullptr};
+};
+TORCH_MODULE(QAMModel);
+
+class QAMAgent : public FlowCriticAgent<QAMConfig, QAMModel> {
+ public:
+  QAMAgent(const QAMConfig& cfg, const AgentContext& ctx);
+  Metrics update(const ChunkBatch& batch) override;
+  std::vector<torch::optim::Optimizer*> optimizers() override { return {&actor_opt_, &critic_opt_, &bc_opt_}; }
+
+  // Steps 3-4 for given noises (x_0 [B, D] and the SDE's ε [T−1, B, D]): the states x_i and
+  // times t_i of every step (rows i·B + b), and the lean adjoints ã_i there. Tests check them.
+  struct Adjoint {
+    torch::Tensor xs, ts, adj, x_final;
+  };
+  Adjoint adjoint(const torch::Tensor& s, const torch::Tensor& x0, const torch::Tensor& eps);
+  // Step 5's loss at those states (with the fine flow's gradient).
+  torch::Tensor adjoint_loss(const torch::Tensor& s, const Adjoint& a);
+  // σ(t) of the memoryless schedule for T steps.
+  static double sigma(double t, int64_t steps);
+
+ private:
+  VectorField& base_field();
+  torch::optim::Adam bc_opt_;
+};
+
+}  // namespace otql
