@@ -53,6 +53,10 @@ struct CouplingConfig {
   SinkhornOptions sinkhorn_options() const;
 };
 
+// The Sinkhorn run of a plan still unusable after coupling.max_iter is repeated once with
+// this many times the iterations before couple() gives up.
+constexpr int kRetryIterations = 8;
+
 struct CouplingBatch {
   torch::Tensor z;          // [m, d] source samples
   torch::Tensor a;          // [n, d] targets
@@ -76,6 +80,7 @@ struct CouplingResult {
   int64_t sinkhorn_iters = 0;
   double sinkhorn_err = 0;
   bool converged = true;
+  bool retried = false;  // the first Sinkhorn run missed max_marginal_error; solved again, longer
 };
 
 // log p_j = min(λ A_j, log w_max) − logsumexp(·): never overflows, whatever λA is.

@@ -421,6 +421,32 @@ TEST_CASE("unusable couplings stop with a numerical error instead of drawing fro
   CHECK_THROWS_AS(couple(row, {zn, a, c, torch::randn({n})}), NumericalError);
 }
 
+TEST_CASE("a plan still far off after max_iter is solved once more, longer, before couple() gives up", "[coupling]") {
+  torch::manual_seed(6);
+  const int64_t n = 64;
+  auto z = torch::randn({n, 4}), a = torch::randn({n, 4}) * 3, c = torch::randn({n, 3});
+  CouplingConfig cc;
+  cc.kind = "wcot", cc.lambda = 3.0, cc.w_max = 10.0, cc.eps = 0.01, cc.tol = 1e-4;
+  cc.check_every = 1, cc.max_marginal_error = 0.02;
+  // Find the smallest max_iter whose first run misses max_marginal_error.
+  cc.max_iter = 1;
+  const auto adv = torch::randn({n});
+  auto first = cc;
+  first.max_iter = 100000;
+  const auto full = couple(first, {z, a, c, adv});
+  REQUIRE(full.converged);
+  REQUIRE(full.sinkhorn_iters > 2 * kRetryIterations);
+  cc.max_iter = std::max<int64_t>(1, full.sinkhorn_iters / kRetryIterations + 1);  // one try is too short, the retry long enough
+  torch::manual_seed(7);
+  const auto r = couple(cc, {z, a, c, adv});
+  CHECK(r.retried);
+  CHECK(r.sinkhorn_err <= cc.max_marginal_error);
+  // Hopeless problems still stop after the retry.
+  auto tiny = cc;
+  tiny.eps = 1e-12, tiny.max_iter = 10;
+  CHECK_THROWS_WITH(couple(tiny, {z, a, c, adv}), Catch::Contains("retry"));
+}
+
 TEST_CASE("the fused augmented cost equals the LibTorch expression bit for bit", "[coupling]") {
   torch::manual_seed(9);
   for (auto [m, n, d, dc, alpha] : {std::tuple<int64_t, int64_t, int64_t, int64_t, double>{256, 256, 10, 2, 3.0},
