@@ -8,6 +8,7 @@
 #include "agents/ewfm.h"
 #include "agents/flow_bc.h"
 #include "agents/fql.h"
+#include "agents/ifql.h"
 #include "agents/otql.h"
 #include "agents/qam.h"
 #include "agents/qc.h"
@@ -32,6 +33,7 @@ const std::vector<AgentEntry>& registered_agents() {
       entry<QCConfig, QCAgent>("qc", "Q-chunking: BC flow, best-of-N chunks ranked by the critic"),
       entry<EWFMConfig, EWFMAgent>("ewfm", "energy-weighted flow matching: e^(lambda A)-weighted CFM, independent coupling"),
       entry<QAMConfig, QAMAgent>("qam", "Q-learning with adjoint matching: a fine flow tilted by the critic's gradient through the base flow's memoryless SDE (qam)"),
+      entry<IFQLConfig, IFQLAgent>("ifql", "implicit flow Q-learning: expectile value, BC flow, best-of-N by the heads' minimum (qam)"),
       entry<DSRLConfig, DSRLAgent>("dsrl", "noise-space steering of a BC flow decoded through its EMA (qam DSRL; base_mode frozen: DSRL-NA)"),
   };
   return agents;
