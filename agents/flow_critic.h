@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "agents/actor_critic.h"
+#include "otql/nn/mlp.h"
 
 namespace otql {
 
@@ -55,6 +56,17 @@ class FlowCriticModelImpl : public torch::nn::Module {
   CriticEnsemble critic{nullptr}, target_critic{nullptr};
 };
 TORCH_MODULE(FlowCriticModel);
+
+// The same plus a state-value network V(s) (an MLP with LayerNorm, as qam's value nets: IFQL,
+// FAWAC), registered as "value".
+class FlowValueModelImpl : public FlowCriticModelImpl {
+ public:
+  FlowValueModelImpl(const AgentContext& ctx, const FlowConfig& flow_cfg, const CriticConfig& critic_cfg,
+                     const std::vector<int64_t>& value_hidden);
+  torch::Tensor v(const torch::Tensor& s);  // V(s) [B], s normalized
+  MLP value{nullptr};
+};
+TORCH_MODULE(FlowValueModel);
 
 // The Agent plumbing of those agents: config, model, an actor and a critic optimizer, the
 // checkpoint hooks, and best-of-N inference (override act() for anything else).

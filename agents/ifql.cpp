@@ -2,16 +2,8 @@
 
 namespace otql {
 
-IFQLModelImpl::IFQLModelImpl(const AgentContext& ctx, const IFQLConfig& cfg) : FlowCriticModelImpl(ctx, cfg.flow, cfg.critic) {
-  MLPOptions mo;
-  mo.in = ctx.obs_dim, mo.out = 1, mo.hidden = cfg.value_hidden, mo.layer_norm = true;  // value_layer_norm (ifql.py:244)
-  value = register_module("value", MLP(mo));
-}
-
-torch::Tensor IFQLModelImpl::v(const torch::Tensor& s) { return value->forward(s).squeeze(1); }
-
 IFQLAgent::IFQLAgent(const IFQLConfig& cfg, const AgentContext& ctx)
-    : FlowCriticAgent(cfg, ctx, IFQLModel(ctx, cfg)),
+    : FlowCriticAgent(cfg, ctx, FlowValueModel(ctx, cfg.flow, cfg.critic, cfg.value_hidden)),
       value_opt_(model_->value->parameters(), torch::optim::AdamOptions(cfg.value_lr)) {}
 
 torch::Tensor IFQLAgent::expectile_loss(const torch::Tensor& q, const torch::Tensor& v, double kappa) {

@@ -11,7 +11,6 @@
 #pragma once
 
 #include "agents/flow_critic.h"
-#include "otql/nn/mlp.h"
 
 namespace otql {
 
@@ -30,15 +29,7 @@ struct IFQLConfig : FlowCriticConfig {
   }
 };
 
-class IFQLModelImpl : public FlowCriticModelImpl {
- public:
-  IFQLModelImpl(const AgentContext& ctx, const IFQLConfig& cfg);
-  torch::Tensor v(const torch::Tensor& s);  // V(s) [B], s normalized
-  MLP value{nullptr};
-};
-TORCH_MODULE(IFQLModel);
-
-class IFQLAgent : public FlowCriticAgent<IFQLConfig, IFQLModel> {
+class IFQLAgent : public FlowCriticAgent<IFQLConfig, FlowValueModel> {
  public:
   IFQLAgent(const IFQLConfig& cfg, const AgentContext& ctx);
   Metrics update(const ChunkBatch& batch) override;

@@ -6,6 +6,7 @@
 #include "agents/catalog.h"
 #include "agents/dsrl.h"
 #include "agents/ewfm.h"
+#include "agents/fawac.h"
 #include "agents/flow_bc.h"
 #include "agents/fql.h"
 #include "agents/ifql.h"
@@ -34,6 +35,7 @@ const std::vector<AgentEntry>& registered_agents() {
       entry<EWFMConfig, EWFMAgent>("ewfm", "energy-weighted flow matching: e^(lambda A)-weighted CFM, independent coupling"),
       entry<QAMConfig, QAMAgent>("qam", "Q-learning with adjoint matching: a fine flow tilted by the critic's gradient through the base flow's memoryless SDE (qam)"),
       entry<IFQLConfig, IFQLAgent>("ifql", "implicit flow Q-learning: expectile value, BC flow, best-of-N by the heads' minimum (qam)"),
+      entry<FAWACConfig, FAWACAgent>("fawac", "advantage-weighted flow matching: exp(inv_temp (Q - V))-weighted CFM, learned V (qam)"),
       entry<DSRLConfig, DSRLAgent>("dsrl", "noise-space steering of a BC flow decoded through its EMA (qam DSRL; base_mode frozen: DSRL-NA)"),
   };
   return agents;
