@@ -181,12 +181,19 @@ CouplingResult couple(const CouplingConfig& cfg, const CouplingBatch& batch) {
   // Eq. 6: entropic OT between uniform noise weights and p.
   auto log_a = torch::full({1, m}, -std::log(double(m)), cost.options());
   auto sk = sinkhorn(cost.unsqueeze(0), log_a, r.log_p.to(cost.dtype()).unsqueeze(0), cfg.sinkhorn_options());
-  // A plan still far off after max_iter gets one more try at kRetryIterations × max_iter before it
-  // is declared unusable (a rare slow batch: seen once in ~40 000 online updates on open-microwave).
+  // A plan still far off after max_iter gets one more try, kRetryIterations × max_iter long,
+  // before it is declared unusable.
+  // The retry runs the log-domain solver (the tensor-op reference) in double precision: the
+  // float kernel solver can stall at a fixed point with far-off marginals (seen at 0.13 after
+  // 500 and after 4000 iterations on one open-microwave batch).
   if (!sk.converged.item<bool>() && !(sk.marginal_err.item<double>() <= cfg.max_marginal_error)) {
     auto longer = cfg.sinkhorn_options();
     longer.max_iter *= kRetryIterations;
-    sk = sinkhorn(cost.unsqueeze(0), log_a, r.log_p.to(cost.dtype()).unsqueeze(0), longer);
+    longer.force_generic = true;
+    auto sk64 = sinkhorn(cost.unsqueeze(0).to(torch::kDouble), log_a.to(torch::kDouble),
+                         r.log_p.to(torch::kDouble).unsqueeze(0), longer);
+    sk.plan = sk64.plan.to(cost.dtype());
+    sk.iters = sk64.iters, sk.marginal_err = sk64.marginal_err, sk.converged = sk64.converged;
     r.retried = true;
   }
   auto plan = sk.plan.squeeze(0);
@@ -198,7 +205,7 @@ CouplingResult couple(const CouplingConfig& cfg, const CouplingBatch& batch) {
   // sinkhorn counts those); one whose marginals are far off is not.
   if (!r.converged && !(r.sinkhorn_err <= cfg.max_marginal_error))
     throw NumericalError("coupling: entropic OT did not converge: L1 marginal error " + std::to_string(r.sinkhorn_err) +
-                         " after " + std::to_string(r.sinkhorn_iters) + " iterations (a retry at " +
+                         " after " + std::to_string(r.sinkhorn_iters) + " iterations (a log-domain retry at " +
                          std::to_string(kRetryIterations) + "x coupling.max_iter included) is above coupling.max_marginal_error " +
                          std::to_string(cfg.max_marginal_error) + "; the plan is unusable (coupling.eps " +
                          std::to_string(cfg.eps) + " is probably far too small: raise it, or coupling.max_iter)");
