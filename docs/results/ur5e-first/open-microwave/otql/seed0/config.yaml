@@ -72,7 +72,7 @@ agent:
     max_marginal_error: 0.1
   num_value_samples: 4
   bc_steps: 0
-  base_checkpoint: runs/ur5e-first/open-microwave/flow_bc/seed0/checkpoints/step_3000.pt
+  base_checkpoint: runs/ur5e-online2/open-microwave/flow_bc/seed0/checkpoints/step_3000.pt
   fast_inference: true
   fast_max_rows: 0
   fast_isa: auto
@@ -86,6 +86,7 @@ runner:
   sparse_reward: false
   log_every: 500
   eval_every: 1000
+  eval_starts: fixed
   eval_episodes: 50
   eval_envs: 0
   checkpoint_every: 1000

@@ -72,7 +72,7 @@ agent:
     max_marginal_error: 0.1
   num_value_samples: 4
   bc_steps: 0
-  base_checkpoint: runs/ur5e-first/open-microwave/flow_bc/seed2/checkpoints/step_3000.pt
+  base_checkpoint: runs/ur5e-online2/open-microwave/flow_bc/seed2/checkpoints/step_3000.pt
   fast_inference: true
   fast_max_rows: 0
   fast_isa: auto
