@@ -12,10 +12,7 @@ Metrics EWFMAgent::update(const ChunkBatch& b) {
   auto s = flow->normalizer->forward(b.obs);
   auto s_next = flow->normalizer->forward(b.next_obs);
   // 1. Critic, as OTQL.
-  auto a_next = best_of_n(flow, model_->critic, s_next, cfg_.target_n(), cfg_.flow.nfe, cfg_.fast_sampling);
-  auto m = critic_step(model_->critic, critic_opt_, s, b.actions,
-                       td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.target_rho(), cfg_.fast_sampling),
-                       cfg_.fast_gradients);
+  auto m = critic_step(model_->critic, critic_opt_, s, b.actions, flow_td_target(b, s_next), cfg_.fast_gradients);
   // 2–3. Advantage and the energy weights.
   auto [adv, v_mean] = advantage(model_->critic, flow, s, b.actions, cfg_.num_value_samples, cfg_.flow.nfe,
                                    cfg_.fast_sampling);

@@ -21,10 +21,7 @@ Metrics FAWACAgent::update(const ChunkBatch& b) {
   // 3's weights from the networks before this update.
   const auto w = weights(s, b.actions);
   // 1. Critic.
-  auto a_next = best_of_n(flow, model_->critic, s_next, cfg_.target_n(), cfg_.flow.nfe, cfg_.fast_sampling);
-  auto m = critic_step(model_->critic, critic_opt_, s, b.actions,
-                       td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.target_rho(), cfg_.fast_sampling),
-                       cfg_.fast_gradients);
+  auto m = critic_step(model_->critic, critic_opt_, s, b.actions, flow_td_target(b, s_next), cfg_.fast_gradients);
   // 2. Value toward every target head on the data.
   torch::Tensor q_target;
   {

@@ -86,10 +86,19 @@ class FlowCriticAgent : public Agent {
   // flow is loaded from `base_checkpoint` when one is named, then the model moves to the device.
   FlowCriticAgent(const Config& cfg, const AgentContext& ctx, Model model,
                   std::vector<torch::Tensor> actor_params = {}, const std::string& base_checkpoint = "");
+  // The chunked pessimistic TD target y (eq. 6) with a′ the best of target_n() samples of the
+  // acting flow at s′ (normalized), ranked by the online critic, valued by the target critic.
+  torch::Tensor flow_td_target(const ChunkBatch& b, const torch::Tensor& s_next);
   Config cfg_;
   Model model_;
   torch::optim::Adam actor_opt_, critic_opt_;
 };
+
+template <class Config, class Model>
+torch::Tensor FlowCriticAgent<Config, Model>::flow_td_target(const ChunkBatch& b, const torch::Tensor& s_next) {
+  auto a_next = best_of_n(model_->flow, model_->critic, s_next, cfg_.target_n(), cfg_.flow.nfe, cfg_.fast_sampling);
+  return td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.target_rho(), cfg_.fast_sampling);
+}
 
 template <class Config, class Model>
 FlowCriticAgent<Config, Model>::FlowCriticAgent(const Config& cfg, const AgentContext& ctx, Model model,

@@ -20,8 +20,7 @@ Metrics OTQLAgent::update(const ChunkBatch& b) {
   auto s_next = policy->normalizer->forward(b.next_obs);
 
   // 1. Critic update (eq. 6): a′ from the current flow, best of N (agent.target_samples), pessimistic target (10).
-  auto a_next = best_of_n(policy, model_->critic, s_next, cfg_.target_n(), cfg_.flow.nfe, cfg_.fast_sampling);
-  auto y = td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.target_rho(), cfg_.fast_sampling);
+  auto y = flow_td_target(b, s_next);
   auto m = critic_step(model_->critic, critic_opt_, s, b.actions, y, cfg_.fast_gradients);
 
   // 2. Advantage A_j = Q(s_j, a_j) − V̂(s_j), V̂ from K_v samples of π_θ (the text's V̂(s_t)).

@@ -113,10 +113,7 @@ Metrics QAMAgent::update(const ChunkBatch& b) {
   auto s = fine->normalizer->forward(b.obs);
   auto s_next = fine->normalizer->forward(b.next_obs);
   // 1. Critic: a′ from the fine flow's ODE.
-  auto a_next = best_of_n(fine, model_->critic, s_next, cfg_.target_n(), cfg_.flow.nfe, cfg_.fast_sampling);
-  auto m = critic_step(model_->critic, critic_opt_, s, b.actions,
-                       td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.target_rho(), cfg_.fast_sampling),
-                       cfg_.fast_gradients);
+  auto m = critic_step(model_->critic, critic_opt_, s, b.actions, flow_td_target(b, s_next), cfg_.fast_gradients);
   // 2. The BC flow (per-dimension mean, whole-chunk mask as qam's).
   bc_opt_.zero_grad();
   auto bc = cfm_term(model_->bc_flow, independent_coupling(), whole_chunk_mask(b)).loss / double(fine->chunk_dim);

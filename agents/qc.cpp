@@ -10,8 +10,7 @@ Metrics QCAgent::update(const ChunkBatch& b) {
   auto s = flow->normalizer->forward(b.obs);
   auto s_next = flow->normalizer->forward(b.next_obs);
   // 1. Target: a′ picked by the online critic, valued by the target critic.
-  auto a_next = best_of_n(flow, model_->critic, s_next, cfg_.target_n(), cfg_.flow.nfe, cfg_.fast_sampling);
-  auto y = td_target(model_->target_critic, b, s_next, a_next, cfg_.critic.target_rho(), cfg_.fast_sampling);
+  auto y = flow_td_target(b, s_next);
   // 2. Target network, from the critic before this step (the reference's joint step).
   ema_update(*model_->target_critic, *model_->critic, cfg_.critic.tau);
   // 3. Critic step.

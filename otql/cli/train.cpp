@@ -52,7 +52,8 @@ int run_train() {
       std::cerr << "otql: " << g_train_args.out << " is finished (summary.json): nothing to resume\n";
       return 0;
     }
-    const auto cfg = load_config<TrainConfig>(file, {});
+    auto cfg = load_config<TrainConfig>(file, {});
+    apply_run_file_defaults(cfg, file);
     const torch::Device device(apply_runtime(cfg.runtime, file));
     validate_train_config(cfg, file);
     last_checkpoint(g_train_args.out);  // no checkpoint yet: say so before touching the logs

@@ -1,6 +1,7 @@
 #include "otql/runner/train.h"
 
 #include <spdlog/spdlog.h>
+#include <yaml-cpp/yaml.h>
 #include <sys/resource.h>
 
 #include <chrono>
@@ -29,6 +30,11 @@ void add_eval_fields(Json& j, const EvalResult& r) {
   j.set("ms_per_chunk", r.ms_per_chunk);
   j.set("unstable_episodes", r.unstable);
   j.set("progress", r.mean_progress);
+}
+
+void apply_run_file_defaults(TrainConfig& cfg, const std::string& file) {
+  const YAML::Node root = YAML::LoadFile(file);
+  if (!(root["runner"] && root["runner"]["eval_starts"])) cfg.runner.eval_starts = "fixed";
 }
 
 uint64_t eval_seed(const TrainConfig& cfg, int64_t step) {
@@ -235,6 +241,7 @@ std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::str
                                       int64_t* step) {
   const std::string file = run_dir + "/config.yaml";
   cfg = load_config<TrainConfig>(file, overrides);
+  apply_run_file_defaults(cfg, file);
   register_custom_maze(cfg.maze, file);
   auto env = make_task(cfg.task);
   AgentContext ctx;

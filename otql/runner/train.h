@@ -137,6 +137,11 @@ struct TrainConfig {
   }
 };
 
+// A run's config.yaml (`file`) from before a key existed keeps the behaviour it ran with:
+// runner.eval_starts absent means the fixed starts of those runs. For resumed runs and
+// re-evaluations.
+void apply_run_file_defaults(TrainConfig& cfg, const std::string& file);
+
 // The seed of the evaluation after `step` gradient steps (runner.eval_starts): the same for a
 // resumed run as for an uninterrupted one, and in `otql eval` of that step's checkpoint.
 uint64_t eval_seed(const TrainConfig& cfg, int64_t step);

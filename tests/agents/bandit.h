@@ -21,6 +21,12 @@ inline ChunkBatch bandit_batch(int64_t B) {
   return b;
 }
 
+// Mean |a − 0.6| of the agent's actions after `steps` updates on batches of 256.
+inline double bandit_error(Agent& agent, int steps) {
+  for (int k = 0; k < steps; ++k) agent.update(bandit_batch(256));
+  return (agent.act(torch::zeros({1000, 1})) - 0.6).abs().mean().item<double>();
+}
+
 inline AgentContext bandit_ctx() {
   AgentContext ctx;
   ctx.obs_dim = 1, ctx.act_dim = 1, ctx.horizon = 1;

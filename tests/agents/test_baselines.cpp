@@ -20,11 +20,7 @@ namespace {
 ChunkBatch bandit(int64_t B) { return testing::bandit_batch(B); }
 AgentContext ctx1() { return testing::bandit_ctx(); }
 
-// Mean |a − 0.6| of the agent's actions after `steps` updates on bandit batches.
-double bandit_error(Agent& agent, int steps) {
-  for (int k = 0; k < steps; ++k) agent.update(bandit(256));
-  return (agent.act(torch::zeros({1000, 1})) - 0.6).abs().mean().item<double>();
-}
+using testing::bandit_error;
 
 bool no_grad(torch::nn::Module& m) {
   for (const auto& p : m.parameters())

@@ -38,8 +38,7 @@ TEST_CASE("FAWAC reaches the bandit optimum in a short run", "[agents][fawac][ba
   cfg.flow.nfe = 5, cfg.inv_temp = 10.0;
   cfg.actor_lr = cfg.critic_lr = cfg.value_lr = 1e-3;
   FAWACAgent agent(cfg, testing::bandit_ctx());
-  for (int k = 0; k < 600; ++k) agent.update(testing::bandit_batch(256));
-  const double err = (agent.act(torch::zeros({1000, 1})) - 0.6).abs().mean().item<double>();
+  const double err = testing::bandit_error(agent, 600);
   INFO("fawac |a - 0.6| = " << err);
   CHECK(err < 0.3);  // BC of U[−1, 1]: 0.58
 }

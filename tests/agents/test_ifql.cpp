@@ -54,8 +54,7 @@ TEST_CASE("IFQL reaches the bandit optimum in a short run", "[agents][ifql][band
   cfg.flow.nfe = 5, cfg.num_samples = 16;
   cfg.actor_lr = cfg.critic_lr = cfg.value_lr = 1e-3;
   IFQLAgent agent(cfg, testing::bandit_ctx());
-  for (int k = 0; k < 500; ++k) agent.update(testing::bandit_batch(256));
-  const double err = (agent.act(torch::zeros({1000, 1})) - 0.6).abs().mean().item<double>();
+  const double err = testing::bandit_error(agent, 500);
   INFO("ifql |a - 0.6| = " << err);
   CHECK(err < 0.25);  // BC of U[−1, 1]: 0.58
 }

@@ -149,8 +149,7 @@ TEST_CASE("QAM reaches the bandit optimum in a short run", "[agents][qam][bandit
   cfg.inv_temp = 10.0;
   cfg.actor_lr = cfg.critic_lr = cfg.bc_lr = 1e-3;
   QAMAgent agent(cfg, testing::bandit_ctx());
-  for (int k = 0; k < 800; ++k) agent.update(testing::bandit_batch(256));
-  const double err = (agent.act(torch::zeros({1000, 1})) - 0.6).abs().mean().item<double>();
+  const double err = testing::bandit_error(agent, 800);
   INFO("qam |a - 0.6| = " << err);
   CHECK(err < 0.25);  // BC of U[−1, 1]: 0.58; measured 0.11
 }

@@ -272,6 +272,17 @@ TEST_CASE("evaluations draw fresh starts per step, and a checkpoint re-evaluates
   CHECK(eval_seed(fixed, 10) == 4);
   CHECK(eval_seed(fixed, 20) == 4);
 
+  // A run file from before runner.eval_starts existed keeps its fixed starts; a new one says.
+  fs::create_directories(kDir);
+  const auto old_file = (kDir / "old_config.yaml").string(), new_file = (kDir / "new_config.yaml").string();
+  std::ofstream(old_file) << "task: pointmaze-medium-task3\nrunner:\n  steps: 5\n";
+  std::ofstream(new_file) << "task: pointmaze-medium-task3\nrunner:\n  steps: 5\n  eval_starts: fresh\n";
+  TrainConfig old_cfg = load_config<TrainConfig>(old_file, {}), new_cfg = load_config<TrainConfig>(new_file, {});
+  apply_run_file_defaults(old_cfg, old_file);
+  apply_run_file_defaults(new_cfg, new_file);
+  CHECK(old_cfg.runner.eval_starts == "fixed");
+  CHECK(new_cfg.runner.eval_starts == "fresh");
+
   // The run's last evaluation (step 20) again from its checkpoint, as `otql eval` does.
   auto o = tiny("offline");
   o.insert(o.end(), {"dataset.path=" + dataset(), "runner.steps=20", "runner.eval_every=10",
