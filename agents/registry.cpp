@@ -13,6 +13,7 @@
 #include "agents/otql.h"
 #include "agents/qam.h"
 #include "agents/qc.h"
+#include "agents/rebrac.h"
 
 namespace otql {
 
@@ -36,6 +37,7 @@ const std::vector<AgentEntry>& registered_agents() {
       entry<QAMConfig, QAMAgent>("qam", "Q-learning with adjoint matching: a fine flow tilted by the critic's gradient through the base flow's memoryless SDE (qam)"),
       entry<IFQLConfig, IFQLAgent>("ifql", "implicit flow Q-learning: expectile value, BC flow, best-of-N by the heads' minimum (qam)"),
       entry<FAWACConfig, FAWACAgent>("fawac", "advantage-weighted flow matching: exp(inv_temp (Q - V))-weighted CFM, learned V (qam)"),
+      entry<ReBRACConfig, ReBRACAgent>("rebrac", "ReBRAC: deterministic tanh actor, Q-normalized actor loss + BC, noisy target actions (qam)"),
       entry<DSRLConfig, DSRLAgent>("dsrl", "noise-space steering of a BC flow decoded through its EMA (qam DSRL; base_mode frozen: DSRL-NA)"),
   };
   return agents;
