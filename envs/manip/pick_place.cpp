@@ -54,8 +54,9 @@ void PickPlace::start(const std::array<double, 3>& target) {
 void PickPlace::act(double a[5]) {
   const RobotState s = env_.robot_state();
   // Arrival of the hand is judged at the commanded pose: under gym-hil's control the setpoint,
-  // which the hand follows with gym-hil's lag (≈ 0.14 s at full speed; robot.h); the closing
-  // gripper and the next phase's first steps give it that time. Under OGBench's control c = s.
+  // which the hand follows with gym-hil's lag (kd/kp ≈ 0.14 s; 0.18 s at full speed in a traced
+  // episode; robot.h); the closing gripper and the next phase's first steps give it that time.
+  // Under OGBench's control c = s.
   const RobotState c = env_.control_state();
   // gym-hil's 100-step task has no time for OGBench's margins: the object is let go 1 cm above
   // its target, and the hand rises as soon as the fingers clear a 4 cm box.
