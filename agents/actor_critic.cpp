@@ -78,12 +78,17 @@ torch::Tensor best_of_n_from(FlowPolicy& policy, CriticEnsemble& critic, const t
   return map_row_blocks(c.size(0), c.device(), [&](int64_t lo, int64_t hi) {
     auto cb = c.slice(0, lo, hi);
     auto cc = n == 1 ? cb : cb.repeat_interleave(n, 0);
-    auto a = policy->integrate(z.slice(0, lo * n, hi * n), cc, nfe);
-    if (n == 1) return a;
-    auto q = critic->forward(cc, a).mean(0).view({hi - lo, n});
-    auto best = q.argmax(1) + torch::arange(hi - lo, q.options().dtype(torch::kLong)) * n;
-    return a.index_select(0, best);
+    return pick_best(critic, cc, policy->integrate(z.slice(0, lo * n, hi * n), cc, nfe), n);
   });
+}
+
+torch::Tensor pick_best(CriticEnsemble& critic, const torch::Tensor& c_rep, const torch::Tensor& a, int64_t n) {
+  if (n == 1) return a;
+  torch::NoGradGuard g;
+  const int64_t B = a.size(0) / n;
+  auto q = critic->forward(c_rep, a).mean(0).view({B, n});
+  auto best = q.argmax(1) + torch::arange(B, q.options().dtype(torch::kLong)) * n;
+  return a.index_select(0, best);
 }
 
 torch::Tensor integrate_noise(VectorField& field, const FlowConfig& cfg, const torch::Tensor& z, const torch::Tensor& c,

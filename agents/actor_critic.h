@@ -32,6 +32,10 @@ torch::Tensor best_of_n(FlowPolicy& policy, CriticEnsemble& critic, const torch:
 torch::Tensor best_of_n_from(FlowPolicy& policy, CriticEnsemble& critic, const torch::Tensor& c, const torch::Tensor& z,
                              int64_t n, int64_t nfe, bool fused = false);
 
+// Among n candidate chunks per state (row b·n + j of `a`, c_rep the states repeated alike),
+// the one of highest mean_k Q_k (qam's best-of-n). No gradient. n = 1 returns a.
+torch::Tensor pick_best(CriticEnsemble& critic, const torch::Tensor& c_rep, const torch::Tensor& a, int64_t n);
+
 // Euler with nfe steps from given noise z [B, H·da] through `field` (the policy's own or an
 // EMA copy's), clipped to ±clip_value when `clip`. No gradient.
 torch::Tensor integrate_noise(VectorField& field, const FlowConfig& cfg, const torch::Tensor& z, const torch::Tensor& c,

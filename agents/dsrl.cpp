@@ -4,6 +4,7 @@
 
 #include "agents/actor_critic.h"
 #include "otql/nn/losses.h"
+#include "otql/nn/tanh_gaussian.h"
 
 namespace otql {
 
@@ -30,27 +31,18 @@ DSRLModelImpl::DSRLModelImpl(const AgentContext& ctx, const DSRLConfig& cfg)
 }
 
 torch::Tensor DSRLModelImpl::log_prob(const torch::Tensor& s, const torch::Tensor& u) {
-  auto out = actor->forward(s).chunk(2, 1);
-  auto mu = out[0], log_std = out[1].clamp(-20, 2);
-  auto gauss = (-0.5 * ((u - mu) / log_std.exp()).pow(2) - log_std - 0.5 * std::log(2 * M_PI)).sum(1);
-  // w̃ = tanh(u): log |dw̃/du| = log(1 − tanh²u), in the stable form 2·(log 2 − u − softplus(−2u)).
-  // The reference takes the density of w̃, before the scaling w = b·w̃ (no D·log b term, which
-  // would shift the entropy the temperature is tuned against).
-  auto log_det = (2 * (std::log(2.0) - u - torch::softplus(-2 * u))).sum(1);
-  return gauss - log_det;
+  // The density of w̃ = tanh u, before the scaling w = b·w̃ (qam: no D·log b term, which would
+  // shift the entropy the temperature is tuned against).
+  return tanh_gaussian_log_prob(actor, s, u);
 }
 
 std::pair<torch::Tensor, torch::Tensor> DSRLModelImpl::sample_noise(const torch::Tensor& s) {
-  auto out = actor->forward(s).chunk(2, 1);
-  auto mu = out[0], log_std = out[1].clamp(-20, 2);
-  auto u = mu + log_std.exp() * torch::randn_like(mu);
-  return {bound * torch::tanh(u), log_prob(s, u)};
+  auto w = tanh_gaussian_sample(actor, s);
+  return {bound * w.value, w.log_prob};
 }
 
 torch::Tensor DSRLModelImpl::noise_from(const torch::Tensor& s, const torch::Tensor& eps) {
-  auto out = actor->forward(s).chunk(2, 1);
-  auto mu = out[0], log_std = out[1].clamp(-20, 2);
-  return bound * torch::tanh(mu + log_std.exp() * eps);
+  return bound * tanh_gaussian_from_noise(actor, s, eps);
 }
 
 torch::Tensor DSRLModelImpl::decode(const torch::Tensor& s, const torch::Tensor& w) {

@@ -1,5 +1,7 @@
 #include "agents/fawac.h"
 
+#include "otql/nn/losses.h"
+
 namespace otql {
 
 FAWACAgent::FAWACAgent(const FAWACConfig& cfg, const AgentContext& ctx)

@@ -1,5 +1,7 @@
 #include "agents/ifql.h"
 
+#include "otql/nn/losses.h"
+
 namespace otql {
 
 IFQLAgent::IFQLAgent(const IFQLConfig& cfg, const AgentContext& ctx)

@@ -1,5 +1,7 @@
 #include "agents/rebrac.h"
 
+#include "otql/nn/losses.h"
+
 namespace otql {
 
 ReBRACModelImpl::ReBRACModelImpl(const AgentContext& ctx, const ReBRACConfig& cfg) {

@@ -4,9 +4,11 @@
 
 #include "agents/agent.h"
 #include "agents/catalog.h"
+#include "agents/cgql.h"
 #include "agents/dsrl.h"
 #include "agents/ewfm.h"
 #include "agents/fawac.h"
+#include "agents/fedit.h"
 #include "agents/flow_bc.h"
 #include "agents/fql.h"
 #include "agents/ifql.h"
@@ -35,8 +37,12 @@ const std::vector<AgentEntry>& registered_agents() {
       entry<QCConfig, QCAgent>("qc", "Q-chunking: BC flow, best-of-N chunks ranked by the critic"),
       entry<EWFMConfig, EWFMAgent>("ewfm", "energy-weighted flow matching: e^(lambda A)-weighted CFM, independent coupling"),
       entry<QAMConfig, QAMAgent>("qam", "Q-learning with adjoint matching: a fine flow tilted by the critic's gradient through the base flow's memoryless SDE (qam)"),
+      entry<QAMFQLConfig, QAMAgent>("qam_fql", "QAM-F: QAM plus a one-step policy distilled from its fine flow while maximizing Q (qam QAM_FQL)"),
+      entry<QAMEditConfig, QAMAgent>("qam_edit", "QAM-E: QAM plus an EXPO edit policy on the fine flow's samples (qam QAM_EDIT)"),
       entry<IFQLConfig, IFQLAgent>("ifql", "implicit flow Q-learning: expectile value, BC flow, best-of-N by the heads' minimum (qam)"),
       entry<FAWACConfig, FAWACAgent>("fawac", "advantage-weighted flow matching: exp(inv_temp (Q - V))-weighted CFM, learned V (qam)"),
+      entry<FEditConfig, FEditAgent>("fedit", "flow + edit policy (EXPO): a BC flow's samples refined by a tanh-Gaussian edit that maximizes Q (qam)"),
+      entry<CGQLConfig, CGQLAgent>("cgql", "classifier-guidance Q-learning: BC flow sampled with the critic's action gradient added to its velocity (qam, simple mode)"),
       entry<ReBRACConfig, ReBRACAgent>("rebrac", "ReBRAC: deterministic tanh actor, Q-normalized actor loss + BC, noisy target actions (qam)"),
       entry<DSRLConfig, DSRLAgent>("dsrl", "noise-space steering of a BC flow decoded through its EMA (qam DSRL; base_mode frozen: DSRL-NA)"),
   };

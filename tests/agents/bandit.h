@@ -4,6 +4,8 @@
 
 #include <torch/torch.h>
 
+#include <sstream>
+
 #include "agents/agent.h"
 
 namespace otql::testing {
@@ -31,6 +33,23 @@ inline AgentContext bandit_ctx() {
   AgentContext ctx;
   ctx.obs_dim = 1, ctx.act_dim = 1, ctx.horizon = 1;
   return ctx;
+}
+
+}  // namespace otql::testing
+
+namespace otql::testing {
+
+// Saves `a`'s model, loads it into `b` (a fresh agent of the same config) and returns whether
+// both act alike on the given noise.
+inline bool same_after_round_trip(Agent& a, Agent& b, const torch::Tensor& obs, const torch::Tensor& noise) {
+  std::stringstream buf;
+  torch::serialize::OutputArchive out;
+  a.model().save(out);
+  out.save_to(buf);
+  torch::serialize::InputArchive in;
+  in.load_from(buf);
+  b.model().load(in);
+  return torch::allclose(a.act_from_noise(obs, noise), b.act_from_noise(obs, noise));
 }
 
 }  // namespace otql::testing

@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 
 TEST_CASE("a config naming an unknown agent or task fails with the known names", "[runner]") {
   CHECK_THROWS_WITH(load_config<TrainConfig>("", {"agent.name=sac"}),
-                    Catch::Contains("agent.name: 'sac' is not one of: flow_bc, otql, fql, qc, ewfm, qam, ifql, fawac, rebrac, dsrl"));
+                    Catch::Contains("agent.name: 'sac' is not one of: flow_bc, otql, fql, qc, ewfm, qam, qam_fql, qam_edit, ifql, fawac, fedit, cgql, rebrac, dsrl"));
   // Agent keys are validated against the chosen agent's own schema.
   CHECK_THROWS_WITH(load_config<TrainConfig>("", {"agent.name=flow_bc", "agent.num_samples=3"}),
                     Catch::Contains("agent.num_samples: unknown key"));

@@ -1,0 +1,25 @@
+// A tanh-squashed diagonal Gaussian whose parameters an MLP gives: x → [μ, log σ] (log σ
+// clamped to [−20, 2]), u ~ N(μ, σ²), w̃ = tanh u. The form of qam's TanhNormal
+// (utils/networks.py:129-177 at f93efd2), shared by DSRL's noise policy and the edit policy of
+// FEdit and QAM-E. Plain functions over the MLP, so that the modules keep their checkpoint names.
+#pragma once
+
+#include "otql/nn/mlp.h"
+
+namespace otql {
+
+struct TanhGaussianSample {
+  torch::Tensor value;     // w̃ = tanh u in (−1, 1) [B, D]
+  torch::Tensor log_prob;  // log π̃(w̃ | x) [B]: the density of w̃ (the change of variables from u)
+};
+
+// μ and the clamped log σ.
+std::pair<torch::Tensor, torch::Tensor> tanh_gaussian_params(MLP& net, const torch::Tensor& x);
+// log π̃(tanh u | x) for a given pre-tanh u.
+torch::Tensor tanh_gaussian_log_prob(MLP& net, const torch::Tensor& x, const torch::Tensor& u);
+// A reparameterized sample (gradients reach the MLP) and its log density.
+TanhGaussianSample tanh_gaussian_sample(MLP& net, const torch::Tensor& x);
+// tanh(μ + σ·ε) for a given standard normal ε (no log density): what acting from given noise uses.
+torch::Tensor tanh_gaussian_from_noise(MLP& net, const torch::Tensor& x, const torch::Tensor& eps);
+
+}  // namespace otql
