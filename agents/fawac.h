@@ -1,5 +1,4 @@
-// FAWAC, advantage-weighted flow matching (qam agents/fawac.py at f93efd2;
-// ../shared/qam-reference.md §4):
+// FAWAC, advantage-weighted flow matching (qam agents/fawac.py at f93efd2):
 //   1. critic:  a′ = one flow sample (Euler, flow.nfe, clipped), the chunked pessimistic target
 //               (fawac.py:20-35)
 //   2. value:   L_V = mean_{k,b} (Q̄_k(s, a) − V(s))² on the dataset chunks, the target heads

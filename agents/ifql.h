@@ -1,4 +1,4 @@
-// IFQL, the flow version of IDQL (qam agents/ifql.py at f93efd2; ../shared/qam-reference.md §2):
+// IFQL, the flow version of IDQL (qam agents/ifql.py at f93efd2):
 //   1. value:   L_V = mean_b L_κ(q − V(s)), q = (mean − ρ·std)_k Q̄_k(s, a) on the dataset chunk,
 //               L_κ(u) = |κ − 1(u < 0)|·u² (expectile κ; ifql.py:24-45)
 //   2. critic:  y = R + γ^h·m·V(s′) (the value net, no target copy; ifql.py:47-64)

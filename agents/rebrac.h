@@ -1,4 +1,4 @@
-// ReBRAC (qam agents/rebrac.py at f93efd2; ../shared/qam-reference.md §7), a deterministic
+// ReBRAC (qam agents/rebrac.py at f93efd2), a deterministic
 // tanh actor π(s) with a critic ensemble, as qam runs it:
 //   1. critic:  a′ = clip(tanh(π̄(s′)) + clip(σ_a·ε, ±c), −1, 1), the chunked pessimistic target
 //               (rebrac.py:24-54)

@@ -1,4 +1,4 @@
-# FAWAC (ColinQiyangLi/qam agents/fawac.py, ../shared/qam-reference.md §4) at the CPU size of the
+# FAWAC (ColinQiyangLi/qam agents/fawac.py at f93efd2) at the CPU size of the
 # suite's other agents (flow 3x256, critic K 2 of 4x256 with LayerNorm, value 4x256 with
 # LayerNorm; qam: 4x512, K 10): flow_steps 10 (fawac.py:238), one flow sample (no best-of-N),
 # inv_temp 10 (243; the task configs set reproduce.py's per-domain value), weights clipped at 100

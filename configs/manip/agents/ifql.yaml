@@ -1,4 +1,4 @@
-# IFQL (ColinQiyangLi/qam agents/ifql.py, ../shared/qam-reference.md §2) at the CPU size of the
+# IFQL (ColinQiyangLi/qam agents/ifql.py at f93efd2) at the CPU size of the
 # suite's other agents (flow 3x256, critic K 2 of 4x256 with LayerNorm, value 4x256 with
 # LayerNorm; qam: 4x512, K 10): flow_steps 10, num_samples 32 (ifql.py:256-262), kappa 0.9
 # (259; the task configs set reproduce.py's per-domain value), lr 3e-4 (239), rho 0.5 (252).

@@ -1,4 +1,4 @@
-# QAM (ColinQiyangLi/qam agents/qam.py, ../shared/qam-reference.md §1) at the CPU size of the
+# QAM (ColinQiyangLi/qam agents/qam.py at f93efd2) at the CPU size of the
 # suite's other agents (flow 3x256, critic K 2 of 4x256 with LayerNorm; qam: 4x512, K 10):
 # flow_steps 10 (qam.py:429), best_of_n 1 (431), inv_temp 0.3 (get_config, 434; the task
 # configs set reproduce.py's per-domain value), target_actor / clip_adj / use_target_grad true (439-443), global

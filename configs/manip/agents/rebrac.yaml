@@ -1,4 +1,4 @@
-# ReBRAC (ColinQiyangLi/qam agents/rebrac.py, ../shared/qam-reference.md §7) at the CPU size of
+# ReBRAC (ColinQiyangLi/qam agents/rebrac.py at f93efd2) at the CPU size of
 # the suite's other agents (actor 4x256 without LayerNorm, critic K 2 of 4x256 with LayerNorm;
 # qam: 4x512, K 10): actor_noise 0.2, noise clip 0.5, target EMA every 2 steps, output layer at
 # 0.01 (rebrac.py:250-256), lr 3e-4 (231), rho 0.5 (244); the task configs set reproduce.py's
