@@ -4,10 +4,10 @@
 //   sample:  x_0 ~ N(0, I); for i = 0 … T−1, t = i/T: v = v_θ̄(s, x, t) (the flow's EMA with
 //            target_guidance, else v_θ); for i > 0, v += (inv_temp·(1 − t)·∇_x mean_k Q_k(s, x) + x)
 //            ·guidance_coef / t (the online critic at the unclipped x); x ← x + v/T; then
-//            clip, and the best of N by mean_k Q (cgql.py:130-185)
-//   1. critic:  a′ = sample(s′), y = R + γ^h·m·(mean − ρ·std)_k Q̄_k(s′, a′) (cgql.py:22-47)
-//   2. actor:   plain CFM of v_θ on the data, whole-chunk mask (cgql.py:72-90)
-//   3. targets: Q̄ ← EMA of Q, v_θ̄ ← EMA of v_θ (τ; cgql.py:118-119)
+//            clip, and the best of N by mean_k Q (cgql.py:157-214)
+//   1. critic:  a′ = sample(s′), y = R + γ^h·m·(mean − ρ·std)_k Q̄_k(s′, a′) (cgql.py:28-83)
+//   2. actor:   plain CFM of v_θ on the data, whole-chunk mask (cgql.py:85-104)
+//   3. targets: Q̄ ← EMA of Q, v_θ̄ ← EMA of v_θ (τ; cgql.py:141-142)
 // Every loss reads the networks from before the update. The gradient guidance has no exported
 // form: `otql export` and `otql serve` refuse CGQL.
 // Deviations (docs/agents.md): separate Adam optimizers (qam: one on the summed loss); qam's
@@ -19,11 +19,11 @@
 namespace otql {
 
 struct CGQLConfig : FlowCriticConfig {
-  double inv_temp = 1.0;         // cgql.py:251 (reproduce.py: 10 on every domain)
-  double guidance_coef = 0.1;    // cgql.py:252 (reproduce.py: 0.01 on cube-double and humanoidmaze)
-  bool target_guidance = true;   // the EMA flow samples (cgql.py:256)
+  double inv_temp = 1.0;         // cgql.py:319 (reproduce.py:37-49: 10 on every domain)
+  double guidance_coef = 0.1;    // cgql.py:320 (reproduce.py:37-49: 0.01 on cube-double and humanoidmaze)
+  bool target_guidance = true;   // the EMA flow samples (cgql.py:325)
 
-  CGQLConfig() : FlowCriticConfig(/*nfe=*/10, /*num_samples=*/1) {}  // flow_steps 10, best_of_n 1 (cgql.py:243-244)
+  CGQLConfig() : FlowCriticConfig(/*nfe=*/10, /*num_samples=*/1) {}  // flow_steps 10, best_of_n 1 (cgql.py:310, 312)
   template <class V>
   void visit(V& v) {
     visit_flow_critic(v);

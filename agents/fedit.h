@@ -1,12 +1,12 @@
 // FEdit, a BC flow with an EXPO edit policy (Dong et al. 2025, arXiv 2507.07986), as qam
 // implements it (agents/fedit.py at f93efd2):
-//   1. critic:  a′ = sample(s′) below, y = R + γ^h·m·(mean − ρ·std)_k Q̄_k(s′, a′) (fedit.py:20-44)
-//   2. BC flow: plain CFM on the data, whole-chunk mask (fedit.py:53-62)
+//   1. critic:  a′ = sample(s′) below, y = R + γ^h·m·(mean − ρ·std)_k Q̄_k(s′, a′) (fedit.py:23-48)
+//   2. BC flow: plain CFM on the data, whole-chunk mask (fedit.py:57-66)
 //   3. edit:    the edit policy's losses at a = clip(ODE_θ(s, z)), z ~ N(0, I), no gradient into
-//               the flow or the critic (fedit.py:64-86; agents/edit_policy.h)
-//   4. target:  Q̄ ← EMA of Q (τ; fedit.py:127); the flow has no target copy
+//               the flow or the critic (fedit.py:68-92; agents/edit_policy.h)
+//   4. target:  Q̄ ← EMA of Q (τ; fedit.py:136); the flow has no target copy
 // sample(s): N flow samples (Euler, flow.nfe steps, clipped), each edited by
-// clip(a + edit.scale·e), e ~ π_e(·|s, a); the one of highest mean_k Q (fedit.py:134-164).
+// clip(a + edit.scale·e), e ~ π_e(·|s, a); the one of highest mean_k Q (fedit.py:149-180).
 // Acting draws both noises: act_from_noise takes [E, N, 2·D] (the flow's, then the edit's), so
 // `otql export` and `otql serve` refuse FEdit (their noise is [E, N, D]).
 // Deviations (docs/agents.md): separate Adam optimizers per network (qam: one on the summed loss).
@@ -20,7 +20,7 @@ namespace otql {
 struct FEditConfig : FlowCriticConfig {
   EditPolicyConfig edit;
 
-  FEditConfig() : FlowCriticConfig(/*nfe=*/10, /*num_samples=*/1) {}  // flow_steps 10, best_of_n 1 (fedit.py:231-232)
+  FEditConfig() : FlowCriticConfig(/*nfe=*/10, /*num_samples=*/1) {}  // flow_steps 10, best_of_n 1 (fedit.py:286, 288)
   template <class V>
   void visit(V& v) {
     visit_flow_critic(v);

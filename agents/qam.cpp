@@ -29,7 +29,7 @@ QAMModelImpl::QAMModelImpl(const AgentContext& ctx, const QAMConfig& cfg) : Flow
   for (auto& p : target_bc_flow->parameters()) p.requires_grad_(false);
   if (cfg.fql_alpha > 0 && cfg.edit.scale > 0)
     throw std::invalid_argument("agent.fql_alpha and agent.edit.scale: at most one of them may be non-zero "
-                                "(QAM-F or QAM-E; qam.py:378)");
+                                "(QAM-F or QAM-E; qam.py:365)");
   const int64_t D = flow->chunk_dim;
   if (cfg.fql_alpha > 0) {
     MLPOptions mo;

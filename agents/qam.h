@@ -1,10 +1,10 @@
 // QAM, Q-learning with adjoint matching (Li et al., arXiv 2601.14234; qam agents/qam.py at
-// f93efd2), and its two variants, as qam's one agent with two switches (qam.py:378: at most one):
+// f93efd2), and its two variants, as qam's one agent with two switches (qam.py:365: at most one):
 //   QAM-F (qam_fql, fql_alpha > 0): a one-step policy μ_ω(s, z) distilled from the fine flow
 //     while maximizing Q, L = fql_alpha·mean (μ_ω(s, z) − sg ODE_f(s, z))² − mean_k Q_k(s, clip μ_ω)
-//     (qam.py:147-168); it acts, and gives a′ (qam.py:274-278);
+//     (qam.py:151-172); it acts, and gives a′ (qam.py:277-280);
 //   QAM-E (qam_edit, edit.scale > 0): an EXPO edit policy on the fine flow's samples
-//     (agents/edit_policy.h; qam.py:170-198), applied at acting and for a′ (qam.py:279-285).
+//     (agents/edit_policy.h; qam.py:174-210), applied at acting and for a′ (qam.py:286-289).
 // Both read the critic and the fine flow from before the update. QAM itself:
 //   1. critic:  a′ = the fine flow's ODE sample (clipped), y = R + γ^h·m·(mean − ρ·std)Q̄(s′, a′)
 //               (qam.py:24-47; the shared chunked target)
@@ -18,7 +18,7 @@
 //               (qam.py:131-145)
 //   6. targets: Q̄ ← EMA of Q, v_β ← EMA of the BC flow (τ; qam.py:244-245)
 // Inference: the fine flow's deterministic Euler ODE (flow.nfe steps, clipped; the BC flow's
-// when inv_temp = 0, qam.py:280-281), edited (QAM-E) or the one-step policy's clip(μ_ω) (QAM-F),
+// when inv_temp = 0, qam.py:282-283), edited (QAM-E) or the one-step policy's clip(μ_ω) (QAM-F),
 // best of N by mean_k Q when num_samples > 1 (qam.py:258-320). QAM-E draws two noises: its
 // act_from_noise takes [E, N, 2·D] (flow, then edit), so export and serve refuse it.
 // Deviations (docs/agents.md): separate Adam optimizers for critic, BC flow and fine flow, each

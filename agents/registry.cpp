@@ -15,6 +15,7 @@
 #include "agents/otql.h"
 #include "agents/qam.h"
 #include "agents/qc.h"
+#include "agents/qsm.h"
 #include "agents/rebrac.h"
 
 namespace otql {
@@ -43,6 +44,8 @@ const std::vector<AgentEntry>& registered_agents() {
       entry<FAWACConfig, FAWACAgent>("fawac", "advantage-weighted flow matching: exp(inv_temp (Q - V))-weighted CFM, learned V (qam)"),
       entry<FEditConfig, FEditAgent>("fedit", "flow + edit policy (EXPO): a BC flow's samples refined by a tanh-Gaussian edit that maximizes Q (qam)"),
       entry<CGQLConfig, CGQLAgent>("cgql", "classifier-guidance Q-learning: BC flow sampled with the critic's action gradient added to its velocity (qam, simple mode)"),
+      entry<QSMConfig, QSMAgent>("qsm", "Q-score matching: a DDPM actor whose noise prediction matches -inv_temp grad Q, plus BC (qam dcgql)"),
+      entry<DACConfig, QSMAgent>("dac", "diffusion actor-critic: the DDPM actor's prediction weighted by grad Q, plus BC, clipped sampler (qam dcgql)"),
       entry<ReBRACConfig, ReBRACAgent>("rebrac", "ReBRAC: deterministic tanh actor, Q-normalized actor loss + BC, noisy target actions (qam)"),
       entry<DSRLConfig, DSRLAgent>("dsrl", "noise-space steering of a BC flow decoded through its EMA (qam DSRL; base_mode frozen: DSRL-NA)"),
   };

@@ -3,4 +3,4 @@ task: cube-single-task1
 dataset:
   path: datasets/cube-single-play.h5
 agent:
-  edit: {scale: 0.2}    # qam reproduce.py:89-100 has no cube-single; cube-double-play's value
+  edit: {scale: 0.2}    # qam reproduce.py:89-101 has no cube-single; cube-double-play's value

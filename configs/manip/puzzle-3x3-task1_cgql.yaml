@@ -3,7 +3,7 @@ task: puzzle-3x3-task1
 dataset:
   path: datasets/puzzle-3x3-play.h5
 agent:
-  inv_temp: 10.0        # qam reproduce.py:37-48, puzzle-3x3-play-sparse
+  inv_temp: 10.0        # qam reproduce.py:37-49, puzzle-3x3-play-sparse
   guidance_coef: 0.1
 runner:
   sparse_reward: true   # qc README:39 and qam reproduce.py set --sparse for scene and puzzle-3x3

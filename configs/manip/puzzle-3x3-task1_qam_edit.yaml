@@ -3,7 +3,7 @@ task: puzzle-3x3-task1
 dataset:
   path: datasets/puzzle-3x3-play.h5
 agent:
-  inv_temp: 1.0         # qam reproduce.py:142-152, puzzle-3x3-play-sparse
+  inv_temp: 1.0         # qam reproduce.py:141-153, puzzle-3x3-play-sparse
   edit: {scale: 0.1}
 runner:
   sparse_reward: true   # qc README:39 and qam reproduce.py set --sparse for scene and puzzle-3x3

@@ -9,7 +9,8 @@ torch::nn::AnyModule make_activation(const std::string& name) {
   if (name == "relu") return torch::nn::AnyModule(torch::nn::ReLU());
   if (name == "silu") return torch::nn::AnyModule(torch::nn::SiLU());
   if (name == "tanh") return torch::nn::AnyModule(torch::nn::Tanh());
-  throw std::invalid_argument("unknown activation '" + name + "' (known: gelu, relu, silu, tanh)");
+  if (name == "mish") return torch::nn::AnyModule(torch::nn::Mish());
+  throw std::invalid_argument("unknown activation '" + name + "' (known: gelu, relu, silu, tanh, mish)");
 }
 
 torch::Tensor apply_activation(const std::string& name, const torch::Tensor& x) {
@@ -17,7 +18,8 @@ torch::Tensor apply_activation(const std::string& name, const torch::Tensor& x) 
   if (name == "relu") return torch::relu(x);
   if (name == "silu") return torch::silu(x);
   if (name == "tanh") return torch::tanh(x);
-  throw std::invalid_argument("unknown activation '" + name + "' (known: gelu, relu, silu, tanh)");
+  if (name == "mish") return torch::mish(x);
+  throw std::invalid_argument("unknown activation '" + name + "' (known: gelu, relu, silu, tanh, mish)");
 }
 
 MLPImpl::MLPImpl(const MLPOptions& opt) {

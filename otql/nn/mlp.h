@@ -11,7 +11,7 @@ namespace otql {
 struct MLPOptions {
   int64_t in = 0, out = 0;
   std::vector<int64_t> hidden;
-  std::string activation = "gelu";  // gelu | relu | silu | tanh
+  std::string activation = "gelu";  // gelu | relu | silu | tanh | mish
   bool layer_norm = false;
 };
 
