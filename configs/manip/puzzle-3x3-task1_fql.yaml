@@ -7,4 +7,4 @@ dataset:
 runner:
   sparse_reward: true   # qc README:39 and qam reproduce.py set --sparse for scene and puzzle-3x3
 agent:
-  alpha: 1000.0   # puzzle-3x3: seohongpark/fql README:102 (the issue's paper value)
+  alpha: 300.0    # puzzle-3x3-play-sparse: qam experiments/reproduce.py:103 (the protocol the paper follows; seohongpark/fql README:102 has 1000)
