@@ -37,6 +37,7 @@ const std::map<std::string, std::string>& config_docs() {
       {"runner.eval_episodes", "episodes per evaluation"},
       {"runner.eval_envs", "envs stepped at once in evaluation; 0 = one per episode"},
       {"runner.eval_starts", "fresh: each evaluation draws its own starts, seeded from (seed, step); fixed: the same starts every time (seed + 1)"},
+      {"runner.obs_normalization", "dataset: observations standardized by the data's mean and std (std floored at 0.01); none: raw, as fql / qc / qam"},
       {"runner.checkpoint_every", "gradient steps between checkpoints"},
       {"runner.online.env_steps", "environment steps of the online phase"},
       {"runner.online.warmup_steps", "first online env steps: base policy only, no updates"},

@@ -332,6 +332,8 @@ class Trainer {
         ctx.obs_std.push_back(float((box.high[size_t(k)] - box.low[size_t(k)]) / std::sqrt(12.0)));
       }
     }
+    if (rc_.obs_normalization == "none")
+      ctx.obs_mean.assign(ctx.obs_mean.size(), 0.f), ctx.obs_std.assign(ctx.obs_std.size(), 1.f);
     agent_ = make_run_agent(cfg_, *env_, ctx, *cfg_.agent.params);
     if (rc_.mode == "online" || rc_.mode == "offline_to_online")
       collector_ = std::make_unique<Collector>(cfg_.task, rc_.online.num_envs, torch::get_num_threads(),

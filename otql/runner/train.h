@@ -78,6 +78,9 @@ struct RunnerConfig {
   // afresh per episode); fixed: every evaluation reuses the same starts (runtime.seed + 1; the
   // project's rule before 2026-12-24).
   std::string eval_starts = "fresh";
+  // dataset: the networks see observations standardized by the data's mean and std (std
+  // floored at 0.01); none: raw observations, as the references (fql, qc, qam) feed them.
+  std::string obs_normalization = "dataset";
   int64_t checkpoint_every = 5000;
   OnlineConfig online;
   RoundsConfig rounds;
@@ -96,6 +99,7 @@ struct RunnerConfig {
     v("eval_episodes", eval_episodes, at_least(1));
     v("eval_envs", eval_envs, at_least(0));
     v("eval_starts", eval_starts, one_of({"fresh", "fixed"}));
+    v("obs_normalization", obs_normalization, one_of({"dataset", "none"}));
     v("checkpoint_every", checkpoint_every, at_least(1));
     v.section("online", online);
     v.section("rounds", rounds);

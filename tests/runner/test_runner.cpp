@@ -120,3 +120,35 @@ TEST_CASE("a resumed run's metrics follow its file's header when the new binary 
   CHECK(fields(lines[3])[2] == "3.5");
   fs::remove_all(dir);
 }
+
+TEST_CASE("runner.obs_normalization: none gives the networks raw observations", "[runner]") {
+  const auto dir = fs::temp_directory_path() / "otql_obs_norm";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto data_path = (dir / "data.h5").string();
+  write_dataset(data_path, pointmaze::collect_navigate("pointmaze-medium-task3", {2, 100, 0.5, 1}));
+  for (const std::string mode : {"dataset", "none"}) {
+    INFO(mode);
+    auto cfg = load_config<TrainConfig>(
+        "", {"task=pointmaze-medium-task3", "dataset.path=" + data_path, "agent.name=flow_bc", "agent.flow.hidden=[8]",
+             "runner.steps=2", "runner.batch=8", "runner.eval_every=100", "runner.eval_episodes=1",
+             "runner.checkpoint_every=2", "runner.obs_normalization=" + mode});
+    const auto out = (dir / mode).string();
+    {
+      RunDir rd({out, mode, false}, dump_config(cfg));
+      run_training(cfg, torch::kCPU, rd);
+    }
+    TrainConfig back;
+    auto agent = load_run_agent(out, "", back, torch::kCPU);
+    CHECK(back.runner.obs_normalization == mode);
+    torch::Tensor mean, sd;
+    for (const auto& b : agent->model().named_buffers()) {
+      if (b.key().size() >= 5 && b.key().compare(b.key().size() - 5, 5, ".mean") == 0) mean = b.value();
+      if (b.key().size() >= 4 && b.key().compare(b.key().size() - 4, 4, ".std") == 0) sd = b.value();
+    }
+    REQUIRE(mean.defined());
+    REQUIRE(sd.defined());
+    const bool identity = torch::equal(mean, torch::zeros_like(mean)) && torch::equal(sd, torch::ones_like(sd));
+    CHECK(identity == (mode == "none"));
+  }
+}
