@@ -72,6 +72,9 @@ class Agent {
     throw std::logic_error("this agent's act() takes no given noise");
   }
   virtual ActPath act_path() { return {}; }
+  // Evaluation rollouts switch this on around their act() calls (otql/runner/rollout.h), for
+  // agents that act differently there (sac: the deterministic tanh(μ), OGBench's temperature 0).
+  virtual void set_evaluating(bool /*on*/) {}
   virtual int64_t nfe_per_chunk() const = 0;
   // Everything a checkpoint holds: networks and normalization buffers, and the optimizers.
   virtual torch::nn::Module& model() = 0;

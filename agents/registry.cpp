@@ -17,6 +17,7 @@
 #include "agents/qc.h"
 #include "agents/qsm.h"
 #include "agents/rebrac.h"
+#include "agents/sac.h"
 
 namespace otql {
 
@@ -47,6 +48,7 @@ const std::vector<AgentEntry>& registered_agents() {
       entry<QSMConfig, QSMAgent>("qsm", "Q-score matching: a DDPM actor whose noise prediction matches -inv_temp grad Q, plus BC (qam dcgql)"),
       entry<DACConfig, QSMAgent>("dac", "diffusion actor-critic: the DDPM actor's prediction weighted by grad Q, plus BC, clipped sampler (qam dcgql)"),
       entry<ReBRACConfig, ReBRACAgent>("rebrac", "ReBRAC: deterministic tanh actor, Q-normalized actor loss + BC, noisy target actions (qam)"),
+      entry<SACConfig, SACAgent>("sac", "soft actor-critic: tanh-Gaussian actor, twin critics (min), entropy auto-tuning (OGBench's expert trainer)"),
       entry<DSRLConfig, DSRLAgent>("dsrl", "noise-space steering of a BC flow decoded through its EMA (qam DSRL; base_mode frozen: DSRL-NA)"),
   };
   return agents;

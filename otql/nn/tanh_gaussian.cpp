@@ -4,9 +4,9 @@
 
 namespace otql {
 
-std::pair<torch::Tensor, torch::Tensor> tanh_gaussian_params(MLP& net, const torch::Tensor& x) {
+std::pair<torch::Tensor, torch::Tensor> tanh_gaussian_params(MLP& net, const torch::Tensor& x, double log_std_min) {
   auto out = net->forward(x).chunk(2, 1);
-  return {out[0], out[1].clamp(-20, 2)};  // log_std_min / max of qam's Normal
+  return {out[0], out[1].clamp(log_std_min, 2)};
 }
 
 namespace {
@@ -18,19 +18,19 @@ torch::Tensor log_prob_at(const torch::Tensor& mu, const torch::Tensor& log_std,
 }
 }  // namespace
 
-torch::Tensor tanh_gaussian_log_prob(MLP& net, const torch::Tensor& x, const torch::Tensor& u) {
-  auto [mu, log_std] = tanh_gaussian_params(net, x);
+torch::Tensor tanh_gaussian_log_prob(MLP& net, const torch::Tensor& x, const torch::Tensor& u, double log_std_min) {
+  auto [mu, log_std] = tanh_gaussian_params(net, x, log_std_min);
   return log_prob_at(mu, log_std, u);
 }
 
-TanhGaussianSample tanh_gaussian_sample(MLP& net, const torch::Tensor& x) {
-  auto [mu, log_std] = tanh_gaussian_params(net, x);
+TanhGaussianSample tanh_gaussian_sample(MLP& net, const torch::Tensor& x, double log_std_min) {
+  auto [mu, log_std] = tanh_gaussian_params(net, x, log_std_min);
   auto u = mu + log_std.exp() * torch::randn_like(mu);
   return {torch::tanh(u), log_prob_at(mu, log_std, u)};
 }
 
-torch::Tensor tanh_gaussian_from_noise(MLP& net, const torch::Tensor& x, const torch::Tensor& eps) {
-  auto [mu, log_std] = tanh_gaussian_params(net, x);
+torch::Tensor tanh_gaussian_from_noise(MLP& net, const torch::Tensor& x, const torch::Tensor& eps, double log_std_min) {
+  auto [mu, log_std] = tanh_gaussian_params(net, x, log_std_min);
   return torch::tanh(mu + log_std.exp() * eps);
 }
 

@@ -135,6 +135,11 @@ EvalResult rollout_episodes(Agent& agent, const std::string& task, const Rollout
 EvalResult evaluate(Agent& agent, const std::string& task, const RolloutOptions& opt, const torch::Device& device) {
   RandomStreamGuard guard(device);
   torch::manual_seed(opt.seed);
+  struct Evaluating {  // on for this rollout only, also when it throws
+    Agent& a;
+    explicit Evaluating(Agent& x) : a(x) { a.set_evaluating(true); }
+    ~Evaluating() { a.set_evaluating(false); }
+  } evaluating(agent);
   return rollout_episodes(agent, task, opt, device, nullptr);
 }
 

@@ -13,8 +13,8 @@ using testing::bandit_batch;
 using testing::bandit_ctx;
 
 TEST_CASE("agents are created by name, and unknown names list the known ones", "[agents]") {
-  CHECK(agent_names() == std::vector<std::string>{"flow_bc", "otql", "fql", "qc", "ewfm", "qam", "qam_fql", "qam_edit", "ifql", "fawac", "fedit", "cgql", "qsm", "dac", "rebrac", "dsrl"});
-  CHECK_THROWS_WITH(find_agent("sac"), Catch::Contains("known: flow_bc, otql, fql, qc, ewfm, qam, qam_fql, qam_edit, ifql, fawac, fedit, cgql, qsm, dac, rebrac, dsrl"));
+  CHECK(agent_names() == std::vector<std::string>{"flow_bc", "otql", "fql", "qc", "ewfm", "qam", "qam_fql", "qam_edit", "ifql", "fawac", "fedit", "cgql", "qsm", "dac", "rebrac", "sac", "dsrl"});
+  CHECK_THROWS_WITH(find_agent("td3"), Catch::Contains("known: flow_bc, otql, fql, qc, ewfm, qam, qam_fql, qam_edit, ifql, fawac, fedit, cgql, qsm, dac, rebrac, sac, dsrl"));
   auto params = find_agent("otql").make_params();
   auto agent = find_agent("otql").make(*params, bandit_ctx());
   auto a = agent->act(torch::zeros({3, 1}));

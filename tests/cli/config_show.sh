@@ -38,7 +38,7 @@ expect 0 "nfes = [1, 2, 3, 5, 10]" -- squeezed "$otql" config show --for bench-a
 expect 0 "num_envs = 50" -- squeezed "$otql" config show --for bench-env
 # Bad input: exit 2 and the very message `otql train` gives.
 expect 2 "runner.stpes: unknown key" -- "$otql" config show runner.stpes=1
-expect 2 "agent.name: 'sac' is not one of" -- "$otql" config show agent.name=sac
+expect 2 "agent.name: 'td3' is not one of" -- "$otql" config show agent.name=td3
 expect 2 "File does not exist" -- "$otql" config show --config "$tmp/missing.yaml"
 expect 2 "--for" -- "$otql" config show --for nowhere
 printf 'runner:\n  steps: lots\n' >"$tmp/type.yaml"

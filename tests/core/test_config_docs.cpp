@@ -91,7 +91,7 @@ TEST_CASE("config show: the agent section follows agent.name, with that agent's 
 TEST_CASE("config show: bad input is the loader's ConfigError", "[config][docs]") {
   const auto& train = cli::config_schemas().front();
   CHECK_THROWS_AS(train.describe("", {"runner.stpes=1"}), ConfigError);
-  CHECK_THROWS_WITH(train.describe("", {"agent.name=sac"}), Catch::Contains("agent.name: 'sac' is not one of"));
+  CHECK_THROWS_WITH(train.describe("", {"agent.name=td3"}), Catch::Contains("agent.name: 'td3' is not one of"));
 }
 
 TEST_CASE("config show: every listed value reads back as the same config", "[config][docs]") {

@@ -40,7 +40,7 @@ void every_agent_on(const std::string& task) {
     env->reset(1, obs.data());
     for (const auto& name : agent_names()) {
       INFO(task << " / " << name);
-      const bool actor = name == "rebrac" || name == "qsm" || name == "dac";
+      const bool actor = name == "rebrac" || name == "qsm" || name == "dac" || name == "sac";
       auto cfg = load_config<TrainConfig>(
           "", {"task=" + task, "dataset.path=" + data_path, "agent.name=" + name, "runner.steps=3", "runner.batch=8",
                "runner.horizon=2", "runner.eval_every=1000", "runner.eval_episodes=1", "runner.log_every=3",

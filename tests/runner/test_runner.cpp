@@ -17,8 +17,8 @@ using namespace otql;
 namespace fs = std::filesystem;
 
 TEST_CASE("a config naming an unknown agent or task fails with the known names", "[runner]") {
-  CHECK_THROWS_WITH(load_config<TrainConfig>("", {"agent.name=sac"}),
-                    Catch::Contains("agent.name: 'sac' is not one of: flow_bc, otql, fql, qc, ewfm, qam, qam_fql, qam_edit, ifql, fawac, fedit, cgql, qsm, dac, rebrac, dsrl"));
+  CHECK_THROWS_WITH(load_config<TrainConfig>("", {"agent.name=td3"}),
+                    Catch::Contains("agent.name: 'td3' is not one of: flow_bc, otql, fql, qc, ewfm, qam, qam_fql, qam_edit, ifql, fawac, fedit, cgql, qsm, dac, rebrac, sac, dsrl"));
   // Agent keys are validated against the chosen agent's own schema.
   CHECK_THROWS_WITH(load_config<TrainConfig>("", {"agent.name=flow_bc", "agent.num_samples=3"}),
                     Catch::Contains("agent.num_samples: unknown key"));
@@ -40,7 +40,7 @@ TEST_CASE("every registered agent trains and evaluates on a point-maze task", "[
         "", {"task=pointmaze-medium-task3", "dataset.path=" + data_path, "agent.name=" + name, "runner.steps=6",
              "runner.batch=16", "runner.horizon=2", "runner.eval_every=6", "runner.eval_episodes=2",
              "runner.log_every=3", "runner.checkpoint_every=6",
-             (name == "rebrac" || name == "qsm" || name == "dac") ? "agent.actor_hidden=[16]"
+             (name == "rebrac" || name == "qsm" || name == "dac" || name == "sac") ? "agent.actor_hidden=[16]"
                                                                 : "agent.flow.hidden=[16]"});  // no flow
     const auto out = (dir / name).string();
     fs::remove_all(out);
