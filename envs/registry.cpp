@@ -4,6 +4,7 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "envs/locomotion/ant.h"
 #include "envs/manip/manip_tasks.h"
 #include "envs/pointmaze/pointmaze_env.h"
 
@@ -45,7 +46,7 @@ std::vector<pointmaze::MazeSpec> all_mazes() {
 
 void validate_observation(const ObservationConfig& cfg, const std::string& task, const std::string& file) {
   if (!cfg.pixels()) return;
-  if (task.rfind("pointmaze-", 0) == 0)
+  if (task.rfind("pointmaze-", 0) == 0 || task == "ant-xy")
     throw ConfigError(file + ": obs_mode: pixels needs a manipulation task (" + task + " has none)");
   if (cfg.cameras.empty()) throw ConfigError(file + ": cameras: list at least one camera (front, wrist)");
   for (size_t i = 0; i < cfg.cameras.size(); ++i) {
@@ -101,11 +102,13 @@ std::vector<TaskInfo> registered_tasks() {
                          std::to_string(s.j) + ") -> (" + std::to_string(g.i) + "," + std::to_string(g.j) + ")"});
     }
   for (const auto& t : manip::manip_tasks()) out.push_back({t.name, t.description});
+  out.push_back({"ant-xy", "OGBench's ant walking toward a direction redrawn every 100 steps (the walking expert's training task)"});
   return out;
 }
 
 std::unique_ptr<Env> make_task(const std::string& name) {
   if (auto env = manip::make_manip_task(name)) return env;
+  if (name == "ant-xy") return std::make_unique<locomotion::AntXYEnv>();
   for (const auto& spec : all_mazes())
     for (size_t k = 0; k < spec.tasks.size(); ++k) {
       if (name != "pointmaze-" + spec.name + "-task" + std::to_string(k + 1)) continue;

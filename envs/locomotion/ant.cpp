@@ -1,0 +1,178 @@
+#include "envs/locomotion/ant.h"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace otql::locomotion {
+
+namespace {
+// Leg k (1..4): direction (sx, sy) of its segments and its ankle's axis and range (degrees).
+struct Leg {
+  int sx, sy;
+  const char* ankle_axis;
+  int lo, hi;
+};
+constexpr Leg kLegs[4] = {{1, 1, "-1 1 0", 30, 70}, {-1, 1, "1 1 0", -70, -30}, {-1, -1, "-1 1 0", -70, -30},
+                          {1, -1, "1 1 0", 30, 70}};
+}  // namespace
+
+std::string ant_mjcf(double floor_half, const std::string& extra_worldbody) {
+  std::ostringstream x;
+  x << "<mujoco model=\"otql-ant\">\n"
+       "  <compiler inertiafromgeom=\"true\" angle=\"degree\" coordinate=\"local\"/>\n"
+       "  <option timestep=\"0.02\" integrator=\"RK4\"/>\n"
+       "  <default>\n"
+       "    <joint limited=\"true\" armature=\"1\" damping=\"1\"/>\n"
+       "    <geom condim=\"3\" conaffinity=\"0\" margin=\"0.01\" friction=\"1 0.5 0.5\" solref=\"0.02 1\"\n"
+       "          solimp=\"0.8 0.8 0.01\" density=\"5\" rgba=\"0.8 0.6 0.4 1\"/>\n"
+       "  </default>\n"
+       "  <worldbody>\n"
+       "    <light directional=\"true\" pos=\"0 0 10\" dir=\"0 0 -1\"/>\n"
+       "    <geom name=\"floor\" type=\"plane\" pos=\"0 0 0\" size=\""
+    << floor_half << " " << floor_half << " 40\" conaffinity=\"1\" rgba=\"0.8 0.9 0.8 1\"/>\n"
+    << extra_worldbody
+    << "    <body name=\"torso\" pos=\"0 0 0.75\">\n"
+       "      <camera name=\"track\" mode=\"trackcom\" pos=\"0 -3 0.3\" xyaxes=\"1 0 0 0 0 1\"/>\n"
+       "      <geom name=\"torso_geom\" type=\"sphere\" size=\"0.25\" rgba=\"0.3 0.9 0.5 1\"/>\n"
+       "      <joint name=\"root\" type=\"free\" limited=\"false\" armature=\"0\" damping=\"0\" margin=\"0.01\"/>\n";
+  for (int k = 0; k < 4; ++k) {
+    const auto& l = kLegs[k];
+    const double ax = 0.2 * l.sx, ay = 0.2 * l.sy;
+    x << "      <body name=\"leg_" << k + 1 << "\" pos=\"0 0 0\">\n"
+      << "        <geom type=\"capsule\" size=\"0.08\" fromto=\"0 0 0 " << ax << " " << ay << " 0\"/>\n"
+      << "        <body name=\"hip_body_" << k + 1 << "\" pos=\"" << ax << " " << ay << " 0\">\n"
+      << "          <joint name=\"hip_" << k + 1 << "\" type=\"hinge\" axis=\"0 0 1\" range=\"-30 30\"/>\n"
+      << "          <geom type=\"capsule\" size=\"0.08\" fromto=\"0 0 0 " << ax << " " << ay << " 0\"/>\n"
+      << "          <body name=\"ankle_body_" << k + 1 << "\" pos=\"" << ax << " " << ay << " 0\">\n"
+      << "            <joint name=\"ankle_" << k + 1 << "\" type=\"hinge\" axis=\"" << l.ankle_axis << "\" range=\""
+      << l.lo << " " << l.hi << "\"/>\n"
+      << "            <geom type=\"capsule\" size=\"0.08\" fromto=\"0 0 0 " << 2 * ax << " " << 2 * ay << " 0\"/>\n"
+      << "          </body>\n        </body>\n      </body>\n";
+  }
+  x << "    </body>\n  </worldbody>\n  <actuator>\n";
+  for (int k : {4, 1, 2, 3})  // OGBench's actuator order
+    for (const char* j : {"hip_", "ankle_"})
+      x << "    <motor joint=\"" << j << k << "\" gear=\"30\" ctrllimited=\"true\" ctrlrange=\"-1 1\"/>\n";
+  x << "  </actuator>\n</mujoco>\n";
+  return x.str();
+}
+
+const MjModelPtr& ant_model() {
+  static const MjModelPtr m = load_model_from_xml(ant_mjcf(), "ant");
+  return m;
+}
+
+bool ant_physics_step(const mjModel* m, mjData* d, const float* action) {
+  for (int k = 0; k < kAntAct; ++k) {
+    const double a = double(action[k]);
+    d->ctrl[k] = std::isfinite(a) ? std::clamp(a, -1.0, 1.0) : 0.0;
+  }
+  d->warning[mjWARN_BADQACC].number = 0;
+  for (int s = 0; s < 5; ++s) mj_step(m, d);  // frame_skip 5
+  if (d->warning[mjWARN_BADQACC].number != 0) return false;
+  for (int k = 0; k < m->nq; ++k)
+    if (!std::isfinite(d->qpos[k])) return false;
+  for (int k = 0; k < m->nv; ++k)
+    if (!std::isfinite(d->qvel[k])) return false;
+  return true;
+}
+
+AntXYEnv::AntXYEnv() : model_(ant_model()), data_(make_data(model_.get())) {
+  if (model_->nq != kAntQpos || model_->nv != kAntQvel || model_->nu != kAntAct)
+    throw std::logic_error("ant model: unexpected sizes");
+  obs_space_.dim = (kAntQpos - 2) + kAntQvel + 2;
+  obs_space_.low.assign(size_t(obs_space_.dim), -INFINITY);
+  obs_space_.high.assign(size_t(obs_space_.dim), INFINITY);
+  act_space_.dim = kAntAct;
+  act_space_.low.assign(kAntAct, -1.f);
+  act_space_.high.assign(kAntAct, 1.f);
+}
+
+void AntXYEnv::draw_direction() {
+  std::mt19937_64 rng(seed_ * 0x9E3779B97F4A7C15ull + uint64_t(draws_) * 0xBF58476D1CE4E5B9ull + 1);
+  std::normal_distribution<double> n(0, 1);
+  double a = n(rng), b = n(rng), len = std::hypot(a, b);
+  if (len < 1e-12) a = 1, b = 0, len = 1;
+  z_[0] = a / len, z_[1] = b / len;
+  ++draws_;
+}
+
+void AntXYEnv::reset(uint64_t seed, float* obs) {
+  seed_ = seed, draws_ = 0, t_ = 0;
+  auto* m = model_.get();
+  auto* d = data_.get();
+  mj_resetData(m, d);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-0.1, 0.1);
+  std::normal_distribution<double> n(0, 1);
+  for (int k = 0; k < m->nq; ++k) d->qpos[k] = m->qpos0[k] + u(rng);
+  for (int k = 0; k < m->nv; ++k) d->qvel[k] = 0.1 * n(rng);
+  mj_forward(m, d);
+  draw_direction();
+  write_obs(obs);
+}
+
+void AntXYEnv::write_obs(float* obs) const {
+  const auto* d = data_.get();
+  int o = 0;
+  for (int k = 2; k < kAntQpos; ++k) obs[o++] = float(d->qpos[k]);
+  for (int k = 0; k < kAntQvel; ++k) obs[o++] = float(d->qvel[k]);
+  obs[o++] = float(z_[0]);
+  obs[o++] = float(z_[1]);
+}
+
+StepResult AntXYEnv::step(const float* action, float* obs) {
+  auto* d = data_.get();
+  const double x0 = d->qpos[0], y0 = d->qpos[1];
+  const bool stable = ant_physics_step(model_.get(), d, action);
+  StepResult r;
+  r.reward = stable ? (d->qpos[0] - x0) * z_[0] + (d->qpos[1] - y0) * z_[1] : 0.0;
+  ++t_;
+  if (t_ % kResample == 0) draw_direction();  // after the reward, as the wrapper
+  write_obs(obs);
+  const double h = d->qpos[2];
+  r.unstable = !stable;
+  r.terminated = !stable || !(h >= 0.2 && h <= 1.0);
+  r.truncated = !r.terminated && t_ >= max_episode_steps();
+  return r;
+}
+
+std::vector<double> AntXYEnv::get_state() const {
+  const auto* d = data_.get();
+  std::vector<double> s(d->qpos, d->qpos + kAntQpos);
+  s.insert(s.end(), d->qvel, d->qvel + kAntQvel);
+  s.insert(s.end(), d->qacc_warmstart, d->qacc_warmstart + kAntQvel);  // the solver's warm start
+  s.push_back(d->time);
+  s.push_back(double(seed_));  // exact below 2^53: seeds of this code path are
+  s.push_back(double(draws_));
+  s.push_back(double(t_));
+  s.push_back(z_[0]);
+  s.push_back(z_[1]);
+  return s;
+}
+
+void AntXYEnv::set_state(const std::vector<double>& s) {
+  constexpr size_t kSize = kAntQpos + 2 * kAntQvel + 6;
+  if (s.size() != kSize)
+    throw std::invalid_argument("ant-xy: set_state: " + std::to_string(kSize) + " values expected, got " +
+                                std::to_string(s.size()));
+  auto* d = data_.get();
+  std::copy(s.begin(), s.begin() + kAntQpos, d->qpos);
+  std::copy(s.begin() + kAntQpos, s.begin() + kAntQpos + kAntQvel, d->qvel);
+  size_t i = kAntQpos + kAntQvel;
+  std::copy(s.begin() + long(i), s.begin() + long(i) + kAntQvel, d->qacc_warmstart);
+  i += kAntQvel;
+  d->time = s[i++];
+  seed_ = uint64_t(s[i++]);
+  draws_ = int64_t(s[i++]);
+  t_ = int64_t(s[i++]);
+  z_[0] = s[i++], z_[1] = s[i++];
+  mj_forward(model_.get(), d);
+  std::copy(s.begin() + kAntQpos + kAntQvel, s.begin() + kAntQpos + 2 * kAntQvel, d->qacc_warmstart);
+}
+
+}  // namespace otql::locomotion

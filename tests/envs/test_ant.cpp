@@ -1,0 +1,107 @@
+// The ant (envs/locomotion/ant.h): the compiled model against OGBench's facts (sizes, masses,
+// actuator order), the ant-xy task's observation, reward, direction redraws and termination,
+// determinism per seed and a set_state round trip mid-episode.
+#include <catch2/catch.hpp>
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "envs/locomotion/ant.h"
+#include "envs/registry.h"
+
+using namespace otql;
+using namespace otql::locomotion;
+
+TEST_CASE("ant: the model compiles to OGBench's sizes, masses and actuator order", "[envs][ant]") {
+  const auto& m = ant_model();
+  CHECK(m->nq == 15);
+  CHECK(m->nv == 14);
+  CHECK(m->nu == 8);
+  CHECK(m->opt.timestep == 0.02);
+  CHECK(m->opt.integrator == mjINT_RK4);
+  double total = 0;
+  for (int b = 1; b < m->nbody; ++b) total += m->body_mass[b];
+  CHECK(total == Approx(0.9109).margin(5e-4));  // locomotion-reference.md §2
+  CHECK(m->body_mass[mj_name2id(m.get(), mjOBJ_BODY, "torso")] == Approx(0.3272).margin(1e-4));
+  CHECK(m->body_mass[mj_name2id(m.get(), mjOBJ_BODY, "ankle_body_1")] == Approx(0.06759).margin(1e-4));
+  CHECK(m->body_mass[mj_name2id(m.get(), mjOBJ_BODY, "leg_1")] == Approx(0.03916).margin(1e-4));
+  CHECK(m->body_mass[mj_name2id(m.get(), mjOBJ_BODY, "hip_body_1")] == Approx(0.03916).margin(1e-4));
+  // Motors: hip_4, ankle_4, hip_1, ankle_1, hip_2, ankle_2, hip_3, ankle_3, gear 30.
+  const char* order[8] = {"hip_4", "ankle_4", "hip_1", "ankle_1", "hip_2", "ankle_2", "hip_3", "ankle_3"};
+  for (int a = 0; a < 8; ++a) {
+    CHECK(m->actuator_trnid[2 * a] == mj_name2id(m.get(), mjOBJ_JOINT, order[a]));
+    CHECK(m->actuator_gear[6 * a] == 30.0);
+  }
+  // qpos order hip_1, ankle_1, … after the free joint; ankle 1's range 30…70°.
+  CHECK(m->jnt_qposadr[mj_name2id(m.get(), mjOBJ_JOINT, "hip_1")] == 7);
+  CHECK(m->jnt_qposadr[mj_name2id(m.get(), mjOBJ_JOINT, "ankle_4")] == 14);
+  const int a1 = mj_name2id(m.get(), mjOBJ_JOINT, "ankle_1");
+  CHECK(m->jnt_range[2 * a1] == Approx(30 * M_PI / 180));
+  CHECK(m->jnt_range[2 * a1 + 1] == Approx(70 * M_PI / 180));
+}
+
+TEST_CASE("ant-xy: observation, reward along the direction, redraws, determinism, set_state", "[envs][ant]") {
+  auto env = make_task("ant-xy");
+  REQUIRE(env->observation_space().dim == 29);
+  REQUIRE(env->action_space().dim == 8);
+  auto& ant = dynamic_cast<AntXYEnv&>(*env);
+  std::vector<float> obs(29), obs2(29);
+  env->reset(7, obs.data());
+  const auto* d = static_cast<const mjData*>(env->mj_data());
+  CHECK(obs[0] == float(d->qpos[2]));  // qpos[2:] first
+  CHECK(std::hypot(obs[27], obs[28]) == Approx(1.0).epsilon(1e-6));
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> u(-1, 1);
+  std::vector<std::vector<float>> actions(300, std::vector<float>(8));
+  for (auto& a : actions)
+    for (auto& x : a) x = u(rng);
+  double z0[2] = {ant.direction()[0], ant.direction()[1]};
+  std::vector<double> rewards;
+  std::vector<double> mid_state;
+  int steps = 0;
+  for (int t = 0; t < 300; ++t) {
+    const double x = d->qpos[0], y = d->qpos[1], zx = ant.direction()[0], zy = ant.direction()[1];
+    const auto r = env->step(actions[size_t(t)].data(), obs.data());
+    CHECK(!r.unstable);
+    CHECK(r.reward == Approx((d->qpos[0] - x) * zx + (d->qpos[1] - y) * zy).margin(1e-12));
+    rewards.push_back(r.reward);
+    ++steps;
+    if (t == 98) CHECK(ant.direction()[0] == z0[0]);
+    if (t == 99) CHECK(ant.direction()[0] != z0[0]);  // redrawn after step 100
+    if (t == 149) mid_state = env->get_state();
+    if (r.terminated || r.truncated) break;
+  }
+  // The same seed and actions give the same episode; set_state mid-episode continues it exactly.
+  auto again = make_task("ant-xy");
+  again->reset(7, obs2.data());
+  for (int t = 0; t < steps; ++t) CHECK(again->step(actions[size_t(t)].data(), obs2.data()).reward == rewards[size_t(t)]);
+  CHECK(obs2 == obs);
+  if (!mid_state.empty()) {
+    auto resumed = make_task("ant-xy");
+    resumed->reset(123, obs2.data());
+    resumed->set_state(mid_state);
+    for (int t = 150; t < steps; ++t) CHECK(resumed->step(actions[size_t(t)].data(), obs2.data()).reward == rewards[size_t(t)]);
+    CHECK(obs2 == obs);
+  }
+  CHECK_THROWS_WITH(env->set_state({1, 2}), Catch::Contains("ant-xy: set_state"));
+}
+
+TEST_CASE("ant-xy: standing still stays healthy; falling over terminates", "[envs][ant]") {
+  auto env = make_task("ant-xy");
+  std::vector<float> obs(29), zero(8, 0.f);
+  env->reset(3, obs.data());
+  for (int t = 0; t < 100; ++t) {
+    const auto r = env->step(zero.data(), obs.data());
+    REQUIRE(!r.terminated);
+  }
+  const auto* d = static_cast<const mjData*>(env->mj_data());
+  CHECK(d->qpos[2] > 0.2);
+  CHECK(d->qpos[2] < 1.0);
+  // Lifted above 1.0: unhealthy, terminated at the next step.
+  auto s = env->get_state();
+  s[2] = 1.5;
+  env->set_state(s);
+  CHECK(env->step(zero.data(), obs.data()).terminated);
+}
