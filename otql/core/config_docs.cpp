@@ -41,6 +41,7 @@ const std::map<std::string, std::string>& config_docs() {
       {"runner.checkpoint_every", "gradient steps between checkpoints"},
       {"runner.online.env_steps", "environment steps of the online phase"},
       {"runner.online.warmup_steps", "first online env steps: base policy only, no updates"},
+      {"runner.online.warmup_policy", "who acts in the warmup steps: agent (the base policy) | uniform (random actions in [-1, 1], SAC's start)"},
       {"runner.online.num_envs", "collection envs stepped in lockstep"},
       {"runner.online.utd", "gradient updates per collected action chunk"},
       {"runner.online.capacity", "transitions in the online part of the replay buffer (a ring)"},

@@ -161,11 +161,12 @@ void Collector::start_episode(int64_t e) {
 }
 
 Collector::Stats Collector::collect_chunk(Agent& agent, int64_t horizon, ReplayBuffer& buffer,
-                                          const torch::Device& device) {
+                                          const torch::Device& device, bool uniform) {
   const int64_t E = vec_.size(), od = vec_.obs_dim(), width = horizon * vec_.act_dim();
   std::vector<int64_t> rows(static_cast<size_t>(E));
   for (int64_t e = 0; e < E; ++e) rows[size_t(e)] = e;
-  const auto chunk = act_rows(agent, vec_, obs_, rows, od, device);
+  // Uniform actions in [−1, 1] from the run's random stream (checkpointed), or the agent's.
+  const auto chunk = uniform ? (torch::rand({E, width}) * 2 - 1) : act_rows(agent, vec_, obs_, rows, od, device);
   std::vector<float> actions(size_t(E * width));
   scatter_rows(chunk, rows, width, actions);
   for (auto& t : chunk_) t.clear();

@@ -55,7 +55,9 @@ class Collector {
   struct Stats {
     int64_t steps = 0, chunks = 0, episodes = 0, successes = 0;
   };
-  Stats collect_chunk(Agent& agent, int64_t horizon, ReplayBuffer& buffer, const torch::Device& device);
+  // `uniform`: actions drawn uniformly in [−1, 1] instead of the agent's (online.warmup_policy).
+  Stats collect_chunk(Agent& agent, int64_t horizon, ReplayBuffer& buffer, const torch::Device& device,
+                      bool uniform = false);
 
   void save(torch::serialize::OutputArchive& out) const;
   void load(torch::serialize::InputArchive& in);

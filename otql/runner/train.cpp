@@ -328,8 +328,10 @@ class Trainer {
       // checkpoint, if the agent loads one, brings its own).
       const auto& box = env_->observation_space();
       for (int k = 0; k < box.dim; ++k) {
-        ctx.obs_mean.push_back(0.5f * (box.low[size_t(k)] + box.high[size_t(k)]));
-        ctx.obs_std.push_back(float((box.high[size_t(k)] - box.low[size_t(k)]) / std::sqrt(12.0)));
+        const double lo = box.low[size_t(k)], hi = box.high[size_t(k)];
+        const bool bounded = std::isfinite(lo) && std::isfinite(hi);  // unbounded (e.g. velocities): raw
+        ctx.obs_mean.push_back(bounded ? float(0.5 * (lo + hi)) : 0.f);
+        ctx.obs_std.push_back(bounded ? float(std::max(1e-2, (hi - lo) / std::sqrt(12.0))) : 1.f);
       }
     }
     if (rc_.obs_normalization == "none")
@@ -383,7 +385,8 @@ class Trainer {
   void online_phase() {
     const auto& on = rc_.online;
     while (st_.env_steps < on.env_steps) {
-      const auto s = collector_->collect_chunk(*agent_, rc_.horizon, *buffer_, device_);
+      const bool uniform = on.warmup_policy == "uniform" && st_.env_steps < on.warmup_steps;
+      const auto s = collector_->collect_chunk(*agent_, rc_.horizon, *buffer_, device_, uniform);
       st_.env_steps += s.steps;
       st_.episodes += s.episodes;
       st_.train_successes += s.successes;

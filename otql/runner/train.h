@@ -32,7 +32,8 @@ class RunDir;
 
 struct OnlineConfig {
   int64_t env_steps = 100000;   // environment steps of the online phase
-  int64_t warmup_steps = 5000;  // first env steps: base policy only, no updates
+  int64_t warmup_steps = 5000;  // first env steps: no updates
+  std::string warmup_policy = "agent";  // who acts in them: the agent (base policy) | uniform actions (SAC's start)
   int64_t num_envs = 1;         // collection envs stepped in lockstep
   int64_t utd = 1;              // gradient updates per collected action chunk
   int64_t capacity = 1000000;   // online part of the replay buffer (ring)
@@ -40,6 +41,7 @@ struct OnlineConfig {
   void visit(V& v) {
     v("env_steps", env_steps, at_least(1));
     v("warmup_steps", warmup_steps, at_least(0));
+    v("warmup_policy", warmup_policy, one_of({"agent", "uniform"}));
     v("num_envs", num_envs, at_least(1));
     v("utd", utd, at_least(1));
     v("capacity", capacity, at_least(1));
