@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "envs/locomotion/ant.h"
+#include "envs/locomotion/antmaze.h"
 #include "envs/manip/manip_tasks.h"
 #include "envs/pointmaze/pointmaze_env.h"
 
@@ -31,6 +32,18 @@ const CompiledMaze& compiled_maze(const pointmaze::MazeSpec& spec) {
   return it->second;
 }
 
+// The same for the ant's mazes (the reference mazes only).
+const MjModelPtr& compiled_antmaze(const pointmaze::MazeSpec& spec) {
+  static std::mutex mu;
+  static std::map<std::string, MjModelPtr> cache;
+  std::lock_guard<std::mutex> lock(mu);
+  auto it = cache.find(spec.name);
+  if (it == cache.end())
+    it = cache.emplace(spec.name, load_model_from_xml(locomotion::antmaze_mjcf(*compiled_maze(spec).maze),
+                                                      "antmaze-" + spec.name)).first;
+  return it->second;
+}
+
 std::mutex g_custom_mu;
 std::vector<pointmaze::MazeSpec> g_custom;
 
@@ -46,7 +59,7 @@ std::vector<pointmaze::MazeSpec> all_mazes() {
 
 void validate_observation(const ObservationConfig& cfg, const std::string& task, const std::string& file) {
   if (!cfg.pixels()) return;
-  if (task.rfind("pointmaze-", 0) == 0 || task == "ant-xy")
+  if (task.rfind("pointmaze-", 0) == 0 || task.rfind("antmaze-", 0) == 0 || task == "ant-xy")
     throw ConfigError(file + ": obs_mode: pixels needs a manipulation task (" + task + " has none)");
   if (cfg.cameras.empty()) throw ConfigError(file + ": cameras: list at least one camera (front, wrist)");
   for (size_t i = 0; i < cfg.cameras.size(); ++i) {
@@ -101,6 +114,10 @@ std::vector<TaskInfo> registered_tasks() {
                          std::to_string(spec.rows.front().size()) + "), cell (" + std::to_string(s.i) + "," +
                          std::to_string(s.j) + ") -> (" + std::to_string(g.i) + "," + std::to_string(g.j) + ")"});
     }
+  for (const auto& spec : pointmaze::reference_mazes())
+    for (size_t k = 0; k < spec.tasks.size(); ++k)
+      out.push_back({"antmaze-" + spec.name + "-task" + std::to_string(k + 1),
+                     "OGBench's ant in the " + spec.name + " maze, the point maze's task " + std::to_string(k + 1)});
   for (const auto& t : manip::manip_tasks()) out.push_back({t.name, t.description});
   out.push_back({"ant-xy", "OGBench's ant walking toward a direction redrawn every 100 steps (the walking expert's training task)"});
   return out;
@@ -109,6 +126,13 @@ std::vector<TaskInfo> registered_tasks() {
 std::unique_ptr<Env> make_task(const std::string& name) {
   if (auto env = manip::make_manip_task(name)) return env;
   if (name == "ant-xy") return std::make_unique<locomotion::AntXYEnv>();
+  if (name.rfind("antmaze-", 0) == 0)
+    for (const auto& spec : pointmaze::reference_mazes())
+      for (size_t k = 0; k < spec.tasks.size(); ++k) {
+        if (name != "antmaze-" + spec.name + "-task" + std::to_string(k + 1)) continue;
+        return std::make_unique<locomotion::AntMazeEnv>(name, compiled_maze(spec).maze, compiled_antmaze(spec),
+                                                        spec.tasks[k].first, spec.tasks[k].second);
+      }
   for (const auto& spec : all_mazes())
     for (size_t k = 0; k < spec.tasks.size(); ++k) {
       if (name != "pointmaze-" + spec.name + "-task" + std::to_string(k + 1)) continue;

@@ -20,7 +20,7 @@ constexpr Leg kLegs[4] = {{1, 1, "-1 1 0", 30, 70}, {-1, 1, "1 1 0", -70, -30}, 
                           {1, -1, "1 1 0", 30, 70}};
 }  // namespace
 
-std::string ant_mjcf(double floor_half, const std::string& extra_worldbody) {
+std::string ant_mjcf(const Floor& floor, const std::string& extra_worldbody) {
   std::ostringstream x;
   x << "<mujoco model=\"otql-ant\">\n"
        "  <compiler inertiafromgeom=\"true\" angle=\"degree\" coordinate=\"local\"/>\n"
@@ -32,8 +32,9 @@ std::string ant_mjcf(double floor_half, const std::string& extra_worldbody) {
        "  </default>\n"
        "  <worldbody>\n"
        "    <light directional=\"true\" pos=\"0 0 10\" dir=\"0 0 -1\"/>\n"
-       "    <geom name=\"floor\" type=\"plane\" pos=\"0 0 0\" size=\""
-    << floor_half << " " << floor_half << " 40\" conaffinity=\"1\" rgba=\"0.8 0.9 0.8 1\"/>\n"
+       "    <geom name=\"floor\" type=\"plane\" pos=\""
+    << floor.x << " " << floor.y << " 0\" size=\"" << floor.half_x << " " << floor.half_y
+    << " 40\" conaffinity=\"1\" rgba=\"0.8 0.9 0.8 1\"/>\n"
     << extra_worldbody
     << "    <body name=\"torso\" pos=\"0 0 0.75\">\n"
        "      <camera name=\"track\" mode=\"trackcom\" pos=\"0 -3 0.3\" xyaxes=\"1 0 0 0 0 1\"/>\n"
@@ -64,6 +65,15 @@ std::string ant_mjcf(double floor_half, const std::string& extra_worldbody) {
 const MjModelPtr& ant_model() {
   static const MjModelPtr m = load_model_from_xml(ant_mjcf(), "ant");
   return m;
+}
+
+void ant_reset(const mjModel* m, mjData* d, std::mt19937_64& rng) {
+  mj_resetData(m, d);
+  std::uniform_real_distribution<double> u(-0.1, 0.1);
+  std::normal_distribution<double> n(0, 1);
+  for (int k = 0; k < m->nq; ++k) d->qpos[k] = m->qpos0[k] + u(rng);
+  for (int k = 0; k < m->nv; ++k) d->qvel[k] = 0.1 * n(rng);
+  mj_forward(m, d);
 }
 
 bool ant_physics_step(const mjModel* m, mjData* d, const float* action) {
@@ -103,15 +113,8 @@ void AntXYEnv::draw_direction() {
 
 void AntXYEnv::reset(uint64_t seed, float* obs) {
   seed_ = seed, draws_ = 0, t_ = 0;
-  auto* m = model_.get();
-  auto* d = data_.get();
-  mj_resetData(m, d);
   std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(-0.1, 0.1);
-  std::normal_distribution<double> n(0, 1);
-  for (int k = 0; k < m->nq; ++k) d->qpos[k] = m->qpos0[k] + u(rng);
-  for (int k = 0; k < m->nv; ++k) d->qvel[k] = 0.1 * n(rng);
-  mj_forward(m, d);
+  ant_reset(model_.get(), data_.get(), rng);
   draw_direction();
   write_obs(obs);
 }

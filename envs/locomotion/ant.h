@@ -24,8 +24,12 @@
 
 namespace otql::locomotion {
 
-// The ant's MJCF: floor (half-size `floor_half`), the ant, `extra_worldbody` (e.g. maze walls).
-std::string ant_mjcf(double floor_half = 40.0, const std::string& extra_worldbody = "");
+// The ant's MJCF: a floor plane at (floor_x, floor_y) of half-size (half_x, half_y), the ant,
+// and `extra_worldbody` (e.g. maze walls).
+struct Floor {
+  double x = 0, y = 0, half_x = 40, half_y = 40;
+};
+std::string ant_mjcf(const Floor& floor = {}, const std::string& extra_worldbody = "");
 const MjModelPtr& ant_model();  // the plain ant (one shared model)
 
 constexpr int kAntQpos = 15, kAntQvel = 14, kAntAct = 8;
@@ -60,6 +64,9 @@ class AntXYEnv : public Env {
   double z_[2] = {1, 0};
 };
 
+// Gymnasium's reset of the ant (ant.py reset_model): mj_resetData, qpos = qpos0 + U(−0.1, 0.1)
+// on all 15 entries, qvel = 0.1·N(0, 1), mj_forward.
+void ant_reset(const mjModel* m, mjData* d, std::mt19937_64& rng);
 // One control step of the ant: ctrl ← clip(action), 5 × mj_step; false if MuJoCo flagged bad
 // accelerations or the state is not finite.
 bool ant_physics_step(const mjModel* m, mjData* d, const float* action);

@@ -6,9 +6,12 @@
 
 #include <cmath>
 #include <cstring>
+#include <algorithm>
 #include <random>
 
 #include "envs/locomotion/ant.h"
+#include "envs/locomotion/antmaze.h"
+#include "envs/pointmaze/maze.h"
 #include "envs/registry.h"
 
 using namespace otql;
@@ -104,4 +107,54 @@ TEST_CASE("ant-xy: standing still stays healthy; falling over terminates", "[env
   s[2] = 1.5;
   env->set_state(s);
   CHECK(env->step(zero.data(), obs.data()).terminated);
+}
+
+TEST_CASE("antmaze: the maze around the ant, starts, pre-timing success, walls, set_state", "[envs][ant]") {
+  for (const std::string task : {"antmaze-medium-task1", "antmaze-large-task1", "antmaze-giant-task5"}) {
+    INFO(task);
+    auto env = make_task(task);
+    REQUIRE(env->observation_space().dim == 29);
+    REQUIRE(env->action_space().dim == 8);
+    CHECK(env->max_episode_steps() == 1000);
+    auto& am = dynamic_cast<locomotion::AntMazeEnv&>(*env);
+    const auto* m = static_cast<const mjModel*>(env->mj_model());
+    int walls = 0;
+    for (const auto& row : am.maze().rows()) walls += int(std::count(row.begin(), row.end(), '1'));
+    CHECK(m->ngeom == 1 + walls + 13);  // floor, the wall boxes, the ant's 13 geoms
+    std::vector<float> obs(29), zero(8, 0.f);
+    env->reset(5, obs.data());
+    double gx, gy;
+    pointmaze::Maze::center(am.goal_cell(), gx, gy);
+    CHECK(!env->success_from_obs(obs.data()));
+    auto r = env->step(zero.data(), obs.data());
+    CHECK(r.reward == -1.0);
+    CHECK(!r.terminated);
+    // At the goal: the next step succeeds (judged before it) and ends the episode.
+    auto s = env->get_state();
+    s[0] = gx + 0.3, s[1] = gy - 0.3;
+    env->set_state(s);
+    r = env->step(zero.data(), obs.data());
+    CHECK(r.success);
+    CHECK(r.reward == 0.0);
+    CHECK(r.terminated);
+    float at_goal[29] = {float(gx), float(gy)};
+    CHECK(env->success_from_obs(at_goal));
+    at_goal[0] += 0.6f;
+    CHECK(!env->success_from_obs(at_goal));
+  }
+  // A wall stops the ant: dropped into a wall cell's neighbour and shoved at it, it stays out.
+  auto env = make_task("antmaze-medium-task1");
+  std::vector<float> obs(29);
+  env->reset(1, obs.data());
+  auto s = env->get_state();
+  // Cell (1, 1) is free and (0, 1) is a wall in every reference maze (the border): its face at y = 4·1 − 4 − 2 = −2.
+  s[0] = 0.0, s[1] = -1.2, s[15] = 0, s[16] = -5.0;  // x, y; vx, vy toward the wall
+  env->set_state(s);
+  std::vector<float> zero(8, 0.f);
+  double min_y = 1e9;
+  for (int t = 0; t < 20; ++t) {
+    env->step(zero.data(), obs.data());
+    min_y = std::min(min_y, double(obs[1]));
+  }
+  CHECK(min_y > -2.0 + 0.25 - 0.05);  // the torso sphere (r 0.25) never enters the wall
 }
