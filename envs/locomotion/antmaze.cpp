@@ -41,17 +41,26 @@ AntMazeEnv::AntMazeEnv(std::string name, std::shared_ptr<const pointmaze::Maze> 
   act_space_.high.assign(kAntAct, 1.f);
 }
 
-void AntMazeEnv::reset(uint64_t seed, float* obs) {
-  std::mt19937_64 rng(seed);
+void AntMazeEnv::reset_at(std::mt19937_64& rng, double x, double y) {
   auto* d = data_.get();
   ant_reset(model_.get(), d, rng);
+  d->qpos[0] = x;
+  d->qpos[1] = y;
+  mj_forward(model_.get(), d);
+  t_ = 0;
+}
+
+bool AntMazeEnv::physics_step(const float* action) { return ant_physics_step(model_.get(), data_.get(), action); }
+
+void AntMazeEnv::reset(uint64_t seed, float* obs) {
+  std::mt19937_64 rng(seed);
   double x, y;
   pointmaze::Maze::center(start_, x, y);
   std::uniform_real_distribution<double> u(-kStartNoise, kStartNoise);
-  d->qpos[0] = x + u(rng);
-  d->qpos[1] = y + u(rng);
-  mj_forward(model_.get(), d);
-  t_ = 0;
+  // The ant's reset noise is drawn first, then the start's (maze.py: reset, then set_xy).
+  std::mt19937_64 ant_rng(rng());
+  const double nx = u(rng), ny = u(rng);
+  reset_at(ant_rng, x + nx, y + ny);
   write_obs(obs);
 }
 

@@ -38,6 +38,11 @@ class AntMazeEnv : public Env {
   void set_state(const std::vector<double>& state) override;
   const mjModel_* mj_model() const override { return model_.get(); }
   const mjData_* mj_data() const override { return data_.get(); }
+  // Dynamics only (navigate collection): the ant's reset noise from `rng`, then its xy at (x, y).
+  void reset_at(std::mt19937_64& rng, double x, double y);
+  bool physics_step(const float* action);  // false if the simulator became unstable
+  const mjData_* data() const { return data_.get(); }
+  void observe(float* obs) const { write_obs(obs); }
   const pointmaze::Maze& maze() const { return *maze_; }
   pointmaze::Cell goal_cell() const { return goal_; }
 

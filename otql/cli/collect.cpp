@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "envs/locomotion/collect.h"
 #include "envs/manip/collect.h"
 #include "envs/pointmaze/collect.h"
 #include "envs/registry.h"
@@ -15,6 +16,7 @@
 #include "otql/core/machine.h"
 #include "otql/core/run_dir.h"
 #include "otql/core/runtime.h"
+#include "otql/runner/train.h"
 
 namespace otql::cli {
 
@@ -27,18 +29,35 @@ int run_collect() {
   apply_runtime(cfg.runtime, g_args.config);
   register_custom_maze(cfg.maze, g_args.config);
   make_task(cfg.task);  // an unknown task stops before the run directory exists
-  const bool maze = cfg.task.rfind("pointmaze-", 0) == 0;
+  const bool ant = cfg.task.rfind("antmaze-", 0) == 0;
+  const bool maze = cfg.task.rfind("pointmaze-", 0) == 0 || ant;
   const bool plans = !maze && manip::has_plan_oracle(cfg.task);
   if (cfg.mode.empty()) cfg.mode = maze ? "navigate" : plans ? "play" : "noisy";
   if (maze != (cfg.mode == "navigate"))
     throw ConfigError(g_args.config + ": mode: '" + cfg.mode + "' does not apply to " + cfg.task +
-                      (maze ? " (point mazes collect 'navigate' data)"
+                      (maze ? " (mazes collect 'navigate' data)"
                             : " (manipulation tasks collect 'play', 'noisy' or 'demos')"));
   if (!plans && (cfg.mode == "play" || (cfg.mode == "demos" && cfg.demo_oracle == "plan")))
     throw ConfigError(g_args.config + ": " + cfg.task +
                       " has no plan oracle (OGBench's plan oracles cover cube, scene and puzzle): use mode 'noisy'" +
                       (cfg.mode == "demos" ? " or demo_oracle 'markov'" : ""));
   validate_observation(cfg.observation, cfg.task, g_args.config);
+  // The ant's low-level policy: a trained walking expert, checked before any work.
+  std::unique_ptr<Agent> expert;
+  if (ant) {
+    if (cfg.expert.empty())
+      throw ConfigError(g_args.config + ": expert: " + cfg.task +
+                        " needs the run directory of a walking expert (configs/antmaze/expert_ant_sac.yaml)");
+    TrainConfig ecfg;
+    try {
+      expert = load_run_agent(cfg.expert, "", ecfg, torch::kCPU);
+    } catch (const std::exception& e) {
+      throw ConfigError(g_args.config + ": expert: " + cfg.expert + ": " + e.what());
+    }
+    if (ecfg.task != "ant-xy")
+      throw ConfigError(g_args.config + ": expert: " + cfg.expert + " was trained on " + ecfg.task + ", not ant-xy");
+    expert->set_evaluating(true);  // the deterministic tanh(mean), OGBench's temperature 0
+  }
   if (cfg.path.empty())
     cfg.path = "datasets/" + cfg.task + "-" + cfg.mode + (cfg.observation.pixels() ? "-pixels" : "") + "-seed" +
                std::to_string(cfg.runtime.seed) + ".h5";
@@ -46,7 +65,15 @@ int run_collect() {
   const uint64_t seed = uint64_t(cfg.runtime.seed);
   TransitionData data;
   int demo_attempts = 0;
-  if (cfg.mode == "navigate") {
+  if (cfg.mode == "navigate" && ant) {
+    torch::NoGradGuard no_grad;
+    const auto policy = [&](const float* in, float* out) {
+      auto a = expert->act(torch::from_blob(const_cast<float*>(in), {1, 29}, torch::kFloat)).contiguous();
+      std::copy(a.data_ptr<float>(), a.data_ptr<float>() + 8, out);
+    };
+    data = locomotion::collect_ant_navigate(cfg.task, {int(cfg.episodes), int(cfg.episode_steps), cfg.noise, 0.5, seed},
+                                            policy);
+  } else if (cfg.mode == "navigate") {
     data = pointmaze::collect_navigate(cfg.task, {int(cfg.episodes), int(cfg.episode_steps), cfg.noise, seed});
   } else {
     manip::PixelOptions pixels;

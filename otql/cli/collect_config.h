@@ -18,7 +18,7 @@ struct CollectConfig {
   // navigate (point mazes); play, noisy or demos (manipulation); "" = navigate / play (noisy for
   // the families without a plan oracle: arrange-boxes, open-microwave)
   std::string mode;
-  double noise = 0.5;             // navigate: Gaussian action noise σ
+  double noise = 0.5;             // navigate: Gaussian action noise σ (OGBench: 0.5 point, 0.2 ant)
   double plan_noise = 0.1;        // play: the plan's noise level (OGBench --noise)
   double noise_smoothing = 0.5;   // play: its Gaussian smoothing σ in steps (OGBench --noise_smoothing)
   double max_noise = 0.1;         // noisy: ξ ~ U(0, max_noise) per episode
@@ -26,6 +26,7 @@ struct CollectConfig {
   double demo_noise = 0.02;       // demos: ξ of the action noise (markov) / the plan's noise level (plan)
   std::string demo_oracle = "markov";  // demos: markov (closed-loop expert) or plan
   ObservationConfig observation;  // manipulation: state, or pixels (frames stored next to the states)
+  std::string expert;  // navigate on antmaze: the run directory of the walking expert (sac on ant-xy)
   std::string path;  // default: datasets/<task>-<mode>-seed<seed>.h5
   MazeConfig maze;   // optional custom grid
 
@@ -45,6 +46,7 @@ struct CollectConfig {
     v("demo_noise", demo_noise, in_range(0, 1));
     v("demo_oracle", demo_oracle, one_of({"markov", "plan"}));
     observation.visit(v);
+    v("expert", expert);
     v("path", path);
   }
 };

@@ -11,6 +11,7 @@
 
 #include "envs/locomotion/ant.h"
 #include "envs/locomotion/antmaze.h"
+#include "envs/locomotion/collect.h"
 #include "envs/pointmaze/maze.h"
 #include "envs/registry.h"
 
@@ -157,4 +158,43 @@ TEST_CASE("antmaze: the maze around the ant, starts, pre-timing success, walls, 
     min_y = std::min(min_y, double(obs[1]));
   }
   CHECK(min_y > -2.0 + 0.25 - 0.05);  // the torso sphere (r 0.25) never enters the wall
+}
+
+TEST_CASE("ant navigate collection: layout, the policy's input, continuity, determinism", "[envs][ant]") {
+  locomotion::AntNavigateOptions o;
+  o.episodes = 2, o.episode_steps = 60, o.seed = 4;
+  int calls = 0;
+  bool input_ok = true;
+  std::vector<float> last_in;
+  const auto policy = [&](const float* in, float* out) {
+    ++calls;
+    input_ok &= std::abs(std::hypot(double(in[27]), double(in[28])) - 1.0) < 1e-5;  // a unit direction
+    last_in.assign(in, in + 29);
+    for (int k = 0; k < 8; ++k) out[k] = 0.3f * float((k % 2) ? 1 : -1);
+  };
+  const auto d = locomotion::collect_ant_navigate("antmaze-medium-task1", o, policy);
+  CHECK(calls == 120);
+  CHECK(input_ok);
+  REQUIRE(d.n == 120);
+  CHECK(d.obs_dim == 29);
+  CHECK(d.act_dim == 8);
+  CHECK(d.nq == 15);
+  CHECK(d.nv == 14);
+  CHECK(d.rewards.empty());
+  CHECK(d.timeouts[59] == 1);
+  CHECK(d.episode_ends[119] == 1);
+  CHECK(std::count(d.timeouts.begin(), d.timeouts.end(), 1) == 2);
+  // The last input is the last stored observation's obs[2:].
+  for (int k = 0; k < 27; ++k) CHECK(last_in[size_t(k)] == d.observations[size_t(119 * 29 + 2 + k)]);
+  for (int64_t t = 0; t + 1 < d.n; ++t) {
+    if (d.episode_ends[size_t(t)]) continue;
+    for (int k = 0; k < 29; ++k) REQUIRE(d.next_observations[size_t(t * 29 + k)] == d.observations[size_t((t + 1) * 29 + k)]);
+  }
+  for (float a : d.actions) CHECK(std::abs(a) <= 1.0f);
+  // Observation = qpos ⊕ qvel.
+  for (int k = 0; k < 15; ++k) CHECK(d.observations[size_t(k)] == d.qpos[size_t(k)]);
+  const auto again = locomotion::collect_ant_navigate("antmaze-medium-task1", o, policy);
+  CHECK(again.observations == d.observations);
+  CHECK(again.actions == d.actions);
+  CHECK_THROWS_WITH(locomotion::collect_ant_navigate("pointmaze-medium-task1", o, policy), Catch::Contains("needs an antmaze task"));
 }

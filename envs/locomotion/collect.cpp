@@ -1,0 +1,78 @@
+#include "envs/locomotion/collect.h"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include "envs/locomotion/antmaze.h"
+#include "envs/pointmaze/pointmaze_env.h"
+#include "envs/registry.h"
+
+namespace otql::locomotion {
+
+TransitionData collect_ant_navigate(const std::string& task, const AntNavigateOptions& opt, const LowLevelPolicy& policy) {
+  auto env = make_task(task);
+  auto* am = dynamic_cast<AntMazeEnv*>(env.get());
+  if (!am) throw std::invalid_argument(task + ": ant navigate collection needs an antmaze task");
+  const auto maze = std::shared_ptr<const pointmaze::Maze>(&am->maze(), [](const pointmaze::Maze*) {});
+  const auto starts = maze->free_cells(), goals = maze->vertex_cells();
+  pointmaze::MazeExpert oracle(maze);
+  std::mt19937_64 rng(opt.seed);
+  std::uniform_int_distribution<size_t> pick_start(0, starts.size() - 1), pick_goal(0, goals.size() - 1);
+  std::uniform_real_distribution<double> jitter(-1.0, 1.0);
+  std::normal_distribution<double> noise(0.0, opt.noise);
+  double gx = 0, gy = 0;
+  const auto draw_goal = [&] {
+    const auto g = goals[pick_goal(rng)];
+    oracle.set_goal(g);
+    pointmaze::Maze::center(g, gx, gy);
+    gx += jitter(rng), gy += jitter(rng);
+  };
+  TransitionData d;
+  d.n = int64_t(opt.episodes) * opt.episode_steps;
+  d.obs_dim = kAntQpos + kAntQvel, d.act_dim = kAntAct, d.nq = kAntQpos, d.nv = kAntQvel;
+  d.task = task;
+  d.generator = "otql ant navigate: BFS oracle + low-level policy, noise " + std::to_string(opt.noise);
+  d.seed = int64_t(opt.seed);
+  d.observations.reserve(size_t(d.n * d.obs_dim)), d.next_observations.reserve(size_t(d.n * d.obs_dim));
+  d.actions.reserve(size_t(d.n * d.act_dim)), d.qpos.reserve(size_t(d.n * d.nq)), d.qvel.reserve(size_t(d.n * d.nv));
+  d.timeouts.assign(size_t(d.n), 0);
+  d.episode_ends.assign(size_t(d.n), 0);
+  const auto* data = static_cast<const mjData*>(am->data());
+  std::vector<float> obs(size_t(d.obs_dim)), next(size_t(d.obs_dim)), in(size_t(d.obs_dim)), act(kAntAct);
+  for (int ep = 0; ep < opt.episodes; ++ep) {
+    double x, y;
+    pointmaze::Maze::center(starts[pick_start(rng)], x, y);
+    x += jitter(rng), y += jitter(rng);
+    std::mt19937_64 ant_rng(rng());
+    am->reset_at(ant_rng, x, y);
+    draw_goal();
+    am->observe(obs.data());
+    for (int t = 0; t < opt.episode_steps; ++t) {
+      float dir[2];
+      oracle.act(data->qpos[0], data->qpos[1], dir);  // d / (‖d‖ + 1e−6) toward the subgoal
+      std::copy(obs.begin() + 2, obs.end(), in.begin());
+      in[size_t(d.obs_dim - 2)] = dir[0], in[size_t(d.obs_dim - 1)] = dir[1];
+      policy(in.data(), act.data());
+      for (float& a : act) a = float(std::clamp(double(a) + noise(rng), -1.0, 1.0));
+      d.observations.insert(d.observations.end(), obs.begin(), obs.end());
+      d.qpos.insert(d.qpos.end(), data->qpos, data->qpos + kAntQpos);
+      d.qvel.insert(d.qvel.end(), data->qvel, data->qvel + kAntQvel);
+      d.actions.insert(d.actions.end(), act.begin(), act.end());
+      if (!am->physics_step(act.data()))
+        throw std::runtime_error(task + ": the simulation became unstable in episode " + std::to_string(ep));
+      am->observe(next.data());
+      d.next_observations.insert(d.next_observations.end(), next.begin(), next.end());
+      if (std::hypot(data->qpos[0] - gx, data->qpos[1] - gy) <= opt.goal_tolerance) draw_goal();
+      obs.swap(next);
+    }
+    const size_t last = size_t(int64_t(ep + 1) * opt.episode_steps - 1);
+    d.timeouts[last] = d.episode_ends[last] = 1;
+  }
+  return d;
+}
+
+}  // namespace otql::locomotion
