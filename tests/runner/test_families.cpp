@@ -1,5 +1,6 @@
 // The registry smoke test across task families: every registered agent trains a few steps on
-// every manipulation family's data (play data from the plan oracle; the online tasks' demos),
+// every manipulation family's data (play data from the plan oracle; the online tasks' demos)
+// and on the ant maze's (navigate data with a stand-in walking policy),
 // checkpoints (the run's final evaluation: one episode), and its checkpoint acts on the family's
 // observations. One test case per family, so that ctest runs them side by side. (The point
 // maze's version is in test_runner.cpp.)
@@ -10,6 +11,7 @@
 #include <fstream>
 
 #include "agents/agent.h"
+#include "envs/locomotion/collect.h"
 #include "envs/manip/collect.h"
 #include "envs/registry.h"
 #include "otql/core/run_dir.h"
@@ -26,7 +28,13 @@ void every_agent_on(const std::string& task) {
   fs::create_directories(dir);
   {
     const auto data_path = (dir / (task + ".h5")).string();
-    if (task == "arrange-boxes" || task == "open-microwave") {
+    if (task.rfind("antmaze-", 0) == 0) {  // navigate data with a stand-in low-level policy
+      locomotion::AntNavigateOptions o;
+      o.episodes = 1, o.episode_steps = 40, o.seed = 3;
+      write_dataset(data_path, locomotion::collect_ant_navigate(task, o, [](const float*, float* a) {
+                      for (int k = 0; k < 8; ++k) a[k] = 0.5f * float(k % 3) - 0.5f;
+                    }));
+    } else if (task == "arrange-boxes" || task == "open-microwave") {
       manip::DemoOptions o;
       o.episodes = 1, o.seed = 3;
       write_dataset(data_path, manip::collect_demos(task, o));
@@ -72,3 +80,4 @@ TEST_CASE("every registered agent trains, checkpoints and acts on scene", "[runn
 TEST_CASE("every registered agent trains, checkpoints and acts on puzzle-3x3", "[runner][families]") { every_agent_on("puzzle-3x3-task1"); }
 TEST_CASE("every registered agent trains, checkpoints and acts on arrange-boxes", "[runner][families]") { every_agent_on("arrange-boxes"); }
 TEST_CASE("every registered agent trains, checkpoints and acts on open-microwave", "[runner][families]") { every_agent_on("open-microwave"); }
+TEST_CASE("every registered agent trains, checkpoints and acts on antmaze", "[runner][families]") { every_agent_on("antmaze-large-task1"); }
