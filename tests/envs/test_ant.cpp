@@ -12,6 +12,7 @@
 #include "envs/locomotion/ant.h"
 #include "envs/locomotion/antmaze.h"
 #include "envs/locomotion/collect.h"
+#include "envs/locomotion/humanoid.h"
 #include "envs/pointmaze/maze.h"
 #include "envs/registry.h"
 
@@ -197,4 +198,55 @@ TEST_CASE("ant navigate collection: layout, the policy's input, continuity, dete
   CHECK(again.observations == d.observations);
   CHECK(again.actions == d.actions);
   CHECK_THROWS_WITH(locomotion::collect_ant_navigate("pointmaze-medium-task1", o, policy), Catch::Contains("needs an antmaze task"));
+}
+
+TEST_CASE("humanoid: the model compiles to OGBench's sizes, masses, body ids and motors", "[envs][humanoid]") {
+  const auto& m = locomotion::humanoid_model();
+  CHECK(m->nq == 28);
+  CHECK(m->nv == 27);
+  CHECK(m->nu == 21);
+  CHECK(m->opt.timestep == 0.005);
+  CHECK(m->opt.integrator == mjINT_EULER);
+  double total = 0;
+  for (int b = 1; b < m->nbody; ++b) total += m->body_mass[b];
+  CHECK(total == Approx(40.84).margin(0.01));  // locomotion-reference.md §3
+  const auto mass = [&](const char* b) { return m->body_mass[mj_name2id(m.get(), mjOBJ_BODY, b)]; };
+  CHECK(mass("torso") == Approx(5.854).margin(1e-3));
+  CHECK(mass("head") == Approx(3.054).margin(1e-3));
+  CHECK(mass("lower_waist") == Approx(2.262).margin(1e-3));
+  CHECK(mass("pelvis") == Approx(6.616).margin(1e-3));
+  CHECK(mass("right_thigh") == Approx(4.752).margin(1e-3));
+  CHECK(mass("right_shin") == Approx(2.756).margin(1e-3));
+  CHECK(mass("left_foot") == Approx(1.131).margin(1e-3));
+  CHECK(mass("right_upper_arm") == Approx(1.661).margin(1e-3));
+  CHECK(mass("left_lower_arm") == Approx(0.961).margin(1e-3));
+  CHECK(mass("right_hand") == Approx(0.268).margin(1e-3));
+  // Body ids the observation reads: torso 1, head 2, right_foot 7, left_foot 10, right_hand 13, left_hand 16.
+  CHECK(mj_name2id(m.get(), mjOBJ_BODY, "torso") == 1);
+  CHECK(mj_name2id(m.get(), mjOBJ_BODY, "head") == 2);
+  CHECK(mj_name2id(m.get(), mjOBJ_BODY, "right_foot") == 7);
+  CHECK(mj_name2id(m.get(), mjOBJ_BODY, "left_foot") == 10);
+  CHECK(mj_name2id(m.get(), mjOBJ_BODY, "right_hand") == 13);
+  CHECK(mj_name2id(m.get(), mjOBJ_BODY, "left_hand") == 16);
+  // qpos[7:28]: abdomen_z, _y, _x; right hip_x, hip_z, hip_y, knee, ankle_y, ankle_x; left the same; arms.
+  CHECK(m->jnt_qposadr[mj_name2id(m.get(), mjOBJ_JOINT, "abdomen_z")] == 7);
+  CHECK(m->jnt_qposadr[mj_name2id(m.get(), mjOBJ_JOINT, "right_ankle_x")] == 15);
+  CHECK(m->jnt_qposadr[mj_name2id(m.get(), mjOBJ_JOINT, "left_hip_x")] == 16);
+  CHECK(m->jnt_qposadr[mj_name2id(m.get(), mjOBJ_JOINT, "left_elbow")] == 27);
+  // Motors: abdomen_y first, gears as OGBench's; the big classes' damping and stiffness.
+  CHECK(m->actuator_trnid[0] == mj_name2id(m.get(), mjOBJ_JOINT, "abdomen_y"));
+  CHECK(m->actuator_gear[6 * 5] == 120.0);   // right_hip_y
+  CHECK(m->actuator_gear[6 * 20] == 40.0);   // left_elbow
+  const int hy = mj_name2id(m.get(), mjOBJ_JOINT, "right_hip_y"), kn = mj_name2id(m.get(), mjOBJ_JOINT, "right_knee");
+  CHECK(m->jnt_stiffness[hy] == 20.0);
+  CHECK(m->dof_damping[m->jnt_dofadr[hy]] == 5.0);
+  CHECK(m->jnt_stiffness[kn] == 1.0);
+  CHECK(m->dof_damping[m->jnt_dofadr[kn]] == 0.2);
+  CHECK(m->nsensordata == 3);  // the torso's subtree linear velocity
+  // A few seconds of zero action: the simulation stays finite (it falls, as a limp body does).
+  auto d = make_data(m.get());
+  mj_forward(m.get(), d.get());
+  for (int t = 0; t < 400; ++t) mj_step(m.get(), d.get());
+  CHECK(d->warning[mjWARN_BADQACC].number == 0);
+  for (int k = 0; k < m->nq; ++k) CHECK(std::isfinite(d->qpos[k]));
 }

@@ -1,0 +1,121 @@
+#include "envs/locomotion/humanoid.h"
+
+#include <sstream>
+
+namespace otql::locomotion {
+
+namespace {
+
+struct Hinge {
+  const char* name;
+  const char* pos;  // "" = the body origin
+  const char* axis;
+  int lo, hi;
+  const char* cls;        // "" = body, big_joint, big_stiff_joint
+  const char* stiffness;  // "" = the class's
+};
+
+void hinge(std::ostringstream& x, const Hinge& h, const std::string& indent) {
+  x << indent << "<joint name=\"" << h.name << "\" axis=\"" << h.axis << "\" range=\"" << h.lo << " " << h.hi << "\"";
+  if (*h.pos) x << " pos=\"" << h.pos << "\"";
+  if (*h.cls) x << " class=\"" << h.cls << "\"";
+  if (*h.stiffness) x << " stiffness=\"" << h.stiffness << "\"";
+  x << "/>\n";
+}
+
+void capsule(std::ostringstream& x, const char* name, const char* fromto, const char* r, const std::string& indent) {
+  x << indent << "<geom name=\"" << name << "\" fromto=\"" << fromto << "\" size=\"" << r << "\"/>\n";
+}
+
+// One leg; s = "right" or "left" (y mirrored, and the left hip's x and z axes reversed).
+void leg(std::ostringstream& x, bool right) {
+  const std::string s = right ? "right" : "left", in = "          ";
+  x << in << "<body name=\"" << s << "_thigh\" pos=\"0 " << (right ? "-.1" : ".1") << " -.04\">\n";
+  hinge(x, {(s + "_hip_x").c_str(), "", right ? "1 0 0" : "-1 0 0", -25, 5, "big_joint", ""}, in + "  ");
+  hinge(x, {(s + "_hip_z").c_str(), "", right ? "0 0 1" : "0 0 -1", -60, 35, "big_joint", ""}, in + "  ");
+  hinge(x, {(s + "_hip_y").c_str(), "", "0 1 0", right ? -110 : -120, 20, "big_stiff_joint", ""}, in + "  ");
+  capsule(x, (s + "_thigh").c_str(), right ? "0 0 0 0 .01 -.34" : "0 0 0 0 -.01 -.34", ".06", in + "  ");
+  x << in << "  <body name=\"" << s << "_shin\" pos=\"0 " << (right ? ".01" : "-.01") << " -.403\">\n";
+  hinge(x, {(s + "_knee").c_str(), "0 0 .02", "0 -1 0", -160, 2, "", ""}, in + "    ");
+  capsule(x, (s + "_shin").c_str(), "0 0 0 0 0 -.3", ".049", in + "    ");
+  x << in << "    <body name=\"" << s << "_foot\" pos=\"0 0 -.39\">\n";
+  hinge(x, {(s + "_ankle_y").c_str(), "0 0 .08", "0 1 0", -50, 50, "", "6"}, in + "      ");
+  hinge(x, {(s + "_ankle_x").c_str(), "0 0 .04", "1 0 .5", -50, 50, "", "3"}, in + "      ");
+  capsule(x, (s + "_foot_a").c_str(), right ? "-.07 -.02 0 .14 -.04 0" : "-.07 .02 0 .14 .04 0", ".027", in + "      ");
+  capsule(x, (s + "_foot_b").c_str(), right ? "-.07 0 0 .14 .02 0" : "-.07 0 0 .14 -.02 0", ".027", in + "      ");
+  x << in << "    </body>\n" << in << "  </body>\n" << in << "</body>\n";
+}
+
+void arm(std::ostringstream& x, bool right) {
+  const std::string s = right ? "right" : "left", in = "      ";
+  x << in << "<body name=\"" << s << "_upper_arm\" pos=\"0 " << (right ? "-.17" : ".17") << " .06\">\n";
+  hinge(x, {(s + "_shoulder1").c_str(), "", right ? "2 1 1" : "2 -1 1", right ? -85 : -60, right ? 60 : 85, "", ""}, in + "  ");
+  hinge(x, {(s + "_shoulder2").c_str(), "", right ? "0 -1 1" : "0 1 1", right ? -85 : -60, right ? 60 : 85, "", ""}, in + "  ");
+  capsule(x, (s + "_upper_arm").c_str(), right ? "0 0 0 .16 -.16 -.16" : "0 0 0 .16 .16 -.16", ".04", in + "  ");
+  x << in << "  <body name=\"" << s << "_lower_arm\" pos=\".18 " << (right ? "-.18" : ".18") << " -.18\">\n";
+  hinge(x, {(s + "_elbow").c_str(), "", right ? "0 -1 1" : "0 -1 -1", -90, 50, "", "0"}, in + "    ");
+  capsule(x, (s + "_lower_arm").c_str(), right ? ".01 .01 .01 .17 .17 .17" : ".01 -.01 .01 .17 -.17 .17", ".031", in + "    ");
+  x << in << "    <body name=\"" << s << "_hand\" pos=\".18 " << (right ? ".18" : "-.18") << " .18\">\n"
+    << in << "      <geom name=\"" << s << "_hand\" type=\"sphere\" size=\".04\"/>\n"
+    << in << "    </body>\n" << in << "  </body>\n" << in << "</body>\n";
+}
+
+}  // namespace
+
+std::string humanoid_mjcf(const std::string& extra_worldbody) {
+  std::ostringstream x;
+  x << "<mujoco model=\"otql-humanoid\">\n"
+       "  <option timestep=\"0.005\"/>\n"
+       "  <default>\n"
+       "    <motor ctrlrange=\"-1 1\" ctrllimited=\"true\"/>\n"
+       "    <default class=\"body\">\n"
+       "      <geom type=\"capsule\" condim=\"1\" friction=\"0.7\" solimp=\"0.9 0.99 0.003\" solref=\"0.015 1\" rgba=\"0.7 0.5 0.3 1\"/>\n"
+       "      <joint type=\"hinge\" damping=\"0.2\" stiffness=\"1\" armature=\"0.01\" limited=\"true\" solimplimit=\"0 0.99 0.01\"/>\n"
+       "      <default class=\"big_joint\">\n"
+       "        <joint damping=\"5\" stiffness=\"10\"/>\n"
+       "        <default class=\"big_stiff_joint\"><joint stiffness=\"20\"/></default>\n"
+       "      </default>\n"
+       "    </default>\n"
+       "  </default>\n"
+       "  <worldbody>\n"
+       "    <light directional=\"true\" pos=\"0 0 10\" dir=\"0 0 -1\"/>\n"
+       "    <geom name=\"floor\" type=\"plane\" conaffinity=\"1\" size=\"100 100 .2\" rgba=\"0.2 0.25 0.3 1\"/>\n"
+    << extra_worldbody
+    << "    <body name=\"torso\" pos=\"0 0 1.5\" childclass=\"body\">\n"
+       "      <freejoint name=\"root\"/>\n"
+       "      <geom name=\"torso\" fromto=\"0 -.07 0 0 .07 0\" size=\".07\"/>\n"
+       "      <geom name=\"upper_waist\" fromto=\"-.01 -.06 -.12 -.01 .06 -.12\" size=\".06\"/>\n"
+       "      <body name=\"head\" pos=\"0 0 .19\">\n"
+       "        <geom name=\"head\" type=\"sphere\" size=\".09\"/>\n"
+       "      </body>\n"
+       "      <body name=\"lower_waist\" pos=\"-.01 0 -.26\" quat=\"1 0 -.002 0\">\n"
+       "        <geom name=\"lower_waist\" fromto=\"0 -.06 0 0 .06 0\" size=\".06\"/>\n";
+  hinge(x, {"abdomen_z", "0 0 .065", "0 0 1", -45, 45, "big_stiff_joint", ""}, "        ");
+  hinge(x, {"abdomen_y", "0 0 .065", "0 1 0", -75, 30, "big_joint", ""}, "        ");
+  x << "        <body name=\"pelvis\" pos=\"0 0 -.165\" quat=\"1 0 -.002 0\">\n";
+  hinge(x, {"abdomen_x", "0 0 .1", "1 0 0", -35, 35, "big_joint", ""}, "          ");
+  x << "          <geom name=\"butt\" fromto=\"-.02 -.07 0 -.02 .07 0\" size=\".09\"/>\n";
+  leg(x, true);
+  leg(x, false);
+  x << "        </body>\n      </body>\n";
+  arm(x, true);
+  arm(x, false);
+  x << "    </body>\n  </worldbody>\n  <actuator>\n";
+  const std::pair<const char*, int> motors[21] = {
+      {"abdomen_y", 40},        {"abdomen_z", 40},        {"abdomen_x", 40},     {"right_hip_x", 40},
+      {"right_hip_z", 40},      {"right_hip_y", 120},     {"right_knee", 80},    {"right_ankle_x", 20},
+      {"right_ankle_y", 20},    {"left_hip_x", 40},       {"left_hip_z", 40},    {"left_hip_y", 120},
+      {"left_knee", 80},        {"left_ankle_x", 20},     {"left_ankle_y", 20},  {"right_shoulder1", 20},
+      {"right_shoulder2", 20},  {"right_elbow", 40},      {"left_shoulder1", 20}, {"left_shoulder2", 20},
+      {"left_elbow", 40}};
+  for (const auto& [j, g] : motors) x << "    <motor name=\"" << j << "\" joint=\"" << j << "\" gear=\"" << g << "\"/>\n";
+  x << "  </actuator>\n  <sensor>\n    <subtreelinvel name=\"torso_subtreelinvel\" body=\"torso\"/>\n  </sensor>\n</mujoco>\n";
+  return x.str();
+}
+
+const MjModelPtr& humanoid_model() {
+  static const MjModelPtr m = load_model_from_xml(humanoid_mjcf(), "humanoid");
+  return m;
+}
+
+}  // namespace otql::locomotion
