@@ -5,7 +5,7 @@
 #include <stdexcept>
 
 #include "envs/locomotion/ant.h"
-#include "envs/locomotion/antmaze.h"
+#include "envs/locomotion/locomaze.h"
 #include "envs/manip/manip_tasks.h"
 #include "envs/pointmaze/pointmaze_env.h"
 
@@ -32,16 +32,21 @@ const CompiledMaze& compiled_maze(const pointmaze::MazeSpec& spec) {
   return it->second;
 }
 
-// The same for the ant's mazes (the reference mazes only).
-const MjModelPtr& compiled_antmaze(const pointmaze::MazeSpec& spec) {
+// The same for the walkers' mazes (the reference mazes only).
+const MjModelPtr& compiled_locomaze(const pointmaze::MazeSpec& spec, locomotion::Walker walker) {
   static std::mutex mu;
   static std::map<std::string, MjModelPtr> cache;
   std::lock_guard<std::mutex> lock(mu);
-  auto it = cache.find(spec.name);
+  const std::string key = (walker == locomotion::Walker::Ant ? "antmaze-" : "humanoidmaze-") + spec.name;
+  auto it = cache.find(key);
   if (it == cache.end())
-    it = cache.emplace(spec.name, load_model_from_xml(locomotion::antmaze_mjcf(*compiled_maze(spec).maze),
-                                                      "antmaze-" + spec.name)).first;
+    it = cache.emplace(key, load_model_from_xml(locomotion::locomaze_mjcf(*compiled_maze(spec).maze, walker), key)).first;
   return it->second;
+}
+
+// OGBench's locomaze mazes: the ant in medium, large and giant; the humanoid in medium and large.
+bool has_walker_maze(const std::string& maze, locomotion::Walker walker) {
+  return walker == locomotion::Walker::Ant || maze != "giant";
 }
 
 std::mutex g_custom_mu;
@@ -59,7 +64,8 @@ std::vector<pointmaze::MazeSpec> all_mazes() {
 
 void validate_observation(const ObservationConfig& cfg, const std::string& task, const std::string& file) {
   if (!cfg.pixels()) return;
-  if (task.rfind("pointmaze-", 0) == 0 || task.rfind("antmaze-", 0) == 0 || task == "ant-xy")
+  if (task.rfind("pointmaze-", 0) == 0 || task.rfind("antmaze-", 0) == 0 || task.rfind("humanoidmaze-", 0) == 0 ||
+      task == "ant-xy")
     throw ConfigError(file + ": obs_mode: pixels needs a manipulation task (" + task + " has none)");
   if (cfg.cameras.empty()) throw ConfigError(file + ": cameras: list at least one camera (front, wrist)");
   for (size_t i = 0; i < cfg.cameras.size(); ++i) {
@@ -114,10 +120,14 @@ std::vector<TaskInfo> registered_tasks() {
                          std::to_string(spec.rows.front().size()) + "), cell (" + std::to_string(s.i) + "," +
                          std::to_string(s.j) + ") -> (" + std::to_string(g.i) + "," + std::to_string(g.j) + ")"});
     }
-  for (const auto& spec : pointmaze::reference_mazes())
-    for (size_t k = 0; k < spec.tasks.size(); ++k)
-      out.push_back({"antmaze-" + spec.name + "-task" + std::to_string(k + 1),
-                     "OGBench's ant in the " + spec.name + " maze, the point maze's task " + std::to_string(k + 1)});
+  for (const auto walker : {locomotion::Walker::Ant, locomotion::Walker::Humanoid})
+    for (const auto& spec : pointmaze::reference_mazes()) {
+      if (!has_walker_maze(spec.name, walker)) continue;
+      const std::string robot = walker == locomotion::Walker::Ant ? "ant" : "humanoid";
+      for (size_t k = 0; k < spec.tasks.size(); ++k)
+        out.push_back({robot + "maze-" + spec.name + "-task" + std::to_string(k + 1),
+                       "OGBench's " + robot + " in the " + spec.name + " maze, the point maze's task " + std::to_string(k + 1)});
+    }
   for (const auto& t : manip::manip_tasks()) out.push_back({t.name, t.description});
   out.push_back({"ant-xy", "OGBench's ant walking toward a direction redrawn every 100 steps (the walking expert's training task)"});
   return out;
@@ -126,13 +136,17 @@ std::vector<TaskInfo> registered_tasks() {
 std::unique_ptr<Env> make_task(const std::string& name) {
   if (auto env = manip::make_manip_task(name)) return env;
   if (name == "ant-xy") return std::make_unique<locomotion::AntXYEnv>();
-  if (name.rfind("antmaze-", 0) == 0)
+  for (const auto walker : {locomotion::Walker::Ant, locomotion::Walker::Humanoid}) {
+    const std::string prefix = walker == locomotion::Walker::Ant ? "antmaze-" : "humanoidmaze-";
+    if (name.rfind(prefix, 0) != 0) continue;
     for (const auto& spec : pointmaze::reference_mazes())
       for (size_t k = 0; k < spec.tasks.size(); ++k) {
-        if (name != "antmaze-" + spec.name + "-task" + std::to_string(k + 1)) continue;
-        return std::make_unique<locomotion::AntMazeEnv>(name, compiled_maze(spec).maze, compiled_antmaze(spec),
-                                                        spec.tasks[k].first, spec.tasks[k].second);
+        if (!has_walker_maze(spec.name, walker) || name != prefix + spec.name + "-task" + std::to_string(k + 1)) continue;
+        return std::make_unique<locomotion::LocoMazeEnv>(name, walker, compiled_maze(spec).maze,
+                                                         compiled_locomaze(spec, walker), spec.tasks[k].first,
+                                                         spec.tasks[k].second);
       }
+  }
   for (const auto& spec : all_mazes())
     for (size_t k = 0; k < spec.tasks.size(); ++k) {
       if (name != "pointmaze-" + spec.name + "-task" + std::to_string(k + 1)) continue;

@@ -7,7 +7,7 @@
 #include <random>
 #include <stdexcept>
 
-#include "envs/locomotion/antmaze.h"
+#include "envs/locomotion/locomaze.h"
 #include "envs/pointmaze/pointmaze_env.h"
 #include "envs/registry.h"
 
@@ -15,8 +15,8 @@ namespace otql::locomotion {
 
 TransitionData collect_ant_navigate(const std::string& task, const AntNavigateOptions& opt, const LowLevelPolicy& policy) {
   auto env = make_task(task);
-  auto* am = dynamic_cast<AntMazeEnv*>(env.get());
-  if (!am) throw std::invalid_argument(task + ": ant navigate collection needs an antmaze task");
+  auto* am = dynamic_cast<LocoMazeEnv*>(env.get());
+  if (!am || am->walker() != Walker::Ant) throw std::invalid_argument(task + ": ant navigate collection needs an antmaze task");
   const auto maze = std::shared_ptr<const pointmaze::Maze>(&am->maze(), [](const pointmaze::Maze*) {});
   const auto starts = maze->free_cells(), goals = maze->vertex_cells();
   pointmaze::MazeExpert oracle(maze);

@@ -1,6 +1,11 @@
 #include "envs/locomotion/humanoid.h"
 
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 namespace otql::locomotion {
 
@@ -62,7 +67,7 @@ void arm(std::ostringstream& x, bool right) {
 
 }  // namespace
 
-std::string humanoid_mjcf(const std::string& extra_worldbody) {
+std::string humanoid_mjcf(const Floor& floor, const std::string& extra_worldbody) {
   std::ostringstream x;
   x << "<mujoco model=\"otql-humanoid\">\n"
        "  <option timestep=\"0.005\"/>\n"
@@ -79,7 +84,9 @@ std::string humanoid_mjcf(const std::string& extra_worldbody) {
        "  </default>\n"
        "  <worldbody>\n"
        "    <light directional=\"true\" pos=\"0 0 10\" dir=\"0 0 -1\"/>\n"
-       "    <geom name=\"floor\" type=\"plane\" conaffinity=\"1\" size=\"100 100 .2\" rgba=\"0.2 0.25 0.3 1\"/>\n"
+       "    <geom name=\"floor\" type=\"plane\" conaffinity=\"1\" pos=\""
+    << floor.x << " " << floor.y << " 0\" size=\"" << floor.half_x << " " << floor.half_y
+    << " .2\" rgba=\"0.2 0.25 0.3 1\"/>\n"
     << extra_worldbody
     << "    <body name=\"torso\" pos=\"0 0 1.5\" childclass=\"body\">\n"
        "      <freejoint name=\"root\"/>\n"
@@ -111,6 +118,63 @@ std::string humanoid_mjcf(const std::string& extra_worldbody) {
   for (const auto& [j, g] : motors) x << "    <motor name=\"" << j << "\" joint=\"" << j << "\" gear=\"" << g << "\"/>\n";
   x << "  </actuator>\n  <sensor>\n    <subtreelinvel name=\"torso_subtreelinvel\" body=\"torso\"/>\n  </sensor>\n</mujoco>\n";
   return x.str();
+}
+
+void humanoid_reset(const mjModel* m, mjData* d, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u01(0, 1);
+  std::normal_distribution<double> n(0, 1);
+  mj_resetData(m, d);
+  auto* mm = const_cast<mjModel*>(m);  // the actuation flag, restored below
+  const int flags = mm->opt.disableflags;
+  for (int attempt = 0; attempt < 10000; ++attempt) {
+    double q[4], len = 0;
+    for (double& v : q) v = u01(rng), len += v * v;
+    len = std::sqrt(len);
+    for (int k = 0; k < 4; ++k) d->qpos[3 + k] = len > 0 ? q[k] / len : (k == 0 ? 1 : 0);
+    for (int k = 0; k < m->nv; ++k) d->qvel[k] = 0.1 * n(rng);
+    for (int j = 1; j < m->njnt; ++j) {  // every hinge uniformly in its range
+      const double lo = m->jnt_range[2 * j], hi = m->jnt_range[2 * j + 1];
+      d->qpos[m->jnt_qposadr[j]] = lo + (hi - lo) * u01(rng);
+    }
+    mm->opt.disableflags = flags | mjDSBL_ACTUATION;
+    mj_forward(m, d);
+    mm->opt.disableflags = flags;
+    if (d->ncon == 0) return;
+  }
+  throw std::runtime_error("humanoid reset: no contact-free start in 10 000 draws");
+}
+
+bool humanoid_physics_step(const mjModel* m, mjData* d, const float* action) {
+  for (int k = 0; k < m->nu; ++k) {
+    const double a = double(action[k]);
+    d->ctrl[k] = std::isfinite(a) ? std::clamp(a, -1.0, 1.0) : 0.0;
+  }
+  d->warning[mjWARN_BADQACC].number = 0;
+  mj_step2(m, d);
+  for (int s = 0; s < 4; ++s) mj_step(m, d);
+  mj_step1(m, d);
+  if (d->warning[mjWARN_BADQACC].number != 0) return false;
+  for (int k = 0; k < m->nq; ++k)
+    if (!std::isfinite(d->qpos[k])) return false;
+  return true;
+}
+
+void humanoid_observe(const mjModel* m, const mjData* d, float* obs) {
+  (void)m;
+  int o = 0;
+  obs[o++] = float(d->qpos[0]), obs[o++] = float(d->qpos[1]);       // root xy
+  for (int k = 7; k < kHumanoidQpos; ++k) obs[o++] = float(d->qpos[k]);  // the 21 hinges
+  constexpr int kTorso = 1, kHead = 2, kRightFoot = 7, kLeftFoot = 10, kRightHand = 13, kLeftHand = 16;
+  obs[o++] = float(d->xpos[3 * kHead + 2]);                           // head height
+  const double* R = d->xmat + 9 * kTorso;                              // torso → world, row-major
+  const double* p = d->xpos + 3 * kTorso;
+  for (int b : {kLeftHand, kLeftFoot, kRightHand, kRightFoot}) {      // extremities in the torso's frame
+    const double v[3] = {d->xpos[3 * b] - p[0], d->xpos[3 * b + 1] - p[1], d->xpos[3 * b + 2] - p[2]};
+    for (int i = 0; i < 3; ++i) obs[o++] = float(R[i] * v[0] + R[3 + i] * v[1] + R[6 + i] * v[2]);
+  }
+  for (int k = 6; k < 9; ++k) obs[o++] = float(R[k]);                 // torso xmat[6:9]
+  for (int k = 0; k < 3; ++k) obs[o++] = float(d->sensordata[k]);     // torso subtree COM velocity
+  for (int k = 0; k < kHumanoidQvel; ++k) obs[o++] = float(d->qvel[k]);
 }
 
 const MjModelPtr& humanoid_model() {

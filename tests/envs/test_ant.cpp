@@ -10,7 +10,7 @@
 #include <random>
 
 #include "envs/locomotion/ant.h"
-#include "envs/locomotion/antmaze.h"
+#include "envs/locomotion/locomaze.h"
 #include "envs/locomotion/collect.h"
 #include "envs/locomotion/humanoid.h"
 #include "envs/pointmaze/maze.h"
@@ -118,7 +118,7 @@ TEST_CASE("antmaze: the maze around the ant, starts, pre-timing success, walls, 
     REQUIRE(env->observation_space().dim == 29);
     REQUIRE(env->action_space().dim == 8);
     CHECK(env->max_episode_steps() == 1000);
-    auto& am = dynamic_cast<locomotion::AntMazeEnv&>(*env);
+    auto& am = dynamic_cast<locomotion::LocoMazeEnv&>(*env);
     const auto* m = static_cast<const mjModel*>(env->mj_model());
     int walls = 0;
     for (const auto& row : am.maze().rows()) walls += int(std::count(row.begin(), row.end(), '1'));
@@ -249,4 +249,44 @@ TEST_CASE("humanoid: the model compiles to OGBench's sizes, masses, body ids and
   for (int t = 0; t < 400; ++t) mj_step(m.get(), d.get());
   CHECK(d->warning[mjWARN_BADQACC].number == 0);
   for (int k = 0; k < m->nq; ++k) CHECK(std::isfinite(d->qpos[k]));
+}
+
+TEST_CASE("humanoidmaze: observation layout, reset without contact, stepping, success", "[envs][humanoid]") {
+  CHECK_THROWS(make_task("humanoidmaze-giant-task1"));  // OGBench has no humanoid giant maze here
+  for (const std::string task : {"humanoidmaze-medium-task1", "humanoidmaze-large-task3"}) {
+    INFO(task);
+    auto env = make_task(task);
+    REQUIRE(env->observation_space().dim == 69);
+    REQUIRE(env->action_space().dim == 21);
+    CHECK(env->max_episode_steps() == 2000);
+    CHECK(env->control_hz() == 40.0);
+    std::vector<float> obs(69), zero(21, 0.f);
+    env->reset(2, obs.data());
+    const auto* m = static_cast<const mjModel*>(env->mj_model());
+    const auto* d = static_cast<const mjData*>(env->mj_data());
+    CHECK(obs[0] == float(d->qpos[0]));
+    CHECK(obs[2] == float(d->qpos[7]));
+    CHECK(obs[22] == float(d->qpos[27]));
+    CHECK(obs[23] == float(d->xpos[3 * 2 + 2]));
+    CHECK(obs[42] == float(d->qvel[0]));
+    CHECK(obs[68] == float(d->qvel[26]));
+    // The torso's world-z row is a unit vector; the left hand sits within an arm's reach.
+    CHECK(std::hypot(double(obs[36]), double(obs[37]), double(obs[38])) == Approx(1.0).epsilon(1e-5));
+    CHECK(std::hypot(double(obs[24]), double(obs[25]), double(obs[26])) < 0.8);
+    const double q = std::hypot(std::hypot(d->qpos[3], d->qpos[4]), std::hypot(d->qpos[5], d->qpos[6]));
+    CHECK(q == Approx(1.0).epsilon(1e-9));
+    for (int t = 0; t < 40; ++t) {
+      const auto r = env->step(zero.data(), obs.data());
+      REQUIRE(!r.unstable);
+      CHECK(r.reward == -1.0);
+    }
+    CHECK(m->nu == 21);
+    auto& lm = dynamic_cast<locomotion::LocoMazeEnv&>(*env);
+    double gx, gy;
+    pointmaze::Maze::center(lm.goal_cell(), gx, gy);
+    auto s = env->get_state();
+    s[0] = gx, s[1] = gy;
+    env->set_state(s);
+    CHECK(env->step(zero.data(), obs.data()).terminated);
+  }
 }

@@ -1,36 +1,44 @@
-// OGBench's antmaze single-task envs (antmaze-<maze>-navigate-singletask-task<k>-v0: ogbench/
-// locomaze/maze.py with ant.py, 1d41409; ../shared/locomotion-reference.md §1-2): the ant (ant.h)
+// OGBench's locomaze single-task envs (antmaze-<maze>-navigate-singletask-task<k>-v0 and
+// humanoidmaze-…: ogbench/locomaze/maze.py with ant.py / humanoid.py, 1d41409;
+// ../shared/locomotion-reference.md §1-3): the ant (ant.h) or the humanoid (humanoid.h)
 // in the point maze's grids and tasks (pointmaze/maze.h: same cells, same centres x = 4j − 4,
 // y = 4i − 4), walls boxes of half-size (2, 2, 1) at z 1 with contype = conaffinity = 1 and the
 // ant's geom defaults, the floor at (2(W − 3), 2(H − 3)) of half-size (2W, 2H).
-//   observation: qpos (15) ⊕ qvel (14) = 29 (x, y first); action 8 in [−1, 1]; 10 Hz
-//   reset: the ant's reset noise, then qpos[0:2] = the start cell's centre + U(−1, 1) per axis
+//   ant:      observation qpos (15) ⊕ qvel (14) = 29 (x, y first); action 8; 10 Hz; 1000 steps
+//   humanoid: observation 69 (humanoid.py:106-131: root xy, qpos[7:28], head height, hands and
+//             feet in the torso's frame, the torso's world-z row, its subtree COM velocity,
+//             qvel); action 21; 40 Hz (mj_step2, 4 × mj_step, mj_step1); 2000 steps
+//   reset: the robot's reset noise, then qpos[0:2] = the start cell's centre + U(−1, 1) per axis
 //          (maze.py:373-431: its random steps shape only the goal observation, which the
 //          single-task envs do not return)
 //   success ("pre" timing): ‖qpos[0:2] − goal centre‖ ≤ 0.5 before the step; reward success − 1;
-//          terminated on success; 1000 steps (antmaze-large, -giant; medium also 1000)
+//          terminated on success
 #pragma once
 
 #include <random>
 
 #include "envs/env.h"
 #include "envs/locomotion/ant.h"
+#include "envs/locomotion/humanoid.h"
 #include "envs/pointmaze/maze.h"
 
 namespace otql::locomotion {
 
-// The maze's MJCF with the ant.
-std::string antmaze_mjcf(const pointmaze::Maze& maze);
+enum class Walker { Ant, Humanoid };
 
-class AntMazeEnv : public Env {
+// The maze's MJCF with the robot.
+std::string locomaze_mjcf(const pointmaze::Maze& maze, Walker walker);
+
+class LocoMazeEnv : public Env {
  public:
-  AntMazeEnv(std::string name, std::shared_ptr<const pointmaze::Maze> maze, MjModelPtr model, pointmaze::Cell start,
-             pointmaze::Cell goal);
+  LocoMazeEnv(std::string name, Walker walker, std::shared_ptr<const pointmaze::Maze> maze, MjModelPtr model,
+              pointmaze::Cell start, pointmaze::Cell goal);
   std::string name() const override { return name_; }
   const BoxSpace& observation_space() const override { return obs_space_; }
   const BoxSpace& action_space() const override { return act_space_; }
-  int max_episode_steps() const override { return 1000; }
-  double control_hz() const override { return 10.0; }
+  int max_episode_steps() const override { return walker_ == Walker::Ant ? 1000 : 2000; }
+  double control_hz() const override { return walker_ == Walker::Ant ? 10.0 : 40.0; }
+  Walker walker() const { return walker_; }
   void reset(uint64_t seed, float* obs) override;
   StepResult step(const float* action, float* obs) override;
   bool success_from_obs(const float* obs) const override;
@@ -52,6 +60,7 @@ class AntMazeEnv : public Env {
  private:
   void write_obs(float* obs) const;
   std::string name_;
+  Walker walker_;
   std::shared_ptr<const pointmaze::Maze> maze_;
   MjModelPtr model_;
   MjDataPtr data_;
