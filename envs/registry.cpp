@@ -4,7 +4,7 @@
 #include <mutex>
 #include <stdexcept>
 
-#include "envs/locomotion/ant.h"
+#include "envs/locomotion/walker_xy.h"
 #include "envs/locomotion/locomaze.h"
 #include "envs/manip/manip_tasks.h"
 #include "envs/pointmaze/pointmaze_env.h"
@@ -65,7 +65,7 @@ std::vector<pointmaze::MazeSpec> all_mazes() {
 void validate_observation(const ObservationConfig& cfg, const std::string& task, const std::string& file) {
   if (!cfg.pixels()) return;
   if (task.rfind("pointmaze-", 0) == 0 || task.rfind("antmaze-", 0) == 0 || task.rfind("humanoidmaze-", 0) == 0 ||
-      task == "ant-xy")
+      task == "ant-xy" || task == "humanoid-xy")
     throw ConfigError(file + ": obs_mode: pixels needs a manipulation task (" + task + " has none)");
   if (cfg.cameras.empty()) throw ConfigError(file + ": cameras: list at least one camera (front, wrist)");
   for (size_t i = 0; i < cfg.cameras.size(); ++i) {
@@ -130,12 +130,14 @@ std::vector<TaskInfo> registered_tasks() {
     }
   for (const auto& t : manip::manip_tasks()) out.push_back({t.name, t.description});
   out.push_back({"ant-xy", "OGBench's ant walking toward a direction redrawn every 100 steps (the walking expert's training task)"});
+  out.push_back({"humanoid-xy", "OGBench's humanoid standing and walking toward a direction redrawn every 200 steps (its expert's training task)"});
   return out;
 }
 
 std::unique_ptr<Env> make_task(const std::string& name) {
   if (auto env = manip::make_manip_task(name)) return env;
-  if (name == "ant-xy") return std::make_unique<locomotion::AntXYEnv>();
+  if (name == "ant-xy") return std::make_unique<locomotion::WalkerXYEnv>(locomotion::Walker::Ant);
+  if (name == "humanoid-xy") return std::make_unique<locomotion::WalkerXYEnv>(locomotion::Walker::Humanoid);
   for (const auto walker : {locomotion::Walker::Ant, locomotion::Walker::Humanoid}) {
     const std::string prefix = walker == locomotion::Walker::Ant ? "antmaze-" : "humanoidmaze-";
     if (name.rfind(prefix, 0) != 0) continue;

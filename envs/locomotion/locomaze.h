@@ -20,11 +20,10 @@
 #include "envs/env.h"
 #include "envs/locomotion/ant.h"
 #include "envs/locomotion/humanoid.h"
+#include "envs/locomotion/walker.h"
 #include "envs/pointmaze/maze.h"
 
 namespace otql::locomotion {
-
-enum class Walker { Ant, Humanoid };
 
 // The maze's MJCF with the robot.
 std::string locomaze_mjcf(const pointmaze::Maze& maze, Walker walker);

@@ -13,6 +13,7 @@
 #include "envs/locomotion/locomaze.h"
 #include "envs/locomotion/collect.h"
 #include "envs/locomotion/humanoid.h"
+#include "envs/locomotion/walker_xy.h"
 #include "envs/pointmaze/maze.h"
 #include "envs/registry.h"
 
@@ -51,7 +52,7 @@ TEST_CASE("ant-xy: observation, reward along the direction, redraws, determinism
   auto env = make_task("ant-xy");
   REQUIRE(env->observation_space().dim == 29);
   REQUIRE(env->action_space().dim == 8);
-  auto& ant = dynamic_cast<AntXYEnv&>(*env);
+  auto& ant = dynamic_cast<locomotion::WalkerXYEnv&>(*env);
   std::vector<float> obs(29), obs2(29);
   env->reset(7, obs.data());
   const auto* d = static_cast<const mjData*>(env->mj_data());
@@ -288,5 +289,32 @@ TEST_CASE("humanoidmaze: observation layout, reset without contact, stepping, su
     s[0] = gx, s[1] = gy;
     env->set_state(s);
     CHECK(env->step(zero.data(), obs.data()).terminated);
+  }
+}
+
+TEST_CASE("humanoid-xy: observation, the stand-times-progress reward, no termination, redraws", "[envs][humanoid]") {
+  // OGBench's tolerance: 1 inside the bound, gaussian 0.1 at the margin, linear 0 at the margin.
+  CHECK(locomotion::tolerance_gaussian(1.5, 1.4, 0.35, 0.1) == 1.0);
+  CHECK(locomotion::tolerance_gaussian(1.05, 1.4, 0.35, 0.1) == Approx(0.1));
+  CHECK(locomotion::tolerance_linear(0.9 - 0.95, 0.9, 1.9) == Approx(0.5));
+  CHECK(locomotion::tolerance_linear(-1.5, 0.9, 1.9) == 0.0);
+  auto env = make_task("humanoid-xy");
+  REQUIRE(env->observation_space().dim == 69);
+  REQUIRE(env->action_space().dim == 21);
+  auto& xy = dynamic_cast<locomotion::WalkerXYEnv&>(*env);
+  CHECK(xy.resample_interval() == 200);
+  std::vector<float> obs(69), zero(21, 0.f);
+  env->reset(4, obs.data());
+  const auto* d = static_cast<const mjData*>(env->mj_data());
+  for (int k = 0; k < 27; ++k) CHECK(d->qvel[k] == 0.0);  // the online reset: no velocity noise
+  CHECK(obs[0] == float(d->qpos[7]));                      // no x, y: the hinges first
+  CHECK(obs[67] == float(xy.direction()[0]));
+  for (int t = 0; t < 250; ++t) {
+    const double x = d->qpos[0], y = d->qpos[1], zx = xy.direction()[0], zy = xy.direction()[1];
+    const auto r = env->step(zero.data(), obs.data());
+    REQUIRE(!r.terminated);  // never terminates
+    const double stand = locomotion::tolerance_gaussian(d->xpos[8], 1.4, 0.35, 0.1) *
+                         locomotion::tolerance_linear(d->xmat[17], 0.9, 1.9);
+    CHECK(r.reward == Approx(stand * (1 + 100 * ((d->qpos[0] - x) * zx + (d->qpos[1] - y) * zy))).margin(1e-12));
   }
 }
