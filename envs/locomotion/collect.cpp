@@ -8,7 +8,7 @@
 #include <stdexcept>
 
 #include "envs/locomotion/locomaze.h"
-#include "envs/pointmaze/pointmaze_env.h"
+#include "envs/pointmaze/collect.h"
 #include "envs/registry.h"
 
 namespace otql::locomotion {
@@ -18,19 +18,12 @@ TransitionData collect_ant_navigate(const std::string& task, const AntNavigateOp
   auto* am = dynamic_cast<LocoMazeEnv*>(env.get());
   if (!am || am->walker() != Walker::Ant) throw std::invalid_argument(task + ": ant navigate collection needs an antmaze task");
   const auto maze = std::shared_ptr<const pointmaze::Maze>(&am->maze(), [](const pointmaze::Maze*) {});
-  const auto starts = maze->free_cells(), goals = maze->vertex_cells();
-  pointmaze::MazeExpert oracle(maze);
+  const auto starts = maze->free_cells();
+  pointmaze::NavigateGoals goal(maze);
   std::mt19937_64 rng(opt.seed);
-  std::uniform_int_distribution<size_t> pick_start(0, starts.size() - 1), pick_goal(0, goals.size() - 1);
+  std::uniform_int_distribution<size_t> pick_start(0, starts.size() - 1);
   std::uniform_real_distribution<double> jitter(-1.0, 1.0);
   std::normal_distribution<double> noise(0.0, opt.noise);
-  double gx = 0, gy = 0;
-  const auto draw_goal = [&] {
-    const auto g = goals[pick_goal(rng)];
-    oracle.set_goal(g);
-    pointmaze::Maze::center(g, gx, gy);
-    gx += jitter(rng), gy += jitter(rng);
-  };
   TransitionData d;
   d.n = int64_t(opt.episodes) * opt.episode_steps;
   d.obs_dim = kAntQpos + kAntQvel, d.act_dim = kAntAct, d.nq = kAntQpos, d.nv = kAntQvel;
@@ -49,11 +42,11 @@ TransitionData collect_ant_navigate(const std::string& task, const AntNavigateOp
     x += jitter(rng), y += jitter(rng);
     std::mt19937_64 ant_rng(rng());
     am->reset_at(ant_rng, x, y);
-    draw_goal();
+    goal.draw(rng);
     am->observe(obs.data());
     for (int t = 0; t < opt.episode_steps; ++t) {
       float dir[2];
-      oracle.act(data->qpos[0], data->qpos[1], dir);  // d / (‖d‖ + 1e−6) toward the subgoal
+      goal.oracle().act(data->qpos[0], data->qpos[1], dir);  // d / (‖d‖ + 1e−6) toward the subgoal
       std::copy(obs.begin() + 2, obs.end(), in.begin());
       in[size_t(d.obs_dim - 2)] = dir[0], in[size_t(d.obs_dim - 1)] = dir[1];
       policy(in.data(), act.data());
@@ -66,7 +59,7 @@ TransitionData collect_ant_navigate(const std::string& task, const AntNavigateOp
         throw std::runtime_error(task + ": the simulation became unstable in episode " + std::to_string(ep));
       am->observe(next.data());
       d.next_observations.insert(d.next_observations.end(), next.begin(), next.end());
-      if (std::hypot(data->qpos[0] - gx, data->qpos[1] - gy) <= opt.goal_tolerance) draw_goal();
+      if (std::hypot(data->qpos[0] - goal.x(), data->qpos[1] - goal.y()) <= opt.goal_tolerance) goal.draw(rng);
       obs.swap(next);
     }
     const size_t last = size_t(int64_t(ep + 1) * opt.episode_steps - 1);

@@ -6,11 +6,31 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <random>
 #include <string>
 
+#include "envs/pointmaze/pointmaze_env.h"
 #include "otql/data/dataset.h"
 
 namespace otql::pointmaze {
+
+// The navigate recipe's goals (shared with the walkers' collection, envs/locomotion/collect.h):
+// a uniformly drawn vertex cell, the BFS oracle heading for it, and the goal point its centre
+// ± U(−1, 1) per axis (the data env's goal noise).
+class NavigateGoals {
+ public:
+  explicit NavigateGoals(std::shared_ptr<const Maze> maze);
+  void draw(std::mt19937_64& rng);
+  const MazeExpert& oracle() const { return oracle_; }
+  double x() const { return gx_; }
+  double y() const { return gy_; }
+
+ private:
+  std::vector<Cell> goals_;
+  MazeExpert oracle_;
+  double gx_ = 0, gy_ = 0;
+};
 
 struct NavigateOptions {
   int episodes = 1000;
