@@ -1,9 +1,13 @@
 // otql: one CLI with subcommands (`otql --help`, `otql <command> --help`).
 #include <CLI/CLI.hpp>
 
+#include <cstdio>
 #include <functional>
+#include <string>
 
 #include "otql/cli/common.h"
+#include "otql/core/build_info.h"
+#include "otql/core/machine.h"
 #include "otql/core/process_setup.h"
 
 // Runs before any shared library's initializer: see reexec_with_default_openmp_wait().
@@ -14,6 +18,11 @@ int main(int argc, char** argv) {
   otql::ensure_fast_blas(argv);  // may re-execute this program once with a faster OpenBLAS kernel
   CLI::App app{"otql: optimal-transport Q-learning for flow policies"};
   app.require_subcommand(1);
+  // --version: the build's revision, LibTorch, the BLAS in use and the machine, then exit 0.
+  app.add_flag_callback(
+      "--version",
+      [] {},  // answered before parsing (below)
+      "print otql's version (revision, LibTorch, BLAS, machine) and exit");
   std::function<int()> action;
   otql::cli::register_toy(app, action);
   otql::cli::register_bench(app, action);
@@ -25,6 +34,10 @@ int main(int argc, char** argv) {
   otql::cli::register_export(app, action);
   otql::cli::register_config(app, action);
   otql::cli::register_serve(app, action);
+  if (argc >= 2 && std::string(argv[1]) == "--version") {
+    std::printf("otql %s\n%s\n", otql::build_revision().c_str(), otql::machine_line().c_str());
+    return 0;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -14,6 +14,7 @@ expect 2 "$tmp/type.yaml:2: train.steps: expected an integer, got 'lots'" -- "$o
 expect 2 "train.steps: value 0 must be >= 1" -- "$otql" toy moons train.steps=0 --out "$tmp/r3"
 expect 2 "bench.oops: unknown key" -- "$otql" bench sinkhorn sizes=[4] --out "$tmp/r4" bench.oops=1
 expect 2 "--nonsense" -- "$otql" toy moons --nonsense
+expect 0 "LibTorch" -- "$otql" --version
 expect 2 "File does not exist" -- "$otql" toy moons --config "$tmp/missing.yaml"
 expect 2 "agent.name: 'td3' is not one of: flow_bc, otql" -- "$otql" train agent.name=td3 --out "$tmp/r5"
 expect 2 "unknown task 'pointmaze-nowhere-task1'" -- "$otql" train task=pointmaze-nowhere-task1 dataset.path=x.h5 --out "$tmp/r6"
