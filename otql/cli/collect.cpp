@@ -62,39 +62,73 @@ int run_collect() {
     cfg.path = "datasets/" + cfg.task + "-" + cfg.mode + (cfg.observation.pixels() ? "-pixels" : "") + "-seed" +
                std::to_string(cfg.runtime.seed) + ".h5";
   RunDir run_dir({g_args.out, "collect", g_args.overwrite}, dump_config(cfg));
+  int demo_attempts = 0;
+  // One call of the mode's collector for `episodes` episodes from `seed`.
+  const auto generate = [&](int64_t episodes, uint64_t seed) {
+    TransitionData data;
+    if (cfg.mode == "navigate" && ant) {
+      torch::NoGradGuard no_grad;
+      const auto policy = [&](const float* in, float* out) {
+        auto a = expert->act(torch::from_blob(const_cast<float*>(in), {1, 29}, torch::kFloat)).contiguous();
+        std::copy(a.data_ptr<float>(), a.data_ptr<float>() + 8, out);
+      };
+      data = locomotion::collect_ant_navigate(cfg.task, {int(episodes), int(cfg.episode_steps), cfg.noise, 0.5, seed},
+                                              policy);
+    } else if (cfg.mode == "navigate") {
+      data = pointmaze::collect_navigate(cfg.task, {int(episodes), int(cfg.episode_steps), cfg.noise, seed});
+    } else {
+      manip::PixelOptions pixels;
+      if (cfg.observation.pixels()) pixels = {int(cfg.observation.image_size), cfg.observation.cameras};
+      if (cfg.mode == "play") {
+        data = manip::collect_play(cfg.task, {int(episodes), int(cfg.episode_steps),
+                                              {cfg.plan_noise, cfg.noise_smoothing}, seed, pixels});
+      } else if (cfg.mode == "noisy") {
+        data = manip::collect_noisy(cfg.task, {int(episodes), int(cfg.episode_steps), cfg.max_noise,
+                                               cfg.random_action_prob, seed, pixels});
+      } else {
+        data = manip::collect_demos(cfg.task, {int(episodes), cfg.demo_noise,
+                                               cfg.demo_oracle == "plan" ? manip::Oracle::Plan : manip::Oracle::Markov,
+                                               0, seed, pixels, &demo_attempts});
+        spdlog::info("the expert succeeded in {} of {} episodes at demo noise {} ({:.2f})", episodes, demo_attempts,
+                     cfg.demo_noise, double(episodes) / std::max(demo_attempts, 1));
+      }
+    }
+    return data;
+  };
   const uint64_t seed = uint64_t(cfg.runtime.seed);
   TransitionData data;
-  int demo_attempts = 0;
-  if (cfg.mode == "navigate" && ant) {
-    torch::NoGradGuard no_grad;
-    const auto policy = [&](const float* in, float* out) {
-      auto a = expert->act(torch::from_blob(const_cast<float*>(in), {1, 29}, torch::kFloat)).contiguous();
-      std::copy(a.data_ptr<float>(), a.data_ptr<float>() + 8, out);
-    };
-    data = locomotion::collect_ant_navigate(cfg.task, {int(cfg.episodes), int(cfg.episode_steps), cfg.noise, 0.5, seed},
-                                            policy);
-  } else if (cfg.mode == "navigate") {
-    data = pointmaze::collect_navigate(cfg.task, {int(cfg.episodes), int(cfg.episode_steps), cfg.noise, seed});
+  if (cfg.chunk_episodes <= 0) {
+    data = generate(cfg.episodes, seed);
   } else {
-    manip::PixelOptions pixels;
-    if (cfg.observation.pixels()) pixels = {int(cfg.observation.image_size), cfg.observation.cameras};
-    if (cfg.mode == "play") {
-      data = manip::collect_play(cfg.task, {int(cfg.episodes), int(cfg.episode_steps),
-                                            {cfg.plan_noise, cfg.noise_smoothing}, seed, pixels});
-    } else if (cfg.mode == "noisy") {
-      data = manip::collect_noisy(cfg.task, {int(cfg.episodes), int(cfg.episode_steps), cfg.max_noise,
-                                             cfg.random_action_prob, seed, pixels});
-    } else {
-      data = manip::collect_demos(cfg.task, {int(cfg.episodes), cfg.demo_noise,
-                                             cfg.demo_oracle == "plan" ? manip::Oracle::Plan : manip::Oracle::Markov, 0,
-                                             seed, pixels, &demo_attempts});
-      spdlog::info("the expert succeeded in {} of {} episodes at demo noise {} ({:.2f})", cfg.episodes, demo_attempts,
-                   cfg.demo_noise, double(cfg.episodes) / std::max(demo_attempts, 1));
+    // Resumable: chunk c of chunk_episodes episodes from seed·1000003 + c, each written to
+    // <path>.parts/ as it is done; a rerun keeps the parts already there, then all are joined.
+    const auto parts = std::filesystem::path(cfg.path + ".parts");
+    std::filesystem::create_directories(parts);
+    const int64_t chunks = (cfg.episodes + cfg.chunk_episodes - 1) / cfg.chunk_episodes;
+    std::vector<std::string> files;
+    for (int64_t c = 0; c < chunks; ++c) {
+      const int64_t n = std::min(cfg.chunk_episodes, cfg.episodes - c * cfg.chunk_episodes);
+      char name[32];
+      std::snprintf(name, sizeof(name), "part_%05lld.h5", static_cast<long long>(c));
+      const auto file = (parts / name).string();
+      files.push_back(file);
+      if (std::filesystem::exists(file)) {
+        spdlog::info("chunk {}/{}: {} is there, kept", c + 1, chunks, file);
+        continue;
+      }
+      write_dataset(file, generate(n, seed * 1000003ull + uint64_t(c)));
+      spdlog::info("chunk {}/{}: {} episodes written to {} ({:.0f} s so far)", c + 1, chunks, n, file,
+                   run_dir.elapsed_s());
     }
+    for (const auto& f : files) append_data(data, read_dataset(f, 0, 0, cfg.observation.pixels()));
+    data.seed = int64_t(seed);
+    data.generator += ", " + std::to_string(chunks) + " chunks of " + std::to_string(cfg.chunk_episodes) +
+                      " episodes (seeds seed*1000003 + chunk)";
   }
   const double gen_s = run_dir.elapsed_s();
   if (auto dir = std::filesystem::path(cfg.path).parent_path(); !dir.empty()) std::filesystem::create_directories(dir);
   write_dataset(cfg.path, data);
+  if (cfg.chunk_episodes > 0) std::filesystem::remove_all(cfg.path + ".parts");  // joined: the parts are done
   spdlog::info("wrote {} transitions ({} {} episodes) to {} in {:.1f} s (generation {:.1f} s, {:.0f} steps/s)", data.n,
                cfg.episodes, cfg.mode, cfg.path, run_dir.elapsed_s(), gen_s, double(data.n) / std::max(gen_s, 1e-9));
   Json summary = Json::object();

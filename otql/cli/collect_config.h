@@ -15,6 +15,10 @@ struct CollectConfig {
   std::string task = "pointmaze-medium-task1";
   int64_t episodes = 1000;
   int64_t episode_steps = 1000;
+  // > 0: collect in chunks of this many episodes, each from its own seed and saved under
+  // <path>.parts/ when done, so that a killed collection continues where it stopped (rerun the
+  // same command with --overwrite); the data then differ from one unchunked stream. 0: one stream.
+  int64_t chunk_episodes = 0;
   // navigate (point mazes); play, noisy or demos (manipulation); "" = navigate / play (noisy for
   // the families without a plan oracle: arrange-boxes, open-microwave)
   std::string mode;
@@ -37,6 +41,7 @@ struct CollectConfig {
     v.section("maze", maze);
     v("episodes", episodes, at_least(1));
     v("episode_steps", episode_steps, at_least(2));
+    v("chunk_episodes", chunk_episodes, at_least(0));
     v("mode", mode, one_of({"", "navigate", "play", "noisy", "demos"}));
     v("noise", noise, at_least(0));
     v("plan_noise", plan_noise, in_range(0, 1));

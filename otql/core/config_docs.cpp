@@ -207,6 +207,7 @@ const std::map<std::string, std::string>& config_docs() {
       {"collect:random_action_prob", "noisy: chance of a random action; < 0 = the family's (0.1 cubes, 0.2 puzzle)"},
       {"collect:demo_noise", "demos: action noise xi (markov) or the plan's noise level (plan)"},
       {"collect:demo_oracle", "demos: markov (the closed-loop expert) or plan (OGBench's plan oracle; cube, scene, puzzle)"},
+      {"collect:chunk_episodes", "> 0: resumable collection in chunks of this many episodes (own seeds, parts under <path>.parts/; rerun with --overwrite to continue); 0: one stream"},
       {"collect:expert", "navigate on antmaze: the run directory of the walking expert (a sac run on ant-xy; configs/antmaze/expert_ant_sac.yaml)"},
       {"collect:path", "output HDF5 file; empty = datasets/<task>-<mode>-seed<seed>.h5"},
       // ---- bench update / act / env ----

@@ -27,6 +27,23 @@ namespace {
 void write_dataset_to(H5Writer& w, const std::string& path, const TransitionData& d);
 }  // namespace
 
+void append_data(TransitionData& into, const TransitionData& more) {
+  if (into.n == 0 && into.observations.empty()) {
+    into = more;
+    return;
+  }
+  if (into.obs_dim != more.obs_dim || into.act_dim != more.act_dim || into.nq != more.nq || into.nv != more.nv ||
+      into.cameras != more.cameras || into.image_size != more.image_size || into.rewards.empty() != more.rewards.empty())
+    throw std::invalid_argument("append_data: the datasets' layouts differ (dimensions, cameras or rewards)");
+  const auto cat = [](auto& a, const auto& b) { a.insert(a.end(), b.begin(), b.end()); };
+  cat(into.observations, more.observations), cat(into.actions, more.actions), cat(into.rewards, more.rewards);
+  cat(into.next_observations, more.next_observations), cat(into.qpos, more.qpos), cat(into.qvel, more.qvel);
+  cat(into.terminals, more.terminals), cat(into.timeouts, more.timeouts), cat(into.episode_ends, more.episode_ends);
+  for (size_t c = 0; c < into.images.size() && c < more.images.size(); ++c)
+    cat(into.images[c], more.images[c]), cat(into.next_images[c], more.next_images[c]);
+  into.n += more.n;
+}
+
 void write_dataset(const std::string& path, const TransitionData& d) {
   H5Writer w(path);
   write_dataset_to(w, path, d);

@@ -40,6 +40,10 @@ struct TransitionData {
   std::vector<std::pair<std::string, std::string>> attributes;
 };
 
+// Appends `more`'s rows to `into` (into empty: a copy); throws std::invalid_argument when the
+// dimensions, cameras or the presence of rewards differ.
+void append_data(TransitionData& into, const TransitionData& more);
+
 // Format 2; rewards and terminals are written only when `d` has them (both or neither).
 void write_dataset(const std::string& path, const TransitionData& d);
 
