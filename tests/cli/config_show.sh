@@ -25,7 +25,7 @@ has "$tmp/resolved.txt" "runner.steps = 7 # integer, default 20000"
 has "$tmp/resolved.txt" "runner.batch = 64 # integer, default 256"
 # agent.name picks the agent's keys, with that agent's defaults.
 squeezed "$otql" config show agent.name=fql >"$tmp/fql.txt"
-has "$tmp/fql.txt" "agent.alpha = 10 # number, default 10, >= 0: distillation weight"
+has "$tmp/fql.txt" "agent.alpha = 10 # number, default 10, >= 0: fql: distillation weight"
 has "$tmp/fql.txt" "agent.flow.nfe = 10 # integer, default 10"
 if grep -q '^agent.coupling' "$tmp/fql.txt"; then echo "FAIL: otql's keys listed for fql"; fail=1; fi
 # Every subcommand's config.

@@ -30,9 +30,13 @@ TEST_CASE("every registered task resets and steps (smoke test over the registry)
       for (auto& a : act) a = u(rng);
       const auto r = env->step(act.data(), obs.data());
       for (float o : obs) REQUIRE(std::isfinite(o));
-      // Rewards are −(unsolved subtasks): whole numbers ≤ 0 (binary tasks: −1 or 0).
-      CHECK(r.reward <= 0.0);
-      CHECK(r.reward == std::round(r.reward));
+      // Rewards are −(unsolved subtasks): whole numbers ≤ 0 (binary tasks: −1 or 0); the walking
+      // experts' training tasks (*-xy) have dense rewards instead.
+      CHECK(std::isfinite(r.reward));
+      if (t.name.size() < 3 || t.name.compare(t.name.size() - 3, 3, "-xy") != 0) {
+        CHECK(r.reward <= 0.0);
+        CHECK(r.reward == std::round(r.reward));
+      }
       CHECK_FALSE(r.unstable);
       if (r.terminated || r.truncated) break;
     }
