@@ -123,9 +123,8 @@ std::string humanoid_mjcf(const Floor& floor, const std::string& extra_worldbody
 void humanoid_reset(const mjModel* m, mjData* d, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u01(0, 1);
   std::normal_distribution<double> n(0, 1);
-  mj_resetData(m, d);
-  auto* mm = const_cast<mjModel*>(m);  // the actuation flag, restored below
-  const int flags = mm->opt.disableflags;
+  mj_resetData(m, d);  // ctrl = 0: the motors exert nothing, which is what OGBench's disabled
+                       // actuation gives; the shared mjModel is never modified (other threads step it)
   for (int attempt = 0; attempt < 10000; ++attempt) {
     double q[4], len = 0;
     for (double& v : q) v = u01(rng), len += v * v;
@@ -136,9 +135,7 @@ void humanoid_reset(const mjModel* m, mjData* d, std::mt19937_64& rng) {
       const double lo = m->jnt_range[2 * j], hi = m->jnt_range[2 * j + 1];
       d->qpos[m->jnt_qposadr[j]] = lo + (hi - lo) * u01(rng);
     }
-    mm->opt.disableflags = flags | mjDSBL_ACTUATION;
     mj_forward(m, d);
-    mm->opt.disableflags = flags;
     if (d->ncon == 0) return;
   }
   throw std::runtime_error("humanoid reset: no contact-free start in 10 000 draws");

@@ -23,7 +23,8 @@ const MjModelPtr& humanoid_model();
 constexpr int kHumanoidQpos = 28, kHumanoidQvel = 27, kHumanoidAct = 21, kHumanoidObs = 69;
 
 // humanoid.py reset_model (:150-168) after mj_resetData: repeat {root quaternion normalize(U(0, 1)⁴),
-// qvel 0.1·N(0, 1), each hinge U(its range); mj_forward with actuation disabled} until no contact.
+// qvel 0.1·N(0, 1), each hinge U(its range); mj_forward (OGBench disables actuation there; here
+// ctrl is 0 after the reset, the same for motors, so the shared model stays untouched)} until no contact.
 void humanoid_reset(const mjModel* m, mjData* d, std::mt19937_64& rng);
 // One control step (humanoid.py:93-104): ctrl ← clip(action); mj_step2; 4 × mj_step; mj_step1.
 // False if MuJoCo flagged bad accelerations or the state is not finite.
