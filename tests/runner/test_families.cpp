@@ -2,7 +2,8 @@
 // every manipulation family's data (play data from the plan oracle; the online tasks' demos)
 // and on the ant maze's (navigate data with a stand-in walking policy),
 // checkpoints (the run's final evaluation: one episode), and its checkpoint acts on the family's
-// observations. One test case per family, so that ctest runs them side by side. (The point
+// observations. One test case per family, so that ctest runs them side by side; tagged [slow],
+// so the sanitizer build (which runs "~[slow]") leaves them to the plain build. (The point
 // maze's version is in test_runner.cpp.)
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
@@ -73,11 +74,11 @@ void every_agent_on(const std::string& task) {
 }
 }  // namespace
 
-TEST_CASE("every registered agent trains, checkpoints and acts on cube-single", "[runner][families]") { every_agent_on("cube-single-task1"); }
-TEST_CASE("every registered agent trains, checkpoints and acts on cube-double", "[runner][families]") { every_agent_on("cube-double-task1"); }
-TEST_CASE("every registered agent trains, checkpoints and acts on cube-triple", "[runner][families]") { every_agent_on("cube-triple-task1"); }
-TEST_CASE("every registered agent trains, checkpoints and acts on scene", "[runner][families]") { every_agent_on("scene-task1"); }
-TEST_CASE("every registered agent trains, checkpoints and acts on puzzle-3x3", "[runner][families]") { every_agent_on("puzzle-3x3-task1"); }
-TEST_CASE("every registered agent trains, checkpoints and acts on arrange-boxes", "[runner][families]") { every_agent_on("arrange-boxes"); }
-TEST_CASE("every registered agent trains, checkpoints and acts on open-microwave", "[runner][families]") { every_agent_on("open-microwave"); }
-TEST_CASE("every registered agent trains, checkpoints and acts on antmaze", "[runner][families]") { every_agent_on("antmaze-large-task1"); }
+TEST_CASE("every registered agent trains, checkpoints and acts on cube-single", "[runner][families][slow]") { every_agent_on("cube-single-task1"); }
+TEST_CASE("every registered agent trains, checkpoints and acts on cube-double", "[runner][families][slow]") { every_agent_on("cube-double-task1"); }
+TEST_CASE("every registered agent trains, checkpoints and acts on cube-triple", "[runner][families][slow]") { every_agent_on("cube-triple-task1"); }
+TEST_CASE("every registered agent trains, checkpoints and acts on scene", "[runner][families][slow]") { every_agent_on("scene-task1"); }
+TEST_CASE("every registered agent trains, checkpoints and acts on puzzle-3x3", "[runner][families][slow]") { every_agent_on("puzzle-3x3-task1"); }
+TEST_CASE("every registered agent trains, checkpoints and acts on arrange-boxes", "[runner][families][slow]") { every_agent_on("arrange-boxes"); }
+TEST_CASE("every registered agent trains, checkpoints and acts on open-microwave", "[runner][families][slow]") { every_agent_on("open-microwave"); }
+TEST_CASE("every registered agent trains, checkpoints and acts on antmaze", "[runner][families][slow]") { every_agent_on("antmaze-large-task1"); }
