@@ -84,7 +84,7 @@ bool LocoMazeEnv::success_from_obs(const float* obs) const {
 StepResult LocoMazeEnv::step(const float* action, float* obs) {
   auto* d = data_.get();
   const bool success_before = std::hypot(d->qpos[0] - goal_x_, d->qpos[1] - goal_y_) <= kGoalTolerance;
-  const bool stable = ant_physics_step(model_.get(), d, action);
+  const bool stable = physics_step(action);
   ++t_;
   write_obs(obs);
   StepResult r;

@@ -281,6 +281,17 @@ TEST_CASE("humanoidmaze: observation layout, reset without contact, stepping, su
       REQUIRE(!r.unstable);
       CHECK(r.reward == -1.0);
     }
+    CHECK(d->time == Approx(40 / 40.0).epsilon(1e-9));
+    // The humanoid's control step ends in mj_step1 (humanoid_physics_step), so the observed
+    // body positions are those of the current qpos: a fresh mj_forward gives the same head height.
+    {
+      mjData* fresh = mj_makeData(m);
+      std::copy(d->qpos, d->qpos + m->nq, fresh->qpos);
+      std::copy(d->qvel, d->qvel + m->nv, fresh->qvel);
+      mj_forward(m, fresh);
+      CHECK(obs[23] == Approx(fresh->xpos[3 * 2 + 2]).margin(1e-6));
+      mj_deleteData(fresh);
+    }
     CHECK(m->nu == 21);
     auto& lm = dynamic_cast<locomotion::LocoMazeEnv&>(*env);
     double gx, gy;
