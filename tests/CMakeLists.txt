@@ -23,6 +23,10 @@ set_tests_properties(paper_configs PROPERTIES TIMEOUT 300)
 # Resumable collection in chunks (tests/cli/collect_chunks.sh).
 add_test(NAME collect_chunks COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/collect_chunks.sh $<TARGET_FILE:otql_cli>)
 set_tests_properties(collect_chunks PROPERTIES TIMEOUT 300)
+# The walking expert's CLI: export --agent-only, oracle, antmaze collection (tests/cli/walking_expert.sh).
+add_test(NAME walking_expert COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/walking_expert.sh $<TARGET_FILE:otql_cli>
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(walking_expert PROPERTIES TIMEOUT 300)
 # Torch-free tests skip the torch PCH (see the top-level CMakeLists).
 set_source_files_properties(core/test_config.cpp envs/test_envs.cpp data/test_dataset.cpp envs/test_vec_env.cpp envs/test_render.cpp envs/manip/test_manip.cpp envs/manip/test_scene.cpp envs/manip/test_plan.cpp core/test_hostile_inputs.cpp core/test_fuzz.cpp core/test_process_setup.cpp main.cpp
                             PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

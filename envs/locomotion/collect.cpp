@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "envs/locomotion/locomaze.h"
+#include "envs/mujoco_model.h"
 #include "envs/pointmaze/collect.h"
 #include "envs/registry.h"
 
@@ -66,6 +67,74 @@ TransitionData collect_ant_navigate(const std::string& task, const AntNavigateOp
     d.timeouts[last] = d.episode_ends[last] = 1;
   }
   return d;
+}
+
+OracleResult oracle_success(const std::string& task, int episodes, uint64_t seed, double noise,
+                            const LowLevelPolicy& policy) {
+  auto env = make_task(task);
+  auto* am = dynamic_cast<LocoMazeEnv*>(env.get());
+  if (!am || am->walker() != Walker::Ant) throw std::invalid_argument(task + ": the oracle's success needs an antmaze task");
+  pointmaze::MazeExpert oracle(std::shared_ptr<const pointmaze::Maze>(&am->maze(), [](const pointmaze::Maze*) {}));
+  oracle.set_goal(am->goal_cell());
+  const int obs_dim = env->observation_space().dim, act_dim = env->action_space().dim;
+  std::vector<float> obs(static_cast<size_t>(obs_dim)), in(static_cast<size_t>(obs_dim)), act(static_cast<size_t>(act_dim));
+  std::mt19937_64 rng(seed ^ 0x6f7261636c65ull);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  OracleResult r;
+  r.episodes = episodes;
+  double steps = 0;
+  for (int ep = 0; ep < episodes; ++ep) {
+    env->reset(seed + uint64_t(ep), obs.data());
+    for (int t = 0; t < env->max_episode_steps(); ++t) {
+      float dir[2];
+      oracle.act(double(obs[0]), double(obs[1]), dir);
+      std::copy(obs.begin() + 2, obs.end(), in.begin());
+      in[size_t(obs_dim - 2)] = dir[0], in[size_t(obs_dim - 1)] = dir[1];
+      policy(in.data(), act.data());
+      if (noise > 0)
+        for (float& a : act) a = float(std::clamp(double(a) + noise * gauss(rng), -1.0, 1.0));
+      const StepResult s = env->step(act.data(), obs.data());
+      if (s.unstable) {
+        ++r.unstable;
+        break;
+      }
+      if (s.success) {
+        ++r.successes, steps += t + 1;
+        break;
+      }
+      if (s.terminated || s.truncated) break;
+    }
+  }
+  r.mean_success_steps = r.successes > 0 ? steps / r.successes : 0;
+  return r;
+}
+
+double subgoal_reach_rate(int trials, uint64_t seed, double distance, int max_steps, const LowLevelPolicy& policy) {
+  const MjModelPtr& model = ant_model();
+  const mjModel* m = model.get();
+  MjDataPtr data = make_data(m);
+  mjData* d = data.get();
+  std::vector<float> in(size_t(kAntQpos + kAntQvel)), act(kAntAct);
+  int reached = 0;
+  for (int k = 0; k < trials; ++k) {
+    std::mt19937_64 rng(seed + uint64_t(k));
+    ant_reset(m, d, rng);
+    const double angle = std::uniform_real_distribution<double>(0.0, 2 * M_PI)(rng);
+    const double gx = d->qpos[0] + distance * std::cos(angle), gy = d->qpos[1] + distance * std::sin(angle);
+    for (int t = 0; t < max_steps; ++t) {
+      const double dx = gx - d->qpos[0], dy = gy - d->qpos[1], n = std::hypot(dx, dy) + 1e-6;
+      for (int i = 2; i < kAntQpos; ++i) in[size_t(i - 2)] = float(d->qpos[i]);
+      for (int i = 0; i < kAntQvel; ++i) in[size_t(kAntQpos - 2 + i)] = float(d->qvel[i]);
+      in[size_t(kAntQpos + kAntQvel - 2)] = float(dx / n), in[size_t(kAntQpos + kAntQvel - 1)] = float(dy / n);
+      policy(in.data(), act.data());
+      if (!ant_physics_step(m, d, act.data())) break;
+      if (std::hypot(gx - d->qpos[0], gy - d->qpos[1]) <= 0.5) {
+        ++reached;
+        break;
+      }
+    }
+  }
+  return trials > 0 ? double(reached) / trials : 0.0;
 }
 
 }  // namespace otql::locomotion

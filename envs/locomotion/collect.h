@@ -27,4 +27,22 @@ using LowLevelPolicy = std::function<void(const float* in, float* out)>;
 
 TransitionData collect_ant_navigate(const std::string& task, const AntNavigateOptions& opt, const LowLevelPolicy& policy);
 
+// The oracle's own success on a task (documented in docs/locomotion.md; OGBench reports none):
+// each episode is the task's env (its start ± 1, its goal, 'pre' timing, 1000 steps), the BFS
+// oracle heading for the task's goal cell and the walking policy with Gaussian noise σ = noise
+// on its action (0: the deterministic expert). Episode k resets with seed + k.
+struct OracleResult {
+  int episodes = 0, successes = 0;
+  double mean_success_steps = 0;  // over the successful episodes
+  int unstable = 0;               // episodes the simulator flagged
+};
+OracleResult oracle_success(const std::string& task, int episodes, uint64_t seed, double noise,
+                            const LowLevelPolicy& policy);
+
+// The expert alone on open floor (the plain ant): from its reset, a subgoal at `distance` in a
+// uniformly drawn direction; reached when the torso's xy comes within 0.5 of it in at most
+// max_steps steps, the policy seeing obs[2:] ⊕ the unit direction as in the navigate data.
+// Returns the fraction reached over `trials` (trial k from seed + k).
+double subgoal_reach_rate(int trials, uint64_t seed, double distance, int max_steps, const LowLevelPolicy& policy);
+
 }  // namespace otql::locomotion

@@ -12,6 +12,7 @@
 #include "envs/registry.h"
 #include "otql/cli/collect_config.h"
 #include "otql/cli/common.h"
+#include "otql/cli/walking_expert.h"
 #include "otql/core/config.h"
 #include "otql/core/machine.h"
 #include "otql/core/run_dir.h"
@@ -43,20 +44,12 @@ int run_collect() {
                       (cfg.mode == "demos" ? " or demo_oracle 'markov'" : ""));
   validate_observation(cfg.observation, cfg.task, g_args.config);
   // The ant's low-level policy: a trained walking expert, checked before any work.
-  std::unique_ptr<Agent> expert;
+  WalkingExpert expert;
   if (ant) {
     if (cfg.expert.empty())
       throw ConfigError(g_args.config + ": expert: " + cfg.task +
                         " needs the run directory of a walking expert (configs/antmaze/expert_ant_sac.yaml)");
-    TrainConfig ecfg;
-    try {
-      expert = load_run_agent(cfg.expert, "", ecfg, torch::kCPU);
-    } catch (const std::exception& e) {
-      throw ConfigError(g_args.config + ": expert: " + cfg.expert + ": " + e.what());
-    }
-    if (ecfg.task != "ant-xy")
-      throw ConfigError(g_args.config + ": expert: " + cfg.expert + " was trained on " + ecfg.task + ", not ant-xy");
-    expert->set_evaluating(true);  // the deterministic tanh(mean), OGBench's temperature 0
+    expert = load_walking_expert(cfg.expert, g_args.config + ": expert");
   }
   if (cfg.path.empty())
     cfg.path = "datasets/" + cfg.task + "-" + cfg.mode + (cfg.observation.pixels() ? "-pixels" : "") + "-seed" +
@@ -67,13 +60,8 @@ int run_collect() {
   const auto generate = [&](int64_t episodes, uint64_t seed) {
     TransitionData data;
     if (cfg.mode == "navigate" && ant) {
-      torch::NoGradGuard no_grad;
-      const auto policy = [&](const float* in, float* out) {
-        auto a = expert->act(torch::from_blob(const_cast<float*>(in), {1, 29}, torch::kFloat)).contiguous();
-        std::copy(a.data_ptr<float>(), a.data_ptr<float>() + 8, out);
-      };
       data = locomotion::collect_ant_navigate(cfg.task, {int(episodes), int(cfg.episode_steps), cfg.noise, 0.5, seed},
-                                              policy);
+                                              expert.policy);
     } else if (cfg.mode == "navigate") {
       data = pointmaze::collect_navigate(cfg.task, {int(episodes), int(cfg.episode_steps), cfg.noise, seed});
     } else {

@@ -38,6 +38,7 @@ void register_collect(CLI::App& app, std::function<int()>& action);
 void register_train(CLI::App& app, std::function<int()>& action);
 void register_pretrain(CLI::App& app, std::function<int()>& action);  // the VLA backbone
 void register_render(CLI::App& app, std::function<int()>& action);
+void register_oracle(CLI::App& app, std::function<int()>& action);  // the navigate generator's success
 void register_export(CLI::App& app, std::function<int()>& action);
 void register_config(CLI::App& app, std::function<int()>& action);  // config show
 void register_bench_rl(CLI::App* bench, std::function<int()>& action);  // update, act, env

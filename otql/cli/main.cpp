@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   otql::cli::register_train(app, action);
   otql::cli::register_pretrain(app, action);
   otql::cli::register_render(app, action);
+  otql::cli::register_oracle(app, action);
   otql::cli::register_export(app, action);
   otql::cli::register_config(app, action);
   otql::cli::register_serve(app, action);

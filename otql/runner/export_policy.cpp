@@ -11,6 +11,7 @@
 #include "otql/core/rng_guard.h"
 #include "otql/nn/critic.h"
 #include "otql/nn/flow.h"
+#include "otql/runner/checkpoint.h"
 #include "otql/runner/train.h"
 
 namespace fs = std::filesystem;
@@ -308,6 +309,25 @@ std::string export_agent_bytes(Agent& agent_ref, const TrainConfig& cfg, const s
   r.examples = kExamples, r.bytes = int64_t(bytes.str().size());
   if (result) *result = r;
   return bytes.str();
+}
+
+int64_t export_agent_only(const std::string& run_dir, const std::string& checkpoint, const std::string& out_dir) {
+  const std::string config_file = run_dir + "/config.yaml";
+  if (!fs::exists(config_file)) throw std::invalid_argument(run_dir + ": not a run directory (no config.yaml)");
+  if (fs::exists(out_dir)) throw std::invalid_argument("--out: " + out_dir + " exists (add --overwrite to replace it)");
+  const std::string ckpt = resolve_checkpoint(run_dir, checkpoint);
+  TrainConfig cfg;
+  auto agent = load_run_agent(run_dir, ckpt, cfg, torch::kCPU);
+  // Built beside out_dir and renamed into place: a kill leaves no half-written copy.
+  const fs::path tmp = fs::path(out_dir).string() + ".tmp-export";
+  fs::remove_all(tmp);
+  fs::create_directories(tmp / "checkpoints");
+  fs::copy_file(config_file, tmp / "config.yaml");
+  const std::string name = fs::path(ckpt).filename().string();
+  save_checkpoint((tmp / "checkpoints" / name).string(), *agent);
+  write_file_atomic((tmp / "checkpoints" / "last").string(), name + "\n");
+  fs::rename(tmp, out_dir);
+  return int64_t(fs::file_size(fs::path(out_dir) / "checkpoints" / name));
 }
 
 }  // namespace otql

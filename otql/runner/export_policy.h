@@ -28,6 +28,14 @@ struct ExportResult {
 // IoError when `out` cannot be written.
 ExportResult export_policy(const std::string& run_dir, const std::string& checkpoint, const std::string& out);
 
+// `otql export --agent-only`: a copy of the run that holds only what acting needs: out_dir gets
+// the run's config.yaml and checkpoints/<name> with the agent alone (networks, normalizer,
+// optimizers; no replay buffer, runner state or collector), named by checkpoints/last. The copy
+// loads wherever a run directory is read for acting (`otql eval`, `otql collect expert=`,
+// `otql oracle`), but cannot be resumed. Any agent (no ActPath needed). Throws as export_policy;
+// std::invalid_argument if out_dir exists. Returns the checkpoint's size in bytes.
+int64_t export_agent_only(const std::string& run_dir, const std::string& checkpoint, const std::string& out_dir);
+
 struct TrainConfig;
 class Agent;
 // The same module, as bytes, from an agent in memory (`otql serve`'s hot swaps): `cfg` is the
