@@ -176,6 +176,7 @@ const std::map<std::string, std::string>& config_docs() {
       // ---- collect ----
       // ---- VLA post-training (train: vla.*; otql pretrain) ----
       {"dataset.extra_paths", "more datasets of the task appended to the offline data (e.g. rounds rollouts)"},
+      {"dataset.any_task", "accept a dataset whose task attribute names another maze or task family (refused, exit 2, by default)"},
       {"runner.rounds.save_rollouts", "rounds: write the collected episodes (frames included) as a dataset here; empty = no"},
       {"vla.backbone", "VLA: the frozen vision-language backbone file (otql pretrain, or TorchScript); empty = no VLA"},
       {"vla.instruction", "VLA: the language instruction; empty = the task's own"},

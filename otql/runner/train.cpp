@@ -4,6 +4,7 @@
 #include <yaml-cpp/yaml.h>
 #include <sys/resource.h>
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -149,6 +150,16 @@ std::string collect_config_for(const std::string& path) {
   return "";
 }
 
+// The maze or task family a task name belongs to: the name without its "-task<K>" ending
+// (pointmaze-large-task3 → pointmaze-large, cube-single-task2 → cube-single, arrange-boxes).
+std::string task_family(const std::string& task) {
+  const auto k = task.rfind("-task");
+  if (k == std::string::npos || k + 5 >= task.size()) return task;
+  for (size_t i = k + 5; i < task.size(); ++i)
+    if (!std::isdigit(static_cast<unsigned char>(task[i]))) return task;
+  return task.substr(0, k);
+}
+
 void probe_train_dataset(const TrainConfig& cfg, const Env& env) {
   const auto& path = cfg.dataset.path;
   if (std::error_code ec; !fs::exists(path, ec)) {
@@ -159,6 +170,11 @@ void probe_train_dataset(const TrainConfig& cfg, const Env& env) {
   }
   const bool pixels = reads_dataset_frames(cfg);
   const auto h = probe_dataset(path, env.observation_space().dim, env.action_space().dim, pixels);
+  // Data of another maze or family fit the shapes but train on the wrong states: refused.
+  if (!cfg.dataset.any_task && !h.task.empty() && task_family(h.task) != task_family(cfg.task))
+    throw ConfigError(path + ": the dataset was collected for " + h.task + " (" + task_family(h.task) +
+                      "), the run's task is " + cfg.task + " (" + task_family(cfg.task) +
+                      "); use that family's dataset, or set dataset.any_task=true to train on it anyway");
   // A dataset must hold at least one full action chunk (and two rows): fewer trains on nothing.
   const int64_t need = std::max<int64_t>(2, cfg.runner.horizon);
   if (cfg.runner.mode != "online" && h.n < need)
@@ -307,6 +323,10 @@ class Trainer {
       for (auto t : data.terminals) successes += t;
       spdlog::info("dataset {}: {} transitions, {} success states for {}", cfg_.dataset.path, data.n, successes,
                    cfg_.task);
+      if (successes == 0 && rc_.mode != "online")
+        spdlog::warn("dataset {}: no state in it passes {}'s success test, so every reward is a failure's and "
+                     "offline RL has no success to propagate: check that the data reach this task's goal",
+                     cfg_.dataset.path, cfg_.task);
       for (const auto& extra : cfg_.dataset.extra_paths) {  // e.g. the rollouts of a `rounds` run
         auto more = read_dataset(extra, od, ad, pixels);
         relabel_single_task(

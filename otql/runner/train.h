@@ -111,10 +111,14 @@ struct RunnerConfig {
 struct DatasetConfig {
   std::string path;
   std::vector<std::string> extra_paths;  // more datasets of the same task appended to the offline part
+  // A dataset whose `task` attribute names another maze or task family than `task` is refused
+  // (exit 2); true accepts it (data collected for one task family, trained on another on purpose).
+  bool any_task = false;
   template <class V>
   void visit(V& v) {
     v("path", path);
     v("extra_paths", extra_paths);
+    v("any_task", any_task);
   }
 };
 

@@ -88,5 +88,18 @@ OMP_WAIT_POLICY=ACTIVE "$otql" train task=pointmaze-medium-task1 dataset.path="$
   runner.eval_every=2 runner.eval_episodes=1 --out "$tmp/w" >"$tmp/w.log" 2>&1
 check "an OMP_WAIT_POLICY the user sets is kept (no otql default added)" grep -qF "(OMP_WAIT_POLICY=ACTIVE)" "$tmp/w.log"
 
+# Another maze's data: refused before the run directory exists (exit 2, naming both tasks); with
+# dataset.any_task=true it trains, warning that no state is a success.
+"$otql" train task=pointmaze-large-task1 dataset.path="$tmp/d.h5" runner.steps=2 runner.batch=8 --out "$tmp/wrong" \
+  >"$tmp/wrong.log" 2>&1
+rc=$?
+check "another maze's dataset: exit 2" test "$rc" = 2
+check "... naming both tasks" grep -qF "collected for pointmaze-medium-task1 (pointmaze-medium), the run's task is pointmaze-large-task1" "$tmp/wrong.log"
+check "... before the run directory exists" test ! -e "$tmp/wrong"
+"$otql" train task=pointmaze-large-task1 dataset.path="$tmp/d.h5" dataset.any_task=true runner.steps=2 runner.batch=8 \
+  runner.eval_every=2 runner.eval_episodes=1 --out "$tmp/any" >"$tmp/any.log" 2>&1
+check "dataset.any_task=true trains on it" test -f "$tmp/any/summary.json"
+check "... warning that no state passes the success test" grep -qF "no state in it passes pointmaze-large-task1's success test" "$tmp/any.log"
+
 [ "$fail" = 0 ] && echo "usability: ok"
 exit "$fail"
