@@ -64,7 +64,7 @@ endif()
 # Torch-free sources skip the PCH: loading the 570 MB torch PCH costs ~9 s per TU, more than
 # such a file takes to compile (~3 s).
 set_source_files_properties(
-  otql/core/config.cpp otql/core/config_describe.cpp otql/core/config_docs.cpp otql/core/json.cpp otql/core/files.cpp otql/core/run_dir.cpp otql/data/h5.cpp otql/core/profile.cpp otql/core/process_setup.cpp
+  otql/core/config.cpp otql/core/config_describe.cpp otql/core/config_docs.cpp otql/core/json.cpp otql/core/files.cpp otql/core/run_dir.cpp otql/data/h5.cpp otql/core/profile.cpp otql/core/process_setup.cpp otql/core/stop_signal.cpp
   otql/ot/sinkhorn_simd.cpp otql/core/build_info.cpp
   otql/cli/main.cpp otql/cli/common.cpp otql/cli/list.cpp otql/cli/collect.cpp envs/env.cpp envs/mujoco_model.cpp envs/registry.cpp
   envs/pointmaze/maze.cpp envs/pointmaze/pointmaze_env.cpp envs/pointmaze/collect.cpp otql/data/dataset.cpp envs/vec_env.cpp

@@ -7,6 +7,7 @@
 #include "otql/core/machine.h"
 #include "otql/data/h5.h"
 #include "otql/core/errors.h"
+#include "otql/core/stop_signal.h"
 
 namespace otql::cli {
 
@@ -40,6 +41,9 @@ int guarded(const std::function<int()>& body) {
   } catch (const IoError& e) {
     std::cerr << "otql: I/O error: " << e.what() << "\n";
     return 4;
+  } catch (const Stopped& e) {
+    std::cerr << "otql: " << e.what() << "\n";
+    return 128 + e.signal;  // 143 for SIGTERM, 130 for SIGINT, as a shell reports a killed process
   } catch (const NumericalError& e) {
     std::cerr << "otql: numerical error: " << e.what() << "\n";
     return 3;

@@ -6,6 +6,7 @@
 
 #include "envs/registry.h"
 #include "otql/cli/common.h"
+#include "otql/core/stop_signal.h"
 #include "otql/data/h5.h"
 #include "otql/core/files.h"
 #include "otql/core/machine.h"
@@ -43,22 +44,50 @@ int run_train() {
   if (g_resume) {
     // The run's own config.yaml decides everything; a different one would not resume it.
     if (g_train_args.out.empty()) throw std::invalid_argument("--resume: needs --out DIR (the run to continue)");
-    if (!g_train_args.config.empty() || !g_train_args.overrides.empty())
-      throw std::invalid_argument("--resume: the run continues with its own config.yaml; drop --config and overrides");
+    if (!g_train_args.config.empty())
+      throw std::invalid_argument("--resume: the run continues with its own config.yaml; drop --config");
+    // The only overrides a resume takes are the budgets that extend a run (a finished one too).
+    for (const auto& o : g_train_args.overrides) {
+      const std::string key = o.substr(0, o.find('='));
+      if (key != "runner.steps" && key != "runner.online.env_steps" && key != "runner.rounds.total_episodes")
+        throw std::invalid_argument("--resume: " + o + ": a resumed run keeps its config.yaml; only runner.steps, "
+                                    "runner.online.env_steps and runner.rounds.total_episodes may be raised to extend it");
+    }
     const std::string file = g_train_args.out + "/config.yaml";
     if (!std::filesystem::exists(file)) throw std::invalid_argument(g_train_args.out + ": nothing to resume (no config.yaml)");
-    if (std::filesystem::exists(g_train_args.out + "/summary.json")) {
+    const bool extend = !g_train_args.overrides.empty();
+    if (std::filesystem::exists(g_train_args.out + "/summary.json") && !extend) {
       // Not an error: a sweep resumes every run it finds, finished or not.
-      std::cerr << "otql: " << g_train_args.out << " is finished (summary.json): nothing to resume\n";
+      std::cerr << "otql: " << g_train_args.out << " is finished (summary.json): nothing to resume "
+                << "(raise runner.steps=N to extend it)\n";
       return 0;
     }
-    auto cfg = load_config<TrainConfig>(file, {});
+    auto cfg = load_config<TrainConfig>(file, g_train_args.overrides);
+    if (extend) {
+      const auto before = load_config<TrainConfig>(file, {});
+      if (cfg.runner.steps < before.runner.steps || cfg.runner.online.env_steps < before.runner.online.env_steps ||
+          cfg.runner.rounds.total_episodes < before.runner.rounds.total_episodes)
+        throw std::invalid_argument("--resume: a budget can only be raised (the run's config.yaml has runner.steps " +
+                                    std::to_string(before.runner.steps) + ")");
+    }
     apply_run_file_defaults(cfg, file);
     const torch::Device device(apply_runtime(cfg.runtime, file));
     validate_train_config(cfg, file);
     last_checkpoint(g_train_args.out);  // no checkpoint yet: say so before touching the logs
     RunDir run_dir({g_train_args.out, "", false, true}, "");
     spdlog::info("machine: {}", machine_line());
+    if (extend) {
+      // The extended budget becomes the run's own; the finished segment's summary is kept aside.
+      const std::string summary = run_dir.file("summary.json");
+      if (std::filesystem::exists(summary)) {
+        const std::string kept = run_dir.file("summary.before-extension.json");
+        std::filesystem::rename(summary, kept);
+        spdlog::info("extending a finished run: its summary.json is now {}", kept);
+      }
+      write_file_atomic(file, dump_config(cfg));
+      spdlog::info("extended to runner.steps {}, runner.online.env_steps {}", cfg.runner.steps, cfg.runner.online.env_steps);
+    }
+    StopSignals signals;
     write_summary_json(g_train_args.json, train_with_source(cfg, device, run_dir, true));
     return 0;
   }
@@ -69,6 +98,7 @@ int run_train() {
   validate_train_config(cfg, g_train_args.config.empty() ? "<defaults>" : g_train_args.config);
   RunDir run_dir({g_train_args.out, "train-" + cfg.agent.name, g_train_args.overwrite}, dump_config(cfg));
   spdlog::info("machine: {}", machine_line());
+  StopSignals signals;  // SIGTERM / SIGINT: a final checkpoint, then exit 143 / 130
   write_summary_json(g_train_args.json, train_with_source(cfg, device, run_dir, false));
   return 0;
 }

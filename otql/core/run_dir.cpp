@@ -72,12 +72,22 @@ RunDir::RunDir(const RunDirOptions& opt, const std::string& resolved_config_yaml
   if (!opt.resume) write_file_atomic(file("config.yaml"), resolved_config_yaml);
 
   auto console = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
-  auto logfile = std::make_shared<spdlog::sinks::basic_file_sink_mt>(file("log.txt"), true);
+  // A resumed run appends to log.txt, so every attempt's lines (a killed one's last words
+  // included) are kept; the attempt number counts the run directory's earlier openings.
+  int attempt = 1;
+  if (opt.resume) {
+    std::ifstream old(file("log.txt"));
+    for (std::string line; std::getline(old, line);)
+      if (line.find("] new run directory: ") != std::string::npos || line.find("] resuming run directory: ") != std::string::npos)
+        ++attempt;
+  }
+  auto logfile = std::make_shared<spdlog::sinks::basic_file_sink_mt>(file("log.txt"), !opt.resume);
   auto logger = std::make_shared<spdlog::logger>("otql", spdlog::sinks_init_list{console, logfile});
   logger->set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
   logger->flush_on(spdlog::level::info);
   spdlog::set_default_logger(logger);
-  spdlog::info("{} run directory: {}", opt.resume ? "resuming" : "new", path_);
+  if (opt.resume) spdlog::info("resuming run directory: {} (attempt {})", path_, attempt);
+  else spdlog::info("new run directory: {}", path_);
 }
 
 void RunDir::truncate_csv_after(const std::string& name, int64_t step) const {

@@ -318,13 +318,15 @@ int64_t export_agent_only(const std::string& run_dir, const std::string& checkpo
   const std::string ckpt = resolve_checkpoint(run_dir, checkpoint);
   TrainConfig cfg;
   auto agent = load_run_agent(run_dir, ckpt, cfg, torch::kCPU);
+  TrainState state;  // the counters (its step names the evaluation seed of `otql eval`)
+  load_checkpoint(ckpt, *agent, &state);
   // Built beside out_dir and renamed into place: a kill leaves no half-written copy.
   const fs::path tmp = fs::path(out_dir).string() + ".tmp-export";
   fs::remove_all(tmp);
   fs::create_directories(tmp / "checkpoints");
   fs::copy_file(config_file, tmp / "config.yaml");
   const std::string name = fs::path(ckpt).filename().string();
-  save_checkpoint((tmp / "checkpoints" / name).string(), *agent);
+  save_checkpoint((tmp / "checkpoints" / name).string(), *agent, &state);
   write_file_atomic((tmp / "checkpoints" / "last").string(), name + "\n");
   fs::rename(tmp, out_dir);
   return int64_t(fs::file_size(fs::path(out_dir) / "checkpoints" / name));

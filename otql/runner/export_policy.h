@@ -30,7 +30,7 @@ ExportResult export_policy(const std::string& run_dir, const std::string& checkp
 
 // `otql export --agent-only`: a copy of the run that holds only what acting needs: out_dir gets
 // the run's config.yaml and checkpoints/<name> with the agent alone (networks, normalizer,
-// optimizers; no replay buffer, runner state or collector), named by checkpoints/last. The copy
+// optimizers and the runner's counters; no replay buffer or collector), named by checkpoints/last. The copy
 // loads wherever a run directory is read for acting (`otql eval`, `otql collect expert=`,
 // `otql oracle`), but cannot be resumed. Any agent (no ActPath needed). Throws as export_policy;
 // std::invalid_argument if out_dir exists. Returns the checkpoint's size in bytes.

@@ -14,6 +14,7 @@
 #include "otql/data/h5.h"
 #include "otql/core/errors.h"
 #include "otql/core/files.h"
+#include "otql/core/stop_signal.h"
 #include "otql/core/machine.h"
 #include "otql/core/rng_guard.h"
 #include "otql/core/run_dir.h"
@@ -273,7 +274,7 @@ std::unique_ptr<Agent> load_run_agent(const std::string& run_dir, const std::str
 
 namespace {
 
-bool crossed(int64_t before, int64_t now, int64_t every) { return before / every != now / every; }
+bool crossed(int64_t before, int64_t now, int64_t every) { return every > 0 && before / every != now / every; }
 
 // One training run: the phases of the configured mode, driven by the counters in TrainState
 // so that a resumed run picks up exactly where its checkpoint left off.
@@ -288,12 +289,15 @@ class Trainer {
     segment_start_ = last_console_ = std::chrono::steady_clock::now();
     segment_step0_ = st_.step;
     const int64_t offline_steps = rc_.mode == "online" ? 0 : rc_.steps;
-    while (st_.step < offline_steps) step_once();
+    while (st_.step < offline_steps) {
+      stop_if_signalled();
+      step_once();
+    }
     if (rc_.mode == "online" || rc_.mode == "offline_to_online") online_phase();
     if (rc_.mode == "rounds" && source_) external_rounds_phase(offline_steps);
     else if (rc_.mode == "rounds") rounds_phase(offline_steps);
     if (rc_.mode == "rounds" && !rc_.rounds.save_rollouts.empty()) save_rollouts();
-    if (!st_.last || st_.last->step != st_.step) evaluate_now();
+    if (rc_.eval_every > 0 && (!st_.last || st_.last->step != st_.step)) evaluate_now();
     checkpoint_now();
     return write_summary();
   }
@@ -405,6 +409,7 @@ class Trainer {
   void online_phase() {
     const auto& on = rc_.online;
     while (st_.env_steps < on.env_steps) {
+      stop_if_signalled();
       const bool uniform = on.warmup_policy == "uniform" && st_.env_steps < on.warmup_steps;
       const auto s = collector_->collect_chunk(*agent_, rc_.horizon, *buffer_, device_, uniform);
       st_.env_steps += s.steps;
@@ -420,6 +425,7 @@ class Trainer {
   void rounds_phase(int64_t offline_steps) {
     const auto& ro = rc_.rounds;
     for (;;) {
+      stop_if_signalled();
       const int64_t rounds_done = (st_.episodes + ro.episodes_per_round - 1) / ro.episodes_per_round;
       if (st_.step < offline_steps + rounds_done * ro.steps_per_round && buffer_->online_size() > 0) {
         step_once();
@@ -451,6 +457,7 @@ class Trainer {
   void external_rounds_phase(int64_t offline_steps) {
     const auto& ro = rc_.rounds;
     for (;;) {
+      stop_if_signalled();  // between steps and rounds (not while a round's episodes are awaited)
       const int64_t rounds_done = (st_.episodes + ro.episodes_per_round - 1) / ro.episodes_per_round;
       if (st_.step < offline_steps + rounds_done * ro.steps_per_round && buffer_->online_size() > 0) {
         step_once();
@@ -602,7 +609,22 @@ class Trainer {
                  r.success_rate, r.mean_progress, r.mean_return, r.mean_length, r.ms_per_chunk);
     last_console_ = std::chrono::steady_clock::now();
     st_.last = EvalRow{st_.step, st_.env_steps, st_.episodes, r};
-    if (!st_.best || r.success_rate > st_.best->r.success_rate) st_.best = st_.last;
+    if (!st_.best || r.success_rate > st_.best->r.success_rate) {
+      st_.best = st_.last;
+      if (rc_.keep_best_checkpoint) save_checkpoint(run_dir_.file("checkpoints/best.pt"), *agent_, &st_, nullptr, nullptr, device_);
+    }
+  }
+
+  // SIGTERM / SIGINT (otql/core/stop_signal.h): the state between two steps is checkpointed, as
+  // a periodic checkpoint would be, so `--resume` continues exactly; then the run stops.
+  void stop_if_signalled() {
+    const int sig = pending_stop_signal();
+    if (sig == 0) return;
+    checkpoint_now();
+    const std::string name = sig == SIGTERM ? "SIGTERM" : sig == SIGINT ? "SIGINT" : "signal " + std::to_string(sig);
+    spdlog::warn("{} at step {} ({} env steps): checkpoint {} written; continue with `otql train --resume --out {}`",
+                 name, st_.step, st_.env_steps, "step_" + std::to_string(st_.step) + ".pt", run_dir_.path());
+    throw Stopped(sig, name + ": stopped at step " + std::to_string(st_.step) + " after a checkpoint (resume with --resume)");
   }
 
   void checkpoint_now() {
@@ -610,6 +632,26 @@ class Trainer {
     const std::string name = "step_" + std::to_string(st_.step) + ".pt";
     save_checkpoint(run_dir_.file("checkpoints/" + name), *agent_, &st_, online_buffer(), collector_.get(), device_);
     write_file_atomic(run_dir_.file("checkpoints/last"), name + "\n");
+    if (rc_.keep_checkpoints > 0) prune_checkpoints();
+  }
+
+  // runner.keep_checkpoints: the newest N step_*.pt stay (with their .crc32), older ones go;
+  // checkpoints/last always names a kept one, best.pt is not counted.
+  void prune_checkpoints() const {
+    std::vector<std::pair<int64_t, fs::path>> found;
+    for (const auto& e : fs::directory_iterator(run_dir_.file("checkpoints"))) {
+      const std::string n = e.path().filename().string();
+      if (n.rfind("step_", 0) != 0 || e.path().extension() != ".pt") continue;
+      try {
+        found.push_back({std::stoll(n.substr(5)), e.path()});
+      } catch (const std::exception&) {
+      }
+    }
+    std::sort(found.begin(), found.end());
+    for (size_t k = 0; k + size_t(rc_.keep_checkpoints) < found.size(); ++k) {
+      fs::remove(found[k].second);
+      fs::remove(found[k].second.string() + ".crc32");
+    }
   }
 
   static Json row_json(const std::optional<EvalRow>& e) {

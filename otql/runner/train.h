@@ -84,6 +84,8 @@ struct RunnerConfig {
   // floored at 0.01); none: raw observations, as the references (fql, qc, qam) feed them.
   std::string obs_normalization = "dataset";
   int64_t checkpoint_every = 5000;
+  int64_t keep_checkpoints = 0;       // keep the newest N step_*.pt (0: all)
+  bool keep_best_checkpoint = false;  // also write checkpoints/best.pt (the agent) at each new best evaluation
   OnlineConfig online;
   RoundsConfig rounds;
 
@@ -97,12 +99,14 @@ struct RunnerConfig {
     v("offline_ratio", offline_ratio, in_range(0, 1));
     v("sparse_reward", sparse_reward);
     v("log_every", log_every, at_least(1));
-    v("eval_every", eval_every, at_least(1));
+    v("eval_every", eval_every, at_least(0));  // 0: no evaluation
     v("eval_episodes", eval_episodes, at_least(1));
     v("eval_envs", eval_envs, at_least(0));
     v("eval_starts", eval_starts, one_of({"fresh", "fixed"}));
     v("obs_normalization", obs_normalization, one_of({"dataset", "none"}));
     v("checkpoint_every", checkpoint_every, at_least(1));
+    v("keep_checkpoints", keep_checkpoints, at_least(0));
+    v("keep_best_checkpoint", keep_best_checkpoint);
     v.section("online", online);
     v.section("rounds", rounds);
   }
