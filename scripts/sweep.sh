@@ -22,7 +22,7 @@ earlier session left it) counts as finished too: runs/ does not survive a new ch
 
 required:
   --name NAME          the sweep's folder under ROOT
-  --agents "A ..."     agent names (otql list agents: flow_bc otql fql qc ewfm qam ifql fawac rebrac dsrl)
+  --agents "A ..."     agent names (otql list agents)
   --tasks "T ..."      task names (pointmaze-medium-task1, cube-double-task1, ...)
 options:
   --seeds "S ..."      seeds (default "0 1 2")
