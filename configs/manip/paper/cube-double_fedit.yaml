@@ -1,7 +1,8 @@
 # fedit on cube-double at the paper's offline scale; written by scripts/paper_configs.py (do not edit).
 # Protocol (qam experiments/reproduce.py:251-297 and main.py; the paper's offline settings):
-# 1M gradient steps, batch 256, chunks of 5 on manipulation, gamma 0.99, rho 0.5, K = 10,
-# 4x512 MLPs, evaluations every 50k steps of 50 episodes (main.py:28, 34). Any task of the
+# 1M gradient steps, batch 256, chunks of 5 on manipulation and none on the mazes, gamma 0.99
+# (0.995 on giant and humanoid mazes), rho 0.5 (0 on humanoidmaze), K = 10, 4x512 MLPs,
+# evaluations every 50k steps of 50 episodes (main.py:28, 34). Any task of the
 # family: task=cube-double-taskK. Not run on the 2-core CPU machine (the CPU-sized configs are
 # configs/manip/cube-double-task1_<agent>.yaml where they exist).
 base: [../train_base.yaml, ../agents/fedit.yaml]
@@ -12,7 +13,7 @@ runner:
   steps: 1000000          # reproduce.py:251 offline_steps
   batch: 256              # reproduce.py:296
   horizon: 5              # reproduce.py:283: chunks of 5 for all manipulation tasks
-  gamma: 0.99             # reproduce.py:292 (0.995 only on giant / humanoid mazes)
+  gamma: 0.99             # reproduce.py:292 (0.995 on giant / humanoid mazes)
   eval_every: 50000       # reproduce.py:251 eval_interval
   eval_episodes: 50       # qam main.py:34
   checkpoint_every: 50000 # reproduce.py:251 save_interval
