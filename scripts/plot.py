@@ -2,8 +2,10 @@
 """Learning curves per task with seed bands (mean ± std of eval success over seeds), PNG.
 
   scripts/plot.py runs/pointmaze [--out plots] [--x step|env_steps] [--metric success_rate]
+                  [--csv eval|metrics]
 
-Reads every eval.csv under the roots, at any depth: sweep folders (<task>/<agent>[/<variant>]/
+Reads every eval.csv (--csv metrics: metrics.csv, the training losses and rates logged every
+runner.log_every steps, any of its columns as --metric) under the roots, at any depth: sweep folders (<task>/<agent>[/<variant>]/
 seed<k>, the root being the sweep, a folder above it or one run) and plain `otql train --out
 DIR` folders alike; runs are grouped as scripts/aggregate groups them (task and agent from
 summary.json, else config.yaml, so unfinished runs are drawn too). One figure per task
@@ -56,8 +58,14 @@ def main():
     ap.add_argument("roots", nargs="+")
     ap.add_argument("--out", default="plots")
     ap.add_argument("--x", default="step", choices=["step", "env_steps"])
-    ap.add_argument("--metric", default="success_rate")
+    ap.add_argument("--metric", default=None, help="a column of the CSV (default: success_rate of eval.csv)")
+    ap.add_argument("--csv", default="eval", choices=["eval", "metrics"], help="eval.csv (default) or metrics.csv")
     args = ap.parse_args()
+    if args.metric is None:
+        if args.csv == "metrics":
+            sys.exit("plot.py: --csv metrics needs --metric COLUMN (a column of metrics.csv, e.g. critic_loss)")
+        args.metric = "success_rate"
+    csv_name = args.csv + ".csv"
 
     aggregate = load_aggregate()
     curves, seen, seeds_of = {}, set(), {}  # task -> label -> [run curves]; (task, label) -> seeds
@@ -66,12 +74,12 @@ def main():
             sys.exit(f"plot.py: {root}: not a directory")
         for dirpath, dirnames, filenames in os.walk(root):
             dirnames[:] = sorted(d for d in dirnames if d != "checkpoints" and not d.startswith("."))
-            if "eval.csv" not in filenames or os.path.realpath(dirpath) in seen:
+            if csv_name not in filenames or os.path.realpath(dirpath) in seen:
                 continue
             seen.add(os.path.realpath(dirpath))
             task, agent, variant, seed = aggregate.run_identity(dirpath, root, read_summary(dirpath))
             label = agent + (f"/{variant}" if variant else "")
-            curve = read_eval(os.path.join(dirpath, "eval.csv"), args.x, args.metric)
+            curve = read_eval(os.path.join(dirpath, csv_name), args.x, args.metric)
             if curve and args.x == "env_steps" and curve[-1][0] == 0:
                 # An offline run (an online run's base policy) has no environment steps: on this
                 # axis it is a point at 0, and cutting every curve at its end would erase them all.
@@ -81,7 +89,7 @@ def main():
                 curves.setdefault(task, {}).setdefault(label, []).append(curve)
                 seeds_of.setdefault((task, label), set()).add(seed if seed is not None else dirpath)
     if not curves:
-        sys.exit("plot.py: no eval.csv found under " + ", ".join(args.roots))
+        sys.exit(f"plot.py: no {csv_name} found under " + ", ".join(args.roots))
     os.makedirs(args.out, exist_ok=True)
     for task, by_label in sorted(curves.items()):
         fig, ax = plt.subplots(figsize=(6, 4))
@@ -113,7 +121,7 @@ def main():
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         fig.tight_layout()
-        path = os.path.join(args.out, f"{task}.png")
+        path = os.path.join(args.out, f"{task}.png" if args.csv == "eval" else f"{task}-{args.metric}.png")
         tmp = path + ".tmp.png"
         fig.savefig(tmp, dpi=120)
         os.replace(tmp, path)

@@ -127,4 +127,10 @@ out=$(check_plot "$tmp/p4" "$tmp/train") || fail "plot.py on a real train folder
 echo "$out"
 png "$tmp/p4/pointmaze-medium-task1.png"
 grep -q "LABELS flow_bc (1 seed)" <<<"$out" || fail "label of the real run"
+# --csv metrics: any metrics.csv column, one figure per task and column.
+/usr/bin/python3 "$src/scripts/plot.py" "$tmp/train" --csv metrics --metric steps_per_s --out "$tmp/p5" >/dev/null 2>&1 ||
+  fail "plot.py --csv metrics"
+png "$tmp/p5/pointmaze-medium-task1-steps_per_s.png"
+/usr/bin/python3 "$src/scripts/plot.py" "$tmp/train" --csv metrics --metric no_such_column --out "$tmp/p6" >/dev/null 2>&1 &&
+  fail "plot.py --csv metrics accepted a column metrics.csv does not have"
 echo "plot: ok"
