@@ -94,19 +94,37 @@ target_precompile_headers(otql_agents REUSE_FROM otql_core)
 set_target_properties(otql_agents PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
 otql_set_warnings(otql_agents)
 
+# ---- TensorBoard event messages (proto/tensorboard_event.proto), C++ generated at build time -----
+# Debian's libprotobuf-dev / protobuf-compiler (scripts/setup.sh); nothing generated is checked in.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OTQL_PROTOBUF REQUIRED protobuf)
+find_program(OTQL_PROTOC protoc REQUIRED)
+set(OTQL_TB_PROTO ${CMAKE_CURRENT_SOURCE_DIR}/proto/tensorboard_event.proto)
+set(OTQL_TB_OUT ${CMAKE_BINARY_DIR}/proto_gen_tb)
+add_custom_command(
+  OUTPUT ${OTQL_TB_OUT}/tensorboard_event.pb.cc ${OTQL_TB_OUT}/tensorboard_event.pb.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${OTQL_TB_OUT}
+  COMMAND ${OTQL_PROTOC} -I ${CMAKE_CURRENT_SOURCE_DIR}/proto --cpp_out=${OTQL_TB_OUT} ${OTQL_TB_PROTO}
+  DEPENDS ${OTQL_TB_PROTO}
+  COMMENT "protoc: C++ messages of proto/tensorboard_event.proto")
+add_library(otql_tbproto STATIC ${OTQL_TB_OUT}/tensorboard_event.pb.cc)
+set_target_properties(otql_tbproto PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(otql_tbproto SYSTEM PUBLIC ${OTQL_TB_OUT} ${OTQL_PROTOBUF_INCLUDE_DIRS})
+target_link_libraries(otql_tbproto PUBLIC ${OTQL_PROTOBUF_LINK_LIBRARIES})
+
 # ---- runner (otql/runner/): ties tasks, data, buffer and agents together -------------------------
 file(GLOB OTQL_RUNNER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/otql/runner/*.cpp)
 add_library(otql_runner STATIC ${OTQL_RUNNER_SOURCES})
-target_link_libraries(otql_runner PUBLIC otql_envs otql_agents)
+target_link_libraries(otql_runner PUBLIC otql_envs otql_agents otql_tbproto)
+# Its protobuf include stays out of the unity batches' PCH-sharing sources (tensorboard.cpp alone).
+set_source_files_properties(otql/runner/tensorboard.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON SKIP_UNITY_BUILD_INCLUSION ON)
 target_precompile_headers(otql_runner REUSE_FROM otql_core)
 set_target_properties(otql_runner PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
 otql_set_warnings(otql_runner)
 
 # ---- serve (otql/serve/): the gRPC policy server; C++ stubs generated from proto/ at build time ---
 # Debian's libgrpc++-dev / protobuf-compiler-grpc (scripts/setup.sh); nothing generated is checked in.
-find_package(PkgConfig REQUIRED)
 pkg_check_modules(OTQL_GRPC REQUIRED grpc++ protobuf)
-find_program(OTQL_PROTOC protoc REQUIRED)
 find_program(OTQL_GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
 set(OTQL_PROTO ${CMAKE_CURRENT_SOURCE_DIR}/proto/otql_policy.proto)
 set(OTQL_PROTO_OUT ${CMAKE_BINARY_DIR}/proto_gen)

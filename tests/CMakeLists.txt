@@ -29,6 +29,9 @@ set_tests_properties(stop_signal PROPERTIES TIMEOUT 300)
 # The README's tour, at tiny sizes (tests/cli/tour.sh).
 add_test(NAME tour COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/tour.sh $<TARGET_FILE:otql_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(tour PROPERTIES TIMEOUT 600)
+# TensorBoard event files read back by an independent reader (tests/cli/tensorboard.sh).
+add_test(NAME tensorboard COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/tensorboard.sh $<TARGET_FILE:otql_cli>)
+set_tests_properties(tensorboard PROPERTIES TIMEOUT 300)
 # The walking expert's CLI: export --agent-only, oracle, antmaze collection (tests/cli/walking_expert.sh).
 add_test(NAME walking_expert COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/walking_expert.sh $<TARGET_FILE:otql_cli>
          ${PROJECT_SOURCE_DIR})

@@ -41,6 +41,7 @@ const std::map<std::string, std::string>& config_docs() {
       {"runner.checkpoint_every", "gradient steps between checkpoints"},
       {"runner.keep_checkpoints", "keep only the newest N checkpoints/step_*.pt (0: keep all)"},
       {"runner.keep_best_checkpoint", "also write checkpoints/best.pt (the agent alone) at each new best evaluation"},
+      {"runner.tensorboard", "write TensorBoard event files (training scalars, evaluations) in <run>/tb/"},
       {"runner.online.env_steps", "environment steps of the online phase"},
       {"runner.online.warmup_steps", "first online env steps: base policy only, no updates"},
       {"runner.online.warmup_policy", "who acts in the warmup steps: agent (the base policy) | uniform (random actions in [-1, 1], SAC's start)"},

@@ -1,4 +1,5 @@
 #include "otql/runner/train.h"
+#include "otql/runner/tensorboard.h"
 
 #include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
@@ -304,6 +305,7 @@ class Trainer {
 
  private:
   void setup() {
+    if (rc_.tensorboard) tb_ = std::make_unique<EventWriter>(run_dir_.file("tb"));
     env_ = make_task(cfg_.task);
     const int64_t od = env_->observation_space().dim, ad = env_->action_space().dim;
     const bool online = rc_.mode != "offline";
@@ -538,6 +540,11 @@ class Trainer {
     row.push_back({"episodes", double(st_.episodes)});
     row.push_back({"train_success", st_.episodes ? double(st_.train_successes) / double(st_.episodes) : 0.0});
     run_dir_.log_metrics(st_.step, row);
+    if (tb_) {
+      auto tagged = row;
+      for (auto& kv : tagged) kv.first = "train/" + kv.first;
+      tb_->scalars(st_.step, tagged);
+    }
     spdlog::info("step {}: {} {:.4f}, {:.1f} steps/s, {} env steps, {}", st_.step, row[0].first, row[0].second,
                  row[row.size() - 4].second, st_.env_steps, progress());
     last_console_ = std::chrono::steady_clock::now();
@@ -605,6 +612,10 @@ class Trainer {
     csv.flush();
     if (!csv) throw IoError(run_dir_.file("eval.csv") + ": the evaluation of step " + std::to_string(st_.step) +
                             " could not be written (disk full?); earlier rows are intact");
+    if (tb_)
+      tb_->scalars(st_.step, {{"eval/success_rate", r.success_rate}, {"eval/mean_return", r.mean_return},
+                              {"eval/mean_length", r.mean_length}, {"eval/progress", r.mean_progress},
+                              {"eval/ms_per_chunk", r.ms_per_chunk}, {"eval/env_steps", double(st_.env_steps)}});
     spdlog::info("eval step {}: success {:.2f}, progress {:.2f}, return {:.1f}, length {:.0f}, {:.2f} ms/chunk", st_.step,
                  r.success_rate, r.mean_progress, r.mean_return, r.mean_length, r.ms_per_chunk);
     last_console_ = std::chrono::steady_clock::now();
@@ -696,6 +707,7 @@ class Trainer {
   RunDir& run_dir_;
   std::unique_ptr<Env> env_;
   std::unique_ptr<ReplayBuffer> buffer_;
+  std::unique_ptr<EventWriter> tb_;  // runner.tensorboard: <run>/tb/events.out.tfevents.*
   std::unique_ptr<Agent> agent_;
   std::unique_ptr<Collector> collector_;
   EpisodeSource* source_ = nullptr;

@@ -86,6 +86,7 @@ struct RunnerConfig {
   int64_t checkpoint_every = 5000;
   int64_t keep_checkpoints = 0;       // keep the newest N step_*.pt (0: all)
   bool keep_best_checkpoint = false;  // also write checkpoints/best.pt (the agent) at each new best evaluation
+  bool tensorboard = true;            // TensorBoard event files in <run>/tb/ (otql/runner/tensorboard.h)
   OnlineConfig online;
   RoundsConfig rounds;
 
@@ -107,6 +108,7 @@ struct RunnerConfig {
     v("checkpoint_every", checkpoint_every, at_least(1));
     v("keep_checkpoints", keep_checkpoints, at_least(0));
     v("keep_best_checkpoint", keep_best_checkpoint);
+    v("tensorboard", tensorboard);
     v.section("online", online);
     v.section("rounds", rounds);
   }
