@@ -13,7 +13,7 @@ PKGS=(
   python3 python3-numpy python3-h5py python3-matplotlib python3-pot
   slurmctld slurmd slurm-client munge  # tests/cli/slurm_local.sh: a private one-node Slurm for sweep.sh --slurm
   python3-torch           # loads `otql export` policies (python/, tests/cli/export_python.sh)
-  libgrpc++-dev protobuf-compiler protobuf-compiler-grpc  # otql serve (otql/serve/): gRPC, C++ stubs made at build time
+  libgrpc++-dev protobuf-compiler protobuf-compiler-grpc  # otql serve (gRPC) and the TensorBoard writer: C++ made at build time
   python3-grpcio python3-protobuf  # the Python client (clients/python/), its stubs from grpc_python_plugin
   clang-14 libclang-rt-14-dev  # libFuzzer + ASan/UBSan for the serve request decoder (tests/fuzz/serve_decode.sh)
 )
