@@ -1,7 +1,11 @@
 #include "envs/mujoco_model.h"
 
+#include <spdlog/spdlog.h>
+
 #include <cstring>
+#include <mutex>
 #include <stdexcept>
+#include <string>
 
 namespace otql {
 
@@ -14,7 +18,18 @@ struct VfsDeleter {
 };
 }  // namespace
 
+void install_mujoco_handlers() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    // MuJoCo calls these from C; the library is built with unwind tables (Debian's x86-64
+    // default), so the exception reaches the caller of the MuJoCo function.
+    mju_user_error = [](const char* msg) { throw std::runtime_error(std::string("MuJoCo error: ") + msg); };
+    mju_user_warning = [](const char* msg) { spdlog::warn("MuJoCo warning: {}", msg); };
+  });
+}
+
 MjModelPtr load_model_from_xml(const std::string& xml, const std::string& name) {
+  install_mujoco_handlers();
   // mjVFS holds 2000 file slots (~2 MB): heap, not stack.
   std::unique_ptr<mjVFS, VfsDeleter> vfs(new mjVFS);
   mj_defaultVFS(vfs.get());
@@ -30,6 +45,7 @@ MjModelPtr load_model_from_xml(const std::string& xml, const std::string& name) 
 }
 
 MjModelPtr load_model_from_file(const std::string& path) {
+  install_mujoco_handlers();
   char err[1024] = {0};
   mjModel* m = mj_loadXML(path.c_str(), nullptr, err, sizeof err);
   if (!m) throw std::runtime_error(path + ": MuJoCo: " + err);
@@ -37,6 +53,7 @@ MjModelPtr load_model_from_file(const std::string& path) {
 }
 
 MjDataPtr make_data(const mjModel* m) {
+  install_mujoco_handlers();
   mjData* d = mj_makeData(m);
   if (!d) throw std::runtime_error("MuJoCo: mj_makeData failed");
   return MjDataPtr(d);

@@ -25,4 +25,10 @@ MjModelPtr load_model_from_file(const std::string& path);
 
 MjDataPtr make_data(const mjModel* m);
 
+// otql's handlers for MuJoCo's errors and warnings, installed by the two loaders above (and
+// callable directly): an error throws std::runtime_error("MuJoCo error: <message>") instead of
+// MuJoCo's default (print "Press Enter to exit", read stdin, exit 1, write MUJOCO_LOG.TXT into
+// the working directory); a warning goes to the log (spdlog warn), never to a file. Idempotent.
+void install_mujoco_handlers();
+
 }  // namespace otql

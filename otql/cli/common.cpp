@@ -1,6 +1,8 @@
 #include "otql/cli/common.h"
 
 
+#include <cerrno>
+#include <filesystem>
 #include <iostream>
 
 #include "otql/core/config.h"
@@ -44,6 +46,16 @@ int guarded(const std::function<int()>& body) {
   } catch (const Stopped& e) {
     std::cerr << "otql: " << e.what() << "\n";
     return 128 + e.signal;  // 143 for SIGTERM, 130 for SIGINT, as a shell reports a killed process
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path that cannot be read or resolved is bad input (2); a full or read-only disk is an
+    // output failure (4), as IoError.
+    const std::string path = e.path1().empty() ? "" : e.path1().string() + ": ";
+    const std::string path2 = e.path2().empty() ? "" : " (and " + e.path2().string() + ")";
+    const auto c = e.code();
+    const bool output = c == std::errc::no_space_on_device || c == std::errc::read_only_file_system ||
+                        c.value() == EDQUOT || c == std::errc::file_too_large;
+    std::cerr << "otql: " << (output ? "I/O error: " : "file error: ") << path << c.message() << path2 << "\n";
+    return output ? 4 : 2;
   } catch (const NumericalError& e) {
     std::cerr << "otql: numerical error: " << e.what() << "\n";
     return 3;

@@ -39,6 +39,10 @@ expect 2 "agent: agent.base_checkpoint" -- "$otql" train agent.name=otql agent.b
 # An --out that cannot be a directory: exit 4 (I/O) with the reason, not a raw filesystem error.
 : >"$tmp/plainfile"
 expect 4 "cannot create the run directory" -- "$otql" toy moons train.steps=1 --out "$tmp/plainfile/run"
+# A filesystem error (a symlink loop given as the checkpoint): exit 2 naming the path.
+ln -s "$tmp/loop" "$tmp/loop"
+expect 2 "otql: file error: $tmp/loop: Too many levels of symbolic links" -- "$otql" eval --run "$tmp/small" \
+  --checkpoint "$tmp/loop" --episodes 1
 # Numerics: an entropic plan that cannot converge stops the run with exit 3.
 expect 3 "entropic OT did not converge" -- "$otql" train agent.coupling.eps=1e-12 dataset.path="$tmp/tiny.h5" \
   runner.horizon=1 runner.steps=3 runner.batch=2 --out "$tmp/n1"

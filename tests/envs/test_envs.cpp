@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <random>
 #include <vector>
 
@@ -245,4 +246,21 @@ TEST_CASE("the oracle breaks BFS ties up, left, down, right, as OGBench", "[envs
   expert.act(0.0, 0.0, a);  // the centre of (1, 1)
   CHECK(a[0] == Approx(0.0).margin(1e-6));
   CHECK(a[1] == Approx(1.0).margin(1e-6));
+}
+
+TEST_CASE("MuJoCo's errors and warnings go through otql's handlers: no stdin, no MUJOCO_LOG.TXT", "[envs][mujoco]") {
+  namespace fs = std::filesystem;
+  otql::install_mujoco_handlers();
+  const auto dir = fs::temp_directory_path() / "otql_mujoco_handlers";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto cwd = fs::current_path();
+  fs::current_path(dir);
+  // An error from inside MuJoCo (what an impossible allocation raises) is an exception here.
+  CHECK_THROWS_WITH(mju_error("otql test error"), Catch::Contains("MuJoCo error: otql test error"));
+  mju_warning("otql test warning");  // logged, not written to a file
+  const bool wrote_log = fs::exists(dir / "MUJOCO_LOG.TXT");
+  fs::current_path(cwd);
+  CHECK(!wrote_log);
+  fs::remove_all(dir);
 }
