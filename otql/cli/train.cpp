@@ -95,7 +95,7 @@ int run_train() {
   const torch::Device device(apply_runtime(cfg.runtime, g_train_args.config));
   // Bad inputs stop before a run directory exists: the task, the agent, the mode's needs, the
   // dataset's header.
-  validate_train_config(cfg, g_train_args.config.empty() ? "<defaults>" : g_train_args.config);
+  validate_train_config(cfg, g_train_args.config.empty() ? "<defaults>" : g_train_args.config, /*contents=*/true);
   RunDir run_dir({g_train_args.out, "train-" + cfg.agent.name, g_train_args.overwrite}, dump_config(cfg));
   spdlog::info("machine: {}", machine_line());
   StopSignals signals;  // SIGTERM / SIGINT: a final checkpoint, then exit 143 / 130

@@ -162,7 +162,7 @@ std::string task_family(const std::string& task) {
   return task.substr(0, k);
 }
 
-void probe_train_dataset(const TrainConfig& cfg, const Env& env) {
+void probe_train_dataset(const TrainConfig& cfg, const Env& env, bool contents) {
   const auto& path = cfg.dataset.path;
   if (std::error_code ec; !fs::exists(path, ec)) {
     const std::string config = collect_config_for(path);
@@ -172,6 +172,7 @@ void probe_train_dataset(const TrainConfig& cfg, const Env& env) {
   }
   const bool pixels = reads_dataset_frames(cfg);
   const auto h = probe_dataset(path, env.observation_space().dim, env.action_space().dim, pixels);
+  if (contents) read_dataset(path, env.observation_space().dim, env.action_space().dim, false);  // every value checked
   // Data of another maze or family fit the shapes but train on the wrong states: refused.
   if (!cfg.dataset.any_task && !h.task.empty() && task_family(h.task) != task_family(cfg.task))
     throw ConfigError(path + ": the dataset was collected for " + h.task + " (" + task_family(h.task) +
@@ -199,7 +200,7 @@ void probe_train_dataset(const TrainConfig& cfg, const Env& env) {
 
 }  // namespace
 
-void validate_train_config(const TrainConfig& cfg, const std::string& file) {
+void validate_train_config(const TrainConfig& cfg, const std::string& file, bool contents) {
   register_custom_maze(cfg.maze, file);
   std::unique_ptr<Env> env;
   try {
@@ -245,12 +246,12 @@ void validate_train_config(const TrainConfig& cfg, const std::string& file) {
     if (cfg.serve.tls_cert.empty() != cfg.serve.tls_key.empty())
       throw ConfigError(file + ": serve.tls_cert / serve.tls_key: give both or neither");
   }
-  if (!cfg.dataset.path.empty()) probe_train_dataset(cfg, *env);
+  if (!cfg.dataset.path.empty()) probe_train_dataset(cfg, *env, contents);
   for (const auto& extra : cfg.dataset.extra_paths) {
     if (cfg.dataset.path.empty()) throw ConfigError(file + ": dataset.extra_paths: needs dataset.path as well");
     TrainConfig one = cfg;
     one.dataset.path = extra;
-    probe_train_dataset(one, *env);
+    probe_train_dataset(one, *env, contents);
   }
 }
 

@@ -184,7 +184,10 @@ class EpisodeSource {
 // Checks what can be checked before a run directory exists: the task, the observation keys,
 // the agent (built once: every constructor check), the mode's needs and the dataset's header
 // (H5Error naming the file and the key); throws ConfigError naming `config_file` and the key.
-void validate_train_config(const TrainConfig& cfg, const std::string& config_file);
+// `contents`: also read every dataset's values (NaN/Inf, action range, episode flags, next
+// observations that do not follow; frames skipped), so that bad data stop before a run directory
+// exists: `otql train` does this once before it creates one (a second read of the data).
+void validate_train_config(const TrainConfig& cfg, const std::string& config_file, bool contents = false);
 
 // Runs (or, with `resume`, continues from checkpoints/last) the configured training.
 // Returns the summary it wrote to summary.json.

@@ -101,5 +101,15 @@ check "... before the run directory exists" test ! -e "$tmp/wrong"
 check "dataset.any_task=true trains on it" test -f "$tmp/any/summary.json"
 check "... warning that no state passes the success test" grep -qF "no state in it passes pointmaze-large-task1's success test" "$tmp/any.log"
 
+# Bad dataset contents (a NaN observation) stop the run before its directory exists.
+cp "$tmp/d.h5" "$tmp/nan.h5"
+/usr/bin/python3 -c "import h5py, numpy as np, sys; f = h5py.File(sys.argv[1], 'r+'); f['observations'][5, 0] = np.nan" "$tmp/nan.h5"
+"$otql" train task=pointmaze-medium-task1 dataset.path="$tmp/nan.h5" runner.steps=2 runner.batch=8 --out "$tmp/nanrun" \
+  >"$tmp/nan.log" 2>&1
+rc=$?
+check "a NaN in the dataset: exit 2" test "$rc" = 2
+check "... naming the file and key" grep -qE "nan.h5.*observations" "$tmp/nan.log"
+check "... before the run directory exists" test ! -e "$tmp/nanrun"
+
 [ "$fail" = 0 ] && echo "usability: ok"
 exit "$fail"
