@@ -1,5 +1,7 @@
 #include "agents/flow_bc.h"
 
+#include <sstream>
+
 #include "otql/core/files.h"
 
 #include "otql/nn/fast_backward.h"
@@ -101,8 +103,9 @@ Metrics cfm_step(FlowPolicy& policy, torch::optim::Optimizer& opt, const Couplin
 void load_base_flow(FlowPolicy& policy, const std::string& path) {
   require_regular_file(path, "agent.base_checkpoint");
   try {
+    std::istringstream archive(unseal_checkpoint(path));  // verified by the checkpoint's own checksum
     torch::serialize::InputArchive in;
-    in.load_from(path);
+    in.load_from(archive);
     policy->load(in);
   } catch (const c10::Error& e) {
     throw std::invalid_argument("agent.base_checkpoint: " + path + ": not a flow_bc checkpoint of this shape: " +

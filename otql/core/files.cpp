@@ -68,6 +68,69 @@ uint32_t crc32_of_bytes(const std::string& bytes) {
   return crc ^ 0xFFFFFFFFu;
 }
 
+namespace {
+constexpr char kSealMagic[8] = {'O', 'T', 'Q', 'L', 'C', 'K', 'P', 'T'};
+constexpr size_t kSealSize = 24;
+
+void put_le(std::string& out, uint64_t v, int bytes) {
+  for (int i = 0; i < bytes; ++i) out.push_back(char((v >> (8 * i)) & 0xFF));
+}
+uint64_t get_le(const std::string& in, size_t at, int bytes) {
+  uint64_t v = 0;
+  for (int i = 0; i < bytes; ++i) v |= uint64_t(static_cast<unsigned char>(in[at + size_t(i)])) << (8 * i);
+  return v;
+}
+}  // namespace
+
+std::string seal_checkpoint(const std::string& archive) {
+  std::string out = archive;
+  out.append(kSealMagic, sizeof kSealMagic);
+  put_le(out, archive.size(), 8);
+  put_le(out, crc32_of_bytes(archive), 4);
+  put_le(out, 1, 4);
+  return out;
+}
+
+std::string unseal_checkpoint(const std::string& path, bool* unverified) {
+  if (unverified) *unverified = false;
+  std::string bytes = read_file(path);
+  const size_t n = bytes.size();
+  if (n >= kSealSize && std::memcmp(bytes.data() + n - kSealSize, kSealMagic, sizeof kSealMagic) == 0) {
+    const uint64_t size = get_le(bytes, n - 16, 8);
+    const auto crc = uint32_t(get_le(bytes, n - 8, 4));
+    const auto version = uint32_t(get_le(bytes, n - 4, 4));
+    if (version != 1)
+      throw std::invalid_argument(path + ": checkpoint format version " + std::to_string(version) +
+                                  " (this otql reads version 1; a newer otql wrote it?)");
+    if (size != n - kSealSize)
+      throw std::invalid_argument(path + ": damaged checkpoint: " + std::to_string(n - kSealSize) +
+                                  " bytes before its trailer, which says " + std::to_string(size) + " (truncated or altered)");
+    bytes.resize(size_t(size));
+    const uint32_t have = crc32_of_bytes(bytes);
+    if (have != crc)
+      throw std::invalid_argument(path + ": damaged checkpoint: CRC-32 " + std::to_string(have) + ", its trailer says " +
+                                  std::to_string(crc) + " (altered)");
+    return bytes;
+  }
+  // An older checkpoint: its .crc32 side file, if any.
+  const std::string side = path + ".crc32";
+  if (!std::filesystem::exists(side)) {
+    // Not sealed and no side file: a truncated sealed file looks like this too, so say both.
+    if (unverified) *unverified = true;
+    return bytes;
+  }
+  unsigned expected = 0;
+  long long expected_size = -1;
+  if (std::sscanf(read_file(side).c_str(), "%8x %lld", &expected, &expected_size) != 2)
+    throw std::invalid_argument(side + ": not a checksum file (expected '<crc32 hex> <size>')");
+  const uint32_t crc = crc32_of_bytes(bytes);
+  if (static_cast<long long>(n) != expected_size || crc != expected)
+    throw std::invalid_argument(path + ": damaged checkpoint: " + std::to_string(n) + " bytes with CRC-32 " +
+                                std::to_string(crc) + ", its .crc32 says " + std::to_string(expected_size) +
+                                " bytes with " + std::to_string(expected) + " (truncated or altered)");
+  return bytes;
+}
+
 void require_regular_file(const std::string& path, const std::string& what) {
   std::error_code ec;
   const auto st = std::filesystem::status(path, ec);

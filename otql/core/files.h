@@ -16,4 +16,14 @@ void require_regular_file(const std::string& path, const std::string& what);
 uint32_t crc32_of_file(const std::string& path, int64_t& size);
 uint32_t crc32_of_bytes(const std::string& bytes);  // the same CRC-32 (zlib's) of a buffer
 
+// Checkpoint files carry their own checksum: the archive's bytes, then a 24-byte trailer
+// "OTQLCKPT" ⊕ the archive's size (uint64, little-endian) ⊕ its CRC-32 (uint32) ⊕ version 1
+// (uint32), so that a copied .pt verifies without its .crc32 side file.
+std::string seal_checkpoint(const std::string& archive);
+// The archive inside a checkpoint file, verified: a sealed file by its trailer, an older one by
+// its .crc32 side file when there is one (else loaded unverified, with `*unverified` set).
+// Throws std::invalid_argument("<path>: damaged checkpoint: …") on any mismatch, before any
+// parser reads the bytes.
+std::string unseal_checkpoint(const std::string& path, bool* unverified = nullptr);
+
 }  // namespace otql

@@ -112,9 +112,9 @@ void save_checkpoint(const std::string& path, Agent& agent, const TrainState* st
   // on a full disk (std::terminate, a stray .tmp), ours reports and cleans up.
   std::ostringstream bytes_out;
   out.save_to(bytes_out);
-  const std::string bytes = bytes_out.str();
-  // The checksum goes next to the file before the file takes its name, so that a named
-  // checkpoint always has its checksum (a kill in between leaves only an orphan .crc32).
+  const std::string bytes = seal_checkpoint(bytes_out.str());  // the checksum travels inside the file
+  // The .crc32 side file (of the whole sealed file) stays for tools that read it; it goes next
+  // to the file before the file takes its name (a kill in between leaves only an orphan .crc32).
   char line[64];
   std::snprintf(line, sizeof line, "%08x %lld\n", crc32_of_bytes(bytes), static_cast<long long>(bytes.size()));
   write_file_atomic(path + ".crc32", line);
@@ -127,26 +127,6 @@ void save_checkpoint(const std::string& path, Agent& agent, const TrainState* st
 }
 
 namespace {
-
-// The file's bytes against its .crc32 side file, before any parser sees them: a damaged
-// checkpoint must never reach LibTorch's archive reader (bit flips crashed it).
-void verify_checksum(const std::string& path) {
-  const std::string side = path + ".crc32";
-  if (!fs::exists(side)) {
-    spdlog::warn("{}: no .crc32 checksum next to it (written by an older otql?): loading it unverified", path);
-    return;
-  }
-  unsigned expected = 0;
-  long long expected_size = -1;
-  if (std::sscanf(read_file(side).c_str(), "%8x %lld", &expected, &expected_size) != 2)
-    throw std::invalid_argument(side + ": not a checksum file (expected '<crc32 hex> <size>')");
-  int64_t size = 0;
-  const uint32_t crc = crc32_of_file(path, size);
-  if (size != expected_size || crc != expected)
-    throw std::invalid_argument(path + ": damaged checkpoint: " + std::to_string(size) + " bytes with CRC-32 " +
-                                std::to_string(crc) + ", its .crc32 says " + std::to_string(expected_size) +
-                                " bytes with " + std::to_string(expected) + " (truncated or altered)");
-}
 
 std::string shape_str(c10::IntArrayRef s) {
   std::string out = "[";
@@ -192,10 +172,14 @@ void load_checkpoint(const std::string& path, Agent& agent, TrainState* state, R
                      Collector* collector, const torch::Device& device) {
   if (!fs::exists(path)) throw std::invalid_argument(path + ": checkpoint not found");
   require_regular_file(path, "checkpoint");
-  verify_checksum(path);
+  // Verified (the file's own trailer, or an older file's .crc32) before any parser sees the
+  // bytes: a damaged checkpoint must never reach LibTorch's archive reader (bit flips crashed it).
+  bool unverified = false;
+  std::istringstream archive(unseal_checkpoint(path, &unverified));
+  if (unverified) spdlog::warn("{}: no checksum (neither its own trailer nor a .crc32 next to it): loading it unverified", path);
   try {
     torch::serialize::InputArchive in;
-    in.load_from(path, device);
+    in.load_from(archive, device);
     check_shapes(agent.model(), in, "");
     agent.model().load(in);
     int k = 0;

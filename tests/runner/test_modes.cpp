@@ -211,6 +211,18 @@ TEST_CASE("damaged or foreign checkpoints are refused before LibTorch parses the
   }
   std::ofstream(flipped, std::ios::binary | std::ios::trunc) << bytes;  // intact again: loads
   CHECK_NOTHROW(load_checkpoint(flipped, *agent, nullptr, nullptr, nullptr, torch::kCPU));
+  // The checksum travels inside the file: a copy without its .crc32 verifies alone, and the same
+  // copy with 4 KiB zeroed in the middle is refused (it used to load and evaluate, exit 0).
+  fs::remove(flipped + ".crc32");
+  CHECK_NOTHROW(load_checkpoint(flipped, *agent, nullptr, nullptr, nullptr, torch::kCPU));
+  {
+    std::string zeroed = bytes;
+    std::fill(zeroed.begin() + long(zeroed.size() / 2), zeroed.begin() + long(zeroed.size() / 2 + 4096), '\0');
+    std::ofstream(flipped, std::ios::binary | std::ios::trunc) << zeroed;
+  }
+  CHECK_THROWS_WITH(load_checkpoint(flipped, *agent, nullptr, nullptr, nullptr, torch::kCPU),
+                    Catch::Contains("damaged checkpoint") && Catch::Contains("trailer"));
+  CHECK(bytes.compare(bytes.size() - 24, 8, "OTQLCKPT") == 0);  // sealed as files.h says
   // A checkpoint of another configuration names the first mismatching tensor: run_a's
   // checkpoint loaded into the agent of a run trained with `change`.
   const auto load_into = [&](const std::string& name, const std::string& change) {
