@@ -15,3 +15,15 @@ expect() {
     echo "ok: $* -> $rc"
   fi
 }
+
+# wait_for_checkpoint DIR N: polls DIR/checkpoints/last until it names step_K.pt with K >= N
+# (waiting for step_N itself can miss it: a fast run moves on within one poll).
+wait_for_checkpoint() {
+  local n
+  for _ in $(seq 1 2000); do
+    n=$(sed -n 's/.*step_\([0-9]*\)\.pt.*/\1/p' "$1/checkpoints/last" 2>/dev/null)
+    [ "${n:-0}" -ge "$2" ] && return 0
+    sleep 0.01
+  done
+  return 1
+}

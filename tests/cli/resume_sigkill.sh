@@ -4,6 +4,7 @@
 # columns aside), same counters in summary.json. The kill lands wherever the run happens to
 # be after its second (or a later) checkpoint (mid-step, mid-collection or mid-write).
 set -u
+. "$(dirname "$0")/expect.sh"  # wait_for_checkpoint
 otql=$1
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -17,14 +18,8 @@ args=(task=pointmaze-medium-task3 agent.name=otql "agent.flow.hidden=[16]" "agen
 
 "$otql" train "${args[@]}" --out "$tmp/killed" >/dev/null 2>&1 &
 pid=$!
-# Wait for the second checkpoint (step 50) or a later one, then kill at once. (Waiting for
-# step_50 itself missed it once the update got faster: 25 steps of these 16-wide networks take
-# less than one poll, and `last` had moved on to step_75.)
-for _ in $(seq 1 2000); do
-  n=$(sed -n 's/.*step_\([0-9]*\)\.pt.*/\1/p' "$tmp/killed/checkpoints/last" 2>/dev/null)
-  [ "${n:-0}" -ge 50 ] && break
-  sleep 0.01
-done
+# The second checkpoint (step 50) or a later one, then kill at once.
+wait_for_checkpoint "$tmp/killed" 50
 kill -9 "$pid" 2>/dev/null
 wait "$pid" 2>/dev/null
 if [ -f "$tmp/killed/summary.json" ]; then echo "FAIL: the run finished before it could be killed"; exit 1; fi

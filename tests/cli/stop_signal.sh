@@ -4,6 +4,7 @@
 # attempt). `--resume runner.steps=N` extends a finished run to what a run of N steps gives.
 # runner.keep_checkpoints / keep_best_checkpoint prune and keep; runner.eval_every=0 evaluates never.
 set -u
+. "$(dirname "$0")/expect.sh"  # wait_for_checkpoint
 otql=$1
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -27,11 +28,7 @@ same_logs() {  # same_logs DIR_A DIR_B
 # SIGTERM once the run is past its second checkpoint.
 "$otql" train "${args[@]}" runner.steps=200 --out "$tmp/term" >/dev/null 2>&1 &
 pid=$!
-for _ in $(seq 1 2000); do
-  n=$(sed -n 's/.*step_\([0-9]*\)\.pt.*/\1/p' "$tmp/term/checkpoints/last" 2>/dev/null)
-  [ "${n:-0}" -ge 50 ] && break
-  sleep 0.01
-done
+wait_for_checkpoint "$tmp/term" 50
 kill -TERM "$pid"
 wait "$pid"
 rc=$?
@@ -49,7 +46,7 @@ check "... and appends the second" grep -q "resuming run directory: .* (attempt 
 # SIGINT (Ctrl-C): the same path, exit 130.
 "$otql" train "${args[@]}" runner.steps=200 --out "$tmp/int" >/dev/null 2>&1 &
 pid=$!
-for _ in $(seq 1 2000); do [ -f "$tmp/int/checkpoints/last" ] && break; sleep 0.01; done
+wait_for_checkpoint "$tmp/int" 1
 kill -INT "$pid"
 wait "$pid"
 rc=$?

@@ -90,12 +90,20 @@ check "an OMP_WAIT_POLICY the user sets is kept (no otql default added)" grep -q
 
 # Another maze's data: refused before the run directory exists (exit 2, naming both tasks); with
 # dataset.any_task=true it trains, warning that no state is a success.
-"$otql" train task=pointmaze-large-task1 dataset.path="$tmp/d.h5" runner.steps=2 runner.batch=8 --out "$tmp/wrong" \
-  >"$tmp/wrong.log" 2>&1
-rc=$?
-check "another maze's dataset: exit 2" test "$rc" = 2
-check "... naming both tasks" grep -qF "collected for pointmaze-medium-task1 (pointmaze-medium), the run's task is pointmaze-large-task1" "$tmp/wrong.log"
-check "... before the run directory exists" test ! -e "$tmp/wrong"
+# refused WHAT NAME PATTERN TRAIN-ARGS...: `otql train ARGS --out $tmp/NAME` exits 2 with PATTERN
+# in its output and leaves no run directory.
+refused() {
+  local what=$1 name=$2 pattern=$3
+  shift 3
+  "$otql" train "$@" runner.steps=2 runner.batch=8 --out "$tmp/$name" >"$tmp/$name.log" 2>&1
+  local rc=$?
+  check "$what: exit 2" test "$rc" = 2
+  check "... naming it ($pattern)" grep -qE -- "$pattern" "$tmp/$name.log"
+  check "... before the run directory exists" test ! -e "$tmp/$name"
+}
+refused "another maze's dataset" wrong \
+  "collected for pointmaze-medium-task1 \(pointmaze-medium\), the run's task is pointmaze-large-task1" \
+  task=pointmaze-large-task1 dataset.path="$tmp/d.h5"
 "$otql" train task=pointmaze-large-task1 dataset.path="$tmp/d.h5" dataset.any_task=true runner.steps=2 runner.batch=8 \
   runner.eval_every=2 runner.eval_episodes=1 --out "$tmp/any" >"$tmp/any.log" 2>&1
 check "dataset.any_task=true trains on it" test -f "$tmp/any/summary.json"
@@ -104,12 +112,7 @@ check "... warning that no state passes the success test" grep -qF "no state in 
 # Bad dataset contents (a NaN observation) stop the run before its directory exists.
 cp "$tmp/d.h5" "$tmp/nan.h5"
 /usr/bin/python3 -c "import h5py, numpy as np, sys; f = h5py.File(sys.argv[1], 'r+'); f['observations'][5, 0] = np.nan" "$tmp/nan.h5"
-"$otql" train task=pointmaze-medium-task1 dataset.path="$tmp/nan.h5" runner.steps=2 runner.batch=8 --out "$tmp/nanrun" \
-  >"$tmp/nan.log" 2>&1
-rc=$?
-check "a NaN in the dataset: exit 2" test "$rc" = 2
-check "... naming the file and key" grep -qE "nan.h5.*observations" "$tmp/nan.log"
-check "... before the run directory exists" test ! -e "$tmp/nanrun"
+refused "a NaN in the dataset" nanrun "nan.h5.*observations" task=pointmaze-medium-task1 dataset.path="$tmp/nan.h5"
 
 [ "$fail" = 0 ] && echo "usability: ok"
 exit "$fail"
