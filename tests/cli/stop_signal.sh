@@ -25,13 +25,17 @@ same_logs() {  # same_logs DIR_A DIR_B
 }
 "$otql" train "${args[@]}" runner.steps=200 --out "$tmp/full" >/dev/null 2>&1 || { echo "FAIL: uninterrupted run"; exit 1; }
 
+# signalled NAME SIG STEP: a 200-step run into $tmp/NAME gets SIG once past checkpoint STEP; rc=its exit.
+signalled() {
+  "$otql" train "${args[@]}" runner.steps=200 --out "$tmp/$1" >/dev/null 2>&1 &
+  local pid=$!
+  wait_for_checkpoint "$tmp/$1" "$3"
+  kill "-$2" "$pid"
+  wait "$pid"
+  rc=$?
+}
 # SIGTERM once the run is past its second checkpoint.
-"$otql" train "${args[@]}" runner.steps=200 --out "$tmp/term" >/dev/null 2>&1 &
-pid=$!
-wait_for_checkpoint "$tmp/term" 50
-kill -TERM "$pid"
-wait "$pid"
-rc=$?
+signalled term TERM 50
 check "SIGTERM: exit 143" test "$rc" = 143
 check "... not finished" test ! -f "$tmp/term/summary.json"
 check "... the stop is logged with its checkpoint" grep -qE "SIGTERM at step [0-9]+ .*checkpoint step_[0-9]+\.pt written" "$tmp/term/log.txt"
@@ -44,12 +48,7 @@ check "log.txt keeps the first attempt" grep -q "new run directory" "$tmp/term/l
 check "... and appends the second" grep -q "resuming run directory: .* (attempt 2)" "$tmp/term/log.txt"
 
 # SIGINT (Ctrl-C): the same path, exit 130.
-"$otql" train "${args[@]}" runner.steps=200 --out "$tmp/int" >/dev/null 2>&1 &
-pid=$!
-wait_for_checkpoint "$tmp/int" 1
-kill -INT "$pid"
-wait "$pid"
-rc=$?
+signalled int INT 1
 check "SIGINT: exit 130" test "$rc" = 130
 
 # Extending a finished (offline) run: 200 -> 300 steps equals a 300-step run.
