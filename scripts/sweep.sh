@@ -2,11 +2,13 @@
 # A sweep: agents × tasks × seeds × override variants, J jobs in parallel on this machine, or a
 # Slurm job array. `scripts/sweep.sh --help` describes the options.
 set -euo pipefail
+caller=$PWD  # relative paths on the command line are the caller's (resolved below)
 cd "$(dirname "$0")/.."
 OTQL=${OTQL:-build/otql}
 name="" agents="" tasks="" seeds="0 1 2" jobs="" threads="" set_args="" collect_args=""
 configs='configs/pointmaze/{maze}_{agent}.yaml' root=runs archive=docs/results
-slurm=0 dry=0 varies=()
+slurm=0 dry=0 varies=() configs_given=0
+partition="" time_limit="" mem="" account="" qos="" array_limit="" sbatch_args="" requeue=0 grace=120
 
 usage() {
   cat <<'EOF'
@@ -42,7 +44,14 @@ options:
   --no-archive         ignore the archive: run what ROOT lacks
   --collect-set "k=v ..."  overrides for datasets the sweep collects (e.g. "episodes=100")
   --slurm              write ROOT/NAME/sweep.sbatch (an array whose job lines are copied into the script at submission) and
-                       submit it when sbatch exists
+                       submit it when sbatch exists; with it:
+    --partition P, --time T, --mem M, --account A, --qos Q   the sbatch options of the same names
+    --array-limit N    tasks running at once (the array's %N; default --jobs)
+    --sbatch-args "…"  more sbatch options, one #SBATCH line each (e.g. "--gres=gpu:1 --constraint=zen4")
+    --requeue          requeue preempted tasks: sbatch --requeue, and SIGTERM to the runs --grace
+                       seconds before the time limit (--signal); a run checkpoints on SIGTERM and
+                       its requeued task resumes it (otql train --resume)
+    --grace S          seconds between that SIGTERM and the limit (default 120)
   --dry-run            print the runs and the datasets they need; run and collect nothing
   -h, --help           this text
 
@@ -51,8 +60,11 @@ Datasets: each run's dataset is the last dataset.path in --set/--vary, else the 
 into exactly that path (`otql collect --config configs/pointmaze/collect_<maze>.yaml
 path=FILE`, run folder ROOT/collect-<file name>); with --set "dataset.path=FILE" nothing is
 written to datasets/. Any other missing dataset stops the sweep (exit 2) with a message naming
-the file and the collect command. Relative paths (--root, --configs, dataset paths) are
-relative to the repository root, where the runs execute.
+the file and the collect command. Relative paths given here (--root, --archive, --configs, and
+the path values of --set/--vary: dataset.path, dataset.extra_paths, agent.base_checkpoint,
+vla.backbone, runner.rounds.save_rollouts) are relative to the directory sweep.sh is called from;
+the runs execute in the repository root with those paths made absolute. The default --configs
+and --archive are the repository's.
 Exit status: 0 all runs done, 1 a run failed (see its run.log), 2 bad arguments or inputs.
 EOF
 }
@@ -60,7 +72,8 @@ bad() { echo "sweep.sh: $*" >&2; usage >&2; exit 2; }
 need_value() { [ $# -ge 2 ] || bad "option $1 needs a value"; }
 while [ $# -gt 0 ]; do
   case $1 in
-    --name|--agents|--tasks|--seeds|--jobs|--threads|--set|--vary|--configs|--root|--archive|--collect-set) need_value "$@" ;;
+    --name|--agents|--tasks|--seeds|--jobs|--threads|--set|--vary|--configs|--root|--archive|--collect-set|\
+    --partition|--time|--mem|--account|--qos|--array-limit|--sbatch-args|--grace) need_value "$@" ;;
   esac
   case $1 in
     --name) name=$2; shift 2 ;;
@@ -71,18 +84,66 @@ while [ $# -gt 0 ]; do
     --threads) threads=$2; shift 2 ;;
     --set) set_args=$2; shift 2 ;;
     --vary) varies+=("$2"); shift 2 ;;
-    --configs) configs=$2; shift 2 ;;
+    --configs) configs=$2; configs_given=1; shift 2 ;;
     --root) root=$2; shift 2 ;;
     --archive) archive=$2; shift 2 ;;
     --no-archive) archive=""; shift ;;
     --collect-set) collect_args=$2; shift 2 ;;
     --slurm) slurm=1; shift ;;
+    --partition) partition=$2; shift 2 ;;
+    --time) time_limit=$2; shift 2 ;;
+    --mem) mem=$2; shift 2 ;;
+    --account) account=$2; shift 2 ;;
+    --qos) qos=$2; shift 2 ;;
+    --array-limit) array_limit=$2; shift 2 ;;
+    --sbatch-args) sbatch_args=$2; shift 2 ;;
+    --requeue) requeue=1; shift ;;
+    --grace) grace=$2; shift 2 ;;
     --dry-run) dry=1; shift ;;
     --run-one) shift; break ;;  # internal: one job line (Slurm array tasks)
     -h|--help) usage; exit 0 ;;
     *) bad "unknown argument '$1'" ;;
   esac
 done
+
+# Relative paths on the command line are the caller's: made absolute before anything runs here.
+abs_path() { case $1 in /*|"") printf '%s' "$1" ;; *) printf '%s/%s' "$caller" "$1" ;; esac; }
+# key=value tokens whose key names a file: the value resolved (a list value [a,b]: each item).
+abs_tokens() {
+  local out="" tok key val
+  for tok in $1; do
+    key=${tok%%=*} val=${tok#*=}
+    case $key in
+      dataset.path|agent.base_checkpoint|vla.backbone|runner.rounds.save_rollouts) tok="$key=$(abs_path "$val")" ;;
+      dataset.extra_paths)
+        val=${val#[}; val=${val%]}
+        local items="" it
+        IFS=, read -ra parts <<<"$val"
+        for it in "${parts[@]}"; do items+="${items:+,}$(abs_path "$it")"; done
+        tok="$key=[$items]" ;;
+    esac
+    out+="${out:+ }$tok"
+  done
+  printf '%s' "$out"
+}
+if [ "$caller" != "$PWD" ]; then
+  root=$(abs_path "$root")
+  [ -z "$archive" ] || [ "$archive" = docs/results ] || archive=$(abs_path "$archive")
+  [ "$configs_given" = 0 ] || configs=$(abs_path "$configs")
+  set_args=$(abs_tokens "$set_args")
+  for i in "${!varies[@]}"; do
+    v=${varies[$i]} k=${varies[$i]%%=*}
+    case $k in
+      dataset.path|agent.base_checkpoint|vla.backbone|runner.rounds.save_rollouts)
+        vals=${v#*=} new=""
+        IFS=, read -ra parts <<<"$vals"
+        for it in "${parts[@]}"; do new+="${new:+,}$(abs_path "$it")"; done
+        varies[$i]="$k=$new" ;;
+    esac
+  done
+fi
+[ -z "$array_limit" ] || [[ $array_limit =~ ^[1-9][0-9]*$ ]] || bad "--array-limit takes a positive integer, not '$array_limit'"
+[[ $grace =~ ^[0-9]+$ ]] || bad "--grace takes seconds (an integer), not '$grace'"
 
 # One job: "out config threads overrides..."
 run_one() {
@@ -105,7 +166,22 @@ run_one() {
   else
     cmd=("$OTQL" train --config "$config" --out "$out" --overwrite "$@" "threads=$threads")
   fi
-  if "${cmd[@]}" >>"$out/run.log" 2>&1; then echo "done  $out"; else echo "FAILED $out (see $out/run.log)"; return 1; fi
+  # In the background, so that a SIGTERM (Slurm's --signal=B:TERM before the time limit, or a
+  # preemption) or SIGINT reaching this shell is passed on: otql checkpoints and stops (143/130).
+  "${cmd[@]}" >>"$out/run.log" 2>&1 &
+  local child=$! rc=0
+  trap 'kill -TERM $child 2>/dev/null' TERM
+  trap 'kill -INT $child 2>/dev/null' INT
+  wait "$child" || rc=$?
+  while kill -0 "$child" 2>/dev/null; do rc=0; wait "$child" || rc=$?; done  # a signal interrupted wait
+  trap - TERM INT
+  if [ "$rc" = 0 ]; then echo "done  $out"; return 0; fi
+  if [ "$rc" = 143 ] || [ "$rc" = 130 ]; then
+    echo "stopped $out (signal; checkpointed: the next sweep.sh, or a requeued task, resumes it)"
+    return "$rc"
+  fi
+  echo "FAILED $out (see $out/run.log)"
+  return 1
 }
 if [ "${1:-}" != "" ] && [ -z "$name" ]; then run_one "$@"; exit $?; fi
 
@@ -168,7 +244,12 @@ for task in $tasks; do
   maze=${task#pointmaze-}; maze=${maze%-task*}
   for agent in $agents; do
     config=${configs//\{task\}/$task}; config=${config//\{maze\}/$maze}; config=${config//\{agent\}/$agent}
-    [ -f "$config" ] || { echo "sweep.sh: no config $config for $agent on $task" >&2; exit 2; }
+    [ -f "$config" ] || {
+      echo "sweep.sh: no config $config for $agent on $task" >&2
+      [ "$caller" = "$PWD" ] || [ "$configs_given" = 0 ] ||
+        echo "sweep.sh: (a relative --configs is relative to where sweep.sh is called from, $caller; the repository's configs are under $PWD/configs)" >&2
+      exit 2
+    }
     for variant in "${variants[@]}"; do
       vdir=$(tr ' /' '_-' <<<"$variant")
       pending=()
@@ -236,6 +317,21 @@ for cmd in "${collects[@]+"${collects[@]}"}"; do
   "${c[@]}" || { echo "sweep.sh: collecting failed: $cmd" >&2; exit 1; }
 done
 
+# The optional #SBATCH lines of --partition, --time, --mem, --account, --qos, --requeue, --sbatch-args.
+sbatch_lines() {
+  [ -z "$partition" ] || echo "#SBATCH --partition=$partition"
+  [ -z "$time_limit" ] || echo "#SBATCH --time=$time_limit"
+  [ -z "$mem" ] || echo "#SBATCH --mem=$mem"
+  [ -z "$account" ] || echo "#SBATCH --account=$account"
+  [ -z "$qos" ] || echo "#SBATCH --qos=$qos"
+  if [ "$requeue" = 1 ]; then
+    echo "#SBATCH --requeue"
+    echo "#SBATCH --open-mode=append"
+    echo "#SBATCH --signal=B:TERM@$grace"
+  fi
+  local a
+  for a in $sbatch_args; do echo "#SBATCH $a"; done
+}
 if [ "$slurm" = 1 ]; then
   # The job lines and the binary go into the script, which sbatch copies at submission: a later
   # sweep.sh into this folder (even --dry-run) rewrites jobs.txt while tasks still wait, and a
@@ -243,9 +339,10 @@ if [ "$slurm" = 1 ]; then
   cat >"$dir/sweep.sbatch" <<SB
 #!/usr/bin/env bash
 #SBATCH --job-name=otql-$name
-#SBATCH --array=0-$((n - 1))%$jobs
+#SBATCH --array=0-$((n - 1))%${array_limit:-$jobs}
 #SBATCH --cpus-per-task=$threads
 #SBATCH --output=$dir/slurm-%A_%a.out
+$(sbatch_lines)
 cd $(printf %q "$PWD")
 export OTQL=$(printf %q "$OTQL")
 mapfile -t lines <<'JOBS'
@@ -253,7 +350,13 @@ $(cat "$list")
 JOBS
 exec bash scripts/sweep.sh --run-one \${lines[SLURM_ARRAY_TASK_ID]}
 SB
-  if command -v sbatch >/dev/null; then sbatch "$dir/sweep.sbatch"; else echo "no sbatch here: wrote $dir/sweep.sbatch"; fi
+  if ! command -v sbatch >/dev/null; then echo "no sbatch here: wrote $dir/sweep.sbatch"; exit 0; fi
+  if ! out=$(sbatch "$dir/sweep.sbatch" 2>&1); then
+    echo "sweep.sh: sbatch refused $dir/sweep.sbatch: $out" >&2
+    echo "sweep.sh: (check --partition, --account, --qos, --time, --mem and --sbatch-args against the cluster: sinfo, sacctmgr show assoc)" >&2
+    exit 2
+  fi
+  echo "$out"
   exit 0
 fi
 export OTQL

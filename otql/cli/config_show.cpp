@@ -1,6 +1,6 @@
 // `otql config show --for CMD [--config F] [key=value ...]`: every key of a subcommand's
 // config, resolved as that subcommand would load it, with its type, default, rule and a
-// one-line description (otql/core/config_describe.h).
+// one-line description (otql/core/config_describe.h); `otql config check FILE...` loads many.
 #include <algorithm>
 #include <iostream>
 
@@ -89,6 +89,32 @@ int run_show() {
   return 0;
 }
 
+// `otql config check [--for CMD] FILE...`: loads each file as CMD would (keys, types, ranges,
+// `base:` chains) in one process; one line per file, exit 2 if any fails (the rest still checked).
+struct CheckArgs {
+  std::string for_name = "train";
+  std::vector<std::string> files;
+} g_check;
+
+int run_check() {
+  const auto& schemas = config_schemas();
+  const auto it =
+      std::find_if(schemas.begin(), schemas.end(), [](const ConfigSchema& s) { return s.name == g_check.for_name; });
+  int bad = 0;
+  for (const auto& f : g_check.files) {
+    try {
+      it->describe(f, {});
+      std::cout << "ok    " << f << "\n";
+    } catch (const std::exception& e) {
+      std::cout << "FAIL  " << f << ": " << e.what() << "\n";
+      ++bad;
+    }
+  }
+  std::cout << g_check.files.size() - size_t(bad) << " of " << g_check.files.size() << " " << it->command
+            << " configs load\n";
+  return bad ? 2 : 0;
+}
+
 }  // namespace
 
 void register_config(CLI::App& app, std::function<int()>& action) {
@@ -106,6 +132,12 @@ void register_config(CLI::App& app, std::function<int()>& action) {
       ->check(CLI::IsMember({"text", "yaml"}));
   show->add_option("overrides", g_show.overrides, "config overrides section.key=value (agent.name=fql: fql's keys)");
   show->callback([&action] { action = run_show; });
+  auto* check = config->add_subcommand(
+      "check", "load config files as a subcommand would (keys, types, ranges, base: chains): one line each, exit 2 if any fails");
+  check->add_option("--for", g_check.for_name, "the subcommand whose configs these are (default: train)")
+      ->check(CLI::IsMember(names));
+  check->add_option("files", g_check.files, "YAML config files")->required()->check(CLI::ExistingFile);
+  check->callback([&action] { action = run_check; });
 }
 
 }  // namespace otql::cli

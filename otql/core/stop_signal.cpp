@@ -10,12 +10,14 @@ std::atomic<int> g_depth{0};
 struct sigaction g_old_term, g_old_int;
 
 void on_stop(int sig) {
-  if (g_pending != 0) {  // the second one: the default action now
+  // A second Ctrl-C means "now": the default action. A repeated SIGTERM does not (Slurm signals
+  // every process of a job, and sweep.sh's shell passes its own on), so it waits for the checkpoint.
+  if (g_pending != 0 && sig == SIGINT) {
     std::signal(sig, SIG_DFL);
     std::raise(sig);
     return;
   }
-  g_pending = sig;
+  if (g_pending == 0) g_pending = sig;
 }
 }  // namespace
 

@@ -1,8 +1,9 @@
 // Preemption-safe runs: while a StopSignals lives, SIGTERM (Slurm's preemption, `kill`) and
 // SIGINT (Ctrl-C) only set a flag, which the training loop polls between steps; it then writes
 // a final checkpoint and stops with Stopped (exit 128 + signal: 143 for SIGTERM, 130 for
-// SIGINT, docs/cli.md). A second signal of either kind while the first is pending ends the
-// process at once (the default action), so a stuck run can still be killed.
+// SIGINT, docs/cli.md). A SIGINT while a stop is pending ends the process at once (the default
+// action), so a stuck run can still be interrupted; a repeated SIGTERM is absorbed (Slurm sends
+// one to every process of a job, and sweep.sh forwards its own), so the checkpoint is written.
 #pragma once
 
 #include <csignal>

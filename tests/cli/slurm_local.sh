@@ -209,4 +209,33 @@ grep -q '"steps": 1500,' "$out0/summary.json" || fail "the resumed run did not r
 [ "$sum1" = "$(cksum <"$out1/summary.json")" ] || fail "the finished run was run again"
 ! grep -q "resumed from" "$out1/run.log" || fail "the finished run was resumed"
 echo "resume: cancelled task ($lock) $(grep -o 'resumed from .* at step [0-9]*' "$out0/run.log" | sed "s|$tmp/||"), finished one skipped, in $((SECONDS - t0)) s"
+# --- 3. preemption: a --requeue sweep's task requeued mid-run ---------------------------------
+# `scontrol requeue` does what a preemption in REQUEUE mode does: SIGTERM to the task's processes
+# (otql checkpoints the step it is at and exits 143), then the task back in the queue, where it
+# runs again and resumes the run. Its logs must equal an uninterrupted run's.
+t0=$SECONDS
+long3="runner.steps=1500 runner.eval_every=500 runner.eval_episodes=1 runner.checkpoint_every=500 runner.log_every=100 runner.batch=8"
+submit preempt.out --name preempt --agents flow_bc --tasks pointmaze-medium-task1 --seeds 0 --jobs 1 --threads 1 --requeue \
+  --set "dataset.path=$tmp/data/m.h5 $long3"
+has "$tmp/r/preempt/sweep.sbatch" "#SBATCH --requeue"
+out3=$tmp/r/preempt/pointmaze-medium-task1/flow_bc/seed0
+for _ in $(seq 1 600); do grep -q "\] step [0-9]*00: " "$out3/log.txt" 2>/dev/null && break; sleep 0.1; done
+[ ! -f "$out3/summary.json" ] || fail "the run finished before it could be preempted"
+scontrol requeue "${jid}_0" || scontrol requeue "$jid" || fail "scontrol requeue $jid"
+wait_gone "$jid" 180
+got=$(states "$jid" | tr '\n' ' ')
+[ "$got" = "0=COMPLETED " ] || { show_logs; cat "$tmp/r/preempt/"slurm-*.out; fail "array $jid after the requeue: $got"; }
+has "$out3/log.txt" "SIGTERM at step"
+has "$out3/log.txt" "resumed from"
+grep -q '"steps": 1500,' "$out3/summary.json" || fail "the requeued run did not reach step 1500"
+"$tmp/otql" train --config configs/pointmaze/medium_flow_bc.yaml task=pointmaze-medium-task1 seed=0 \
+  dataset.path="$tmp/data/m.h5" $long3 threads=1 --out "$tmp/r/straight" >/dev/null 2>&1 || fail "the uninterrupted run"
+untimed() {
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) skip[i] = ($i ~ /wall_time_s|steps_per_s|ms_per_chunk/) }
+           { row = ""; for (i = 1; i <= NF; i++) if (!skip[i]) row = row $i ","; print row }' "$1"
+}
+for f in eval.csv metrics.csv; do
+  diff <(untimed "$tmp/r/straight/$f") <(untimed "$out3/$f") >/dev/null || fail "preempted and requeued: $f differs from the uninterrupted run's"
+done
+echo "preempt: $(grep -o 'SIGTERM at step [0-9]*' "$out3/log.txt"), requeued, resumed, same eval.csv and metrics.csv as an uninterrupted run, in $((SECONDS - t0)) s"
 echo "slurm_local: ok ($((SECONDS - start)) s)"

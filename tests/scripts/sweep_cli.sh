@@ -76,11 +76,11 @@ has out "0 runs"; lacks out "absent.h5"
 
 # Placeholders: {task} is the whole task name, {maze} keeps its meaning.
 expect_rc 0 "$sweep" --name p --agents "flow_bc otql" --tasks "cube-double-task1 scene-task1" --seeds 0 --root "$tmp/r" \
-  --configs 'configs/manip/{task}_{agent}.yaml' --set "dataset.path=$tmp/have.h5" --dry-run
-has out "$tmp/r/p/cube-double-task1/flow_bc/seed0 configs/manip/cube-double-task1_flow_bc.yaml 1 task=cube-double-task1 seed=0"
-has out "$tmp/r/p/scene-task1/otql/seed0 configs/manip/scene-task1_otql.yaml"
+  --configs "$src/configs/manip/{task}_{agent}.yaml" --set "dataset.path=$tmp/have.h5" --dry-run
+has out "$tmp/r/p/cube-double-task1/flow_bc/seed0 $src/configs/manip/cube-double-task1_flow_bc.yaml 1 task=cube-double-task1 seed=0"
+has out "$tmp/r/p/scene-task1/otql/seed0 $src/configs/manip/scene-task1_otql.yaml"
 expect_rc 0 "$sweep" --name q --agents otql --tasks cube-double-task1 --seeds 0 --root "$tmp/r" \
-  --configs 'configs/manip/{maze}-task1_{agent}.yaml' --set "dataset.path=$tmp/have.h5" --dry-run
+  --configs "$src/configs/manip/{maze}-task1_{agent}.yaml" --set "dataset.path=$tmp/have.h5" --dry-run
 has out "configs/manip/cube-double-task1_otql.yaml"
 
 # --set dataset.path: that file is checked and would be collected into, datasets/ is not named.
@@ -94,7 +94,7 @@ lacks out "datasets/"
 # {task} in a --set dataset.path: the file checked is the one each run reads.
 : >"$tmp/have-scene-task1.h5"
 expect_rc 0 "$sweep" --name t --agents otql --tasks scene-task1 --seeds 0 --root "$tmp/r" \
-  --configs 'configs/manip/{task}_{agent}.yaml' --set "dataset.path=$tmp/have-{task}.h5" --dry-run
+  --configs "$src/configs/manip/{task}_{agent}.yaml" --set "dataset.path=$tmp/have-{task}.h5" --dry-run
 has out "dataset $tmp/have-scene-task1.h5: present"; has out "seed=0 dataset.path=$tmp/have-scene-task1.h5"
 # --vary dataset.path: one dataset per variant.
 expect_rc 0 "$sweep" --name v --agents flow_bc --tasks pointmaze-medium-task1 --seeds 0 --root "$tmp/r" \
@@ -110,9 +110,33 @@ expect_rc 0 "$sweep" --name c --agents flow_bc --tasks pointmaze-medium-task1 --
 has out "dataset $tmp/fromcfg.h5: missing, would collect:"; lacks out "datasets/"
 # A missing dataset that is not a point maze's stops the sweep, naming the file and the command.
 expect_rc 2 "$sweep" --name m --agents flow_bc --tasks cube-double-task1 --seeds 0 --root "$tmp/r" \
-  --configs 'configs/manip/{task}_{agent}.yaml' --set "dataset.path=$tmp/none/c.h5" --dry-run
+  --configs "$src/configs/manip/{task}_{agent}.yaml" --set "dataset.path=$tmp/none/c.h5" --dry-run
 has err "dataset $tmp/none/c.h5"; has err "does not exist"
 has err "collect --config configs/manip/collect_cube-double_play.yaml path=$tmp/none/c.h5"
+
+# Relative paths are the caller's: --root and a --set dataset.path given from another directory
+# come out absolute under that directory (the runs execute in the repository root).
+mkdir -p "$tmp/caller"
+( cd "$tmp/caller" && "$sweep" --name rel --agents flow_bc --tasks pointmaze-medium-task1 --seeds 0 --root runs \
+    --set "dataset.path=data/m.h5 runner.steps=2" --dry-run ) >"$tmp/out" 2>"$tmp/err" || { cat "$tmp/err"; fail "relative dry run"; }
+has out "$tmp/caller/runs/rel/pointmaze-medium-task1/flow_bc/seed0"
+has out "dataset.path=$tmp/caller/data/m.h5"
+
+# Slurm options: the #SBATCH lines, and an sbatch that refuses the script (a fake one on PATH):
+# exit 2 with sbatch's own message and what to check.
+mkdir -p "$tmp/fakebin"
+printf '#!/bin/sh\necho "sbatch: error: invalid partition specified: nope" >&2\nexit 1\n' >"$tmp/fakebin/sbatch"
+chmod +x "$tmp/fakebin/sbatch"
+mkdir -p "$tmp/sl" && : >"$tmp/sl/m.h5"
+expect_rc 2 env PATH="$tmp/fakebin:$PATH" "$sweep" --name sl --agents flow_bc --tasks pointmaze-medium-task1 --seeds "0 1" \
+  --root "$tmp/r" --set "dataset.path=$tmp/sl/m.h5" --slurm --partition nope --time 02:00:00 --mem 8G --account lab \
+  --qos low --array-limit 1 --requeue --grace 300 --sbatch-args "--constraint=zen4 --nice=10"
+has err "sbatch refused $tmp/r/sl/sweep.sbatch: sbatch: error: invalid partition specified: nope"
+cp "$tmp/r/sl/sweep.sbatch" "$tmp/sbatch.txt"
+for line in "--array=0-1%1" "--partition=nope" "--time=02:00:00" "--mem=8G" "--account=lab" "--qos=low" "--requeue" \
+            "--signal=B:TERM@300" "--constraint=zen4" "--nice=10"; do has sbatch.txt "#SBATCH $line"; done
+expect_rc 2 "$sweep" --name sl --agents flow_bc --tasks pointmaze-medium-task1 --array-limit 0
+has err "--array-limit takes a positive integer"
 
 if [ -z "$otql" ]; then echo "sweep_cli: ok (dry runs only; no otql binary given)"; exit 0; fi
 export OTQL=$otql
