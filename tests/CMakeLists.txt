@@ -7,7 +7,8 @@ target_precompile_headers(otql_tests REUSE_FROM otql_core)
 otql_set_warnings(otql_tests)
 
 include(Catch)
-catch_discover_tests(otql_tests PROPERTIES TIMEOUT 300)
+# 600 s: the [slow] expert cases take 100–200 s alone and passed 300 s when the machine was shared three ways.
+catch_discover_tests(otql_tests PROPERTIES TIMEOUT 600)
 
 # CLI contract tests: exit codes and messages of the real binary.
 add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_errors.sh $<TARGET_FILE:otql_cli>
