@@ -7,7 +7,7 @@ target_precompile_headers(otql_tests REUSE_FROM otql_core)
 otql_set_warnings(otql_tests)
 
 include(Catch)
-# 600 s: the [slow] expert cases take 100–200 s alone and passed 300 s when the machine was shared three ways.
+# 600 s: the [slow] expert cases ran past 300 s when the machine was shared three ways (2026-12-24).
 catch_discover_tests(otql_tests PROPERTIES TIMEOUT 600)
 
 # CLI contract tests: exit codes and messages of the real binary.
