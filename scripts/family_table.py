@@ -89,7 +89,7 @@ def main():
             row = []
             for a in agents:
                 c = cells.get((fam, t, a))
-                row.append(f"{c[0]:.2f} ± {c[1]:.2f} ({c[2]})" if c else "—")
+                row.append((f"{c[0]:.2f} ± " + ("n/a" if c[2] == 1 else f"{c[1]:.2f}") + f" ({c[2]})") if c else "—")
             out.append(f"| {t} | " + " | ".join(row) + " |\n")
         avg = []
         for a in agents:

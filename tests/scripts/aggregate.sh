@@ -67,14 +67,36 @@ grep -q '| t1 | a | 2 (+1 unfinished) | 0.50 ± 0.28 |' <<<"$out" || { echo "$ou
 # A variant (sweep --vary) stays apart from the plain runs when the root is inside <task>/<agent>.
 mk t1/a/k=v/seed0 0 0.2 0.2 0.2 0.2 0.2
 out=$(/usr/bin/python3 "$src/scripts/aggregate" "$tmp/sweep/t1/a" 2>"$tmp/err")
-grep -q '| t1 | a (k=v) | 1 | 0.20 ± 0.00 |' <<<"$out" || { echo "$out"; echo "FAIL: variant under an agent root"; exit 1; }
+grep -q '| t1 | a (k=v) | 1 | 0.20 ± n/a |' <<<"$out" || { echo "$out"; echo "FAIL: variant under an agent root"; exit 1; }
 ! grep -q "has 2 runs" "$tmp/err" || { cat "$tmp/err"; echo "FAIL: a variant merged with the plain run"; exit 1; }
 rm -r "$tmp/sweep/t1/a/k=v"
 # A plain `otql train --out DIR` folder with a variant-free identity from its summary.json.
 mk "$tmp/plain" 5 0.5 0.5 0.5
 out=$(/usr/bin/python3 "$src/scripts/aggregate" "$tmp/plain")
-grep -q '| t1 | a | 1 | 0.50 ± 0.00 (1 eval) |' <<<"$out" || { echo "$out"; echo "FAIL: plain folder"; exit 1; }
+grep -q '| t1 | a | 1 | 0.50 ± n/a (1 eval) |' <<<"$out" || { echo "$out"; echo "FAIL: plain folder"; exit 1; }
 # Only folders that are not training runs: exit 1, saying so.
 if /usr/bin/python3 "$src/scripts/aggregate" "$tmp/sweep/collect-x" 2>"$tmp/err"; then echo "FAIL: exit 0 without runs"; exit 1; fi
 grep -q "no training runs under" "$tmp/err" || { echo "FAIL: no message without runs"; exit 1; }
+# Configs: runs whose config.yaml differ on a key both have (not seed, threads, paths) are not
+# averaged: a group of their own, named on stderr; a key only one has (an older otql) does not split.
+mk "$tmp/cfg/t1/a/seed0" 0 0.1 0.1 0.1 0.1 0.1
+mk "$tmp/cfg/t1/a/seed1" 1 0.3 0.3 0.3 0.3 0.3
+mk "$tmp/cfg/t1/a/seed2" 2 0.9 0.9 0.9 0.9 0.9
+printf 'seed: 0\nthreads: 1\nagent:\n  name: a\n  alpha: 1\ndataset:\n  path: /x/d.h5\n' >"$tmp/cfg/t1/a/seed0/config.yaml"
+printf 'seed: 1\nthreads: 2\nagent:\n  name: a\n  alpha: 1\n  new_key: 3\ndataset:\n  path: /y/d.h5\n' >"$tmp/cfg/t1/a/seed1/config.yaml"
+printf 'seed: 2\nagent:\n  name: a\n  alpha: 5\n' >"$tmp/cfg/t1/a/seed2/config.yaml"
+out=$(/usr/bin/python3 "$src/scripts/aggregate" "$tmp/cfg" 2>"$tmp/err")
+echo "$out"; cat "$tmp/err"
+grep -q '| t1 | a | 2 | 0.20 ± 0.14 |' <<<"$out" || { echo "FAIL: seeds 0 and 1 (same config on common keys) not averaged"; exit 1; }
+grep -q '| t1 | a (\[config 2\]) | 1 | 0.90 ± n/a |' <<<"$out" || { echo "FAIL: the run with another alpha not apart"; exit 1; }
+grep -q "t1/a: 1 run(s) with another config (agent.alpha)" "$tmp/err" || { echo "FAIL: the differing key not named"; exit 1; }
+# Different step counts in one group: refused (exit 2) unless --mixed-steps.
+mk "$tmp/steps/t1/a/seed0" 0 0.1 0.1 0.1 0.1 0.1
+mk "$tmp/steps/t1/a/seed1" 1 0.3 0.3 0.3 0.3 0.3 0.3
+printf 'seed: 0\nrunner:\n  steps: 5000\n' >"$tmp/steps/t1/a/seed0/config.yaml"
+printf 'seed: 1\nrunner:\n  steps: 6000\n' >"$tmp/steps/t1/a/seed1/config.yaml"
+rc=0; /usr/bin/python3 "$src/scripts/aggregate" "$tmp/steps" >/dev/null 2>"$tmp/err" || rc=$?
+[ "$rc" = 2 ] && grep -q "runs of different budgets in one group (runner.steps 5000; runner.steps 6000" "$tmp/err" ||
+  { cat "$tmp/err"; echo "FAIL: mixed budgets not refused"; exit 1; }
+/usr/bin/python3 "$src/scripts/aggregate" "$tmp/steps" --mixed-steps >/dev/null 2>"$tmp/err" || { echo "FAIL: --mixed-steps"; exit 1; }
 echo "aggregate: ok"

@@ -18,7 +18,7 @@ C
 out=$(/usr/bin/python3 "$src/scripts/family_table.py" "$tmp/a.csv")
 echo "$out"
 fail() { echo "FAIL: $1"; exit 1; }
-grep -q '^| scene-task1 | — | — | — | — | 0.20 ± 0.00 (1) | 0.50 ± 0.10 (3) |$' <<<"$out" || fail "task row"
+grep -q '^| scene-task1 | — | — | — | — | 0.20 ± n/a (1) | 0.50 ± 0.10 (3) |$' <<<"$out" || fail "task row"
 grep -q '^| scene-task2 | — | — | — | — | — | 0.30 ± 0.00 (2) |$' <<<"$out" || fail "unfinished group shown as a result"
 grep -q '^| average (tasks run) | — | — | — | — | 0.20 (1/5) | 0.40 (2/5) |$' <<<"$out" || fail "average"
 grep -q '^| average (the 1 task every agent shown ran) | — | — | — | — | 0.20 | 0.50 |$' <<<"$out" || fail "common-task average"
