@@ -221,8 +221,22 @@ void validate_train_config(const TrainConfig& cfg, const std::string& file, bool
       throw ConfigError(file + ": " + e.what());
     }
   }
-  dry_run_agent(cfg, *env, file);
   const auto& r = cfg.runner;
+  {
+    // A batch is sampled whole (chunks of horizon steps: s, a, s', reward and masks) and then
+    // passes networks whose activations and gradients take several times that: a lower bound of
+    // 8x the sampled floats, checked against the memory budget before anything is allocated.
+    const int64_t od = env->observation_space().dim, ad = env->action_space().dim;
+    const double row = 4.0 * double(r.horizon) * double(2 * od + ad + 3) * 8.0 +
+                       (cfg.observation.pixels() ? 2.0 * double(cfg.observation.image_bytes()) : 0.0);
+    const double need = row * double(r.batch);
+    if (need > double(memory_budget()))
+      throw ConfigError(file + ": runner.batch: " + std::to_string(r.batch) + " rows of " + std::to_string(r.horizon) +
+                        "-step chunks need at least " + std::to_string(int64_t(need / double(1 << 20))) +
+                        " MiB, over the memory budget of " + std::to_string(memory_budget() >> 20) +
+                        " MiB (half the RAM); at most " + std::to_string(int64_t(double(memory_budget()) / row)));
+  }
+  dry_run_agent(cfg, *env, file);
   // The online ring is allocated up front: with frames it can outgrow the machine.
   if (r.mode != "offline" && cfg.observation.pixels()) {
     const int64_t per = 2 * cfg.observation.image_bytes() + 4096;

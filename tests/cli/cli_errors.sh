@@ -39,6 +39,8 @@ expect 2 "agent: agent.base_checkpoint" -- "$otql" train agent.name=otql agent.b
 # An --out that cannot be a directory: exit 4 (I/O) with the reason, not a raw filesystem error.
 : >"$tmp/plainfile"
 expect 4 "cannot create the run directory" -- "$otql" toy moons train.steps=1 --out "$tmp/plainfile/run"
+# A batch the machine cannot hold: exit 2 naming runner.batch and the memory, before any allocation.
+expect 2 "runner.batch: 1000000000 rows" -- "$otql" train dataset.path="$tmp/tiny.h5" runner.batch=1000000000 --out "$tmp/r14"
 # A filesystem error (a symlink loop given as the checkpoint): exit 2 naming the path.
 ln -s "$tmp/loop" "$tmp/loop"
 expect 2 "otql: file error: $tmp/loop: Too many levels of symbolic links" -- "$otql" eval --run "$tmp/small" \
@@ -47,7 +49,7 @@ expect 2 "otql: file error: $tmp/loop: Too many levels of symbolic links" -- "$o
 expect 3 "entropic OT did not converge" -- "$otql" train agent.coupling.eps=1e-12 dataset.path="$tmp/tiny.h5" \
   runner.horizon=1 runner.steps=3 runner.batch=2 --out "$tmp/n1"
 # Nothing was started for the rejected runs: no run directory was created.
-for r in r1 r2 r3 r4 r5 r6 r7 r8 r9 r10 r11 r12 r13; do
+for r in r1 r2 r3 r4 r5 r6 r7 r8 r9 r10 r11 r12 r13 r14; do
   if [ -e "$tmp/$r" ]; then echo "FAIL: run directory $r created for a rejected config"; fail=1; fi
 done
 expect 0 "Usage" -- "$otql" toy moons --help
