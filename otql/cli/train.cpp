@@ -141,6 +141,10 @@ int run_eval() {
   row.set("task", cfg.task);
   row.set("agent", cfg.agent.name);
   row.set("episodes", episodes);
+  // What was evaluated: the checkpoint file and its gradient step, and the episodes' seed.
+  row.set("checkpoint", checkpoint.empty() ? last_checkpoint(g_eval.run) : checkpoint);
+  row.set("step", step);
+  row.set("seed", int64_t(opt.seed));
   if (g_eval.nfe > 0) row.set("nfe", g_eval.nfe);
   if (g_eval.num_samples > 0) row.set("num_samples", g_eval.num_samples);
   add_eval_fields(row, r);

@@ -43,6 +43,11 @@ import json, sys
 a, b = (json.load(open(f))["rows"][0] for f in sys.argv[1:])
 assert a["nfe"] == 1 and b["nfe"] == 4 and abs(b["nfe_per_action"] - 4 * a["nfe_per_action"]) < 1e-9, (a, b)' \
   "$tmp/e1.json" "$tmp/e4.json"
+check "eval --json names the checkpoint, its step and the seed" /usr/bin/python3 -c '
+import json, sys
+a = json.load(open(sys.argv[1]))["rows"][0]
+assert a["checkpoint"].endswith("checkpoints/step_20.pt") and a["step"] == 20 and isinstance(a["seed"], int), a' \
+  "$tmp/e1.json"
 out=$("$otql" eval --run "$tmp/t" --nfe 0 --episodes 1 2>&1)
 check "eval --nfe 0 is refused (exit 2)" test $? = 2
 src=$(cd "$(dirname "$0")/../.." && pwd)
