@@ -12,7 +12,7 @@
 #include "envs/registry.h"
 #include "otql/cli/collect_config.h"
 #include "otql/cli/common.h"
-#include "otql/cli/walking_expert.h"
+#include "otql/runner/walking_expert.h"
 #include "otql/core/config.h"
 #include "otql/core/machine.h"
 #include "otql/core/run_dir.h"

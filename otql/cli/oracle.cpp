@@ -10,7 +10,7 @@
 
 #include "envs/registry.h"
 #include "otql/cli/common.h"
-#include "otql/cli/walking_expert.h"
+#include "otql/runner/walking_expert.h"
 #include "otql/core/config.h"
 #include "otql/core/machine.h"
 
@@ -39,7 +39,7 @@ int run_oracle() {
     for (int k = 1; k <= 5; ++k) tasks.push_back(a.task + "-task" + std::to_string(k));
   }
   for (const auto& t : tasks) make_task(t);  // an unknown maze stops before any work
-  const WalkingExpert expert = load_walking_expert(a.expert, "--expert");
+  const WalkingExpert expert = otql::load_walking_expert(a.expert, "--expert");
 
   Json rows = Json::array();
   std::printf("%-24s %8s %9s %10s %8s %8s\n", "task", "episodes", "successes", "rate", "steps", "seconds");

@@ -115,7 +115,7 @@ std::string unseal_checkpoint(const std::string& path, bool* unverified) {
   // An older checkpoint: its .crc32 side file, if any.
   const std::string side = path + ".crc32";
   if (!std::filesystem::exists(side)) {
-    // Not sealed and no side file: a truncated sealed file looks like this too, so say both.
+    // Not sealed and no side file: an older checkpoint copied without its .crc32 (the caller warns).
     if (unverified) *unverified = true;
     return bytes;
   }

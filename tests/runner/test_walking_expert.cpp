@@ -6,34 +6,17 @@
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
-#include "agents/agent.h"
 #include "envs/locomotion/collect.h"
-#include "otql/runner/train.h"
+#include "otql/runner/walking_expert.h"
 
 using namespace otql;
 
 namespace {
 const std::string kExpert = std::string(OTQL_SOURCE_DIR) + "/tests/assets/ant-expert";
-
-struct Expert {
-  std::unique_ptr<Agent> agent;
-  locomotion::LowLevelPolicy policy;
-  Expert() {
-    TrainConfig cfg;
-    agent = load_run_agent(kExpert, "", cfg, torch::kCPU);
-    REQUIRE(cfg.task == "ant-xy");
-    agent->set_evaluating(true);
-    policy = [this](const float* in, float* out) {
-      torch::NoGradGuard no_grad;
-      auto a = agent->act(torch::from_blob(const_cast<float*>(in), {1, 29}, torch::kFloat)).contiguous();
-      std::copy(a.data_ptr<float>(), a.data_ptr<float>() + 8, out);
-    };
-  }
-};
 }  // namespace
 
 TEST_CASE("walking expert: reaches open-floor subgoals, and with the BFS oracle the task's goal", "[envs][ant][expert]") {
-  Expert e;
+  const WalkingExpert e = load_walking_expert(kExpert, "tests/assets/ant-expert");
   // Subgoals one maze cell (4 m) away in a random direction, within 100 steps (10 s).
   const double reach = locomotion::subgoal_reach_rate(20, 0, 4.0, 100, e.policy);
   CHECK(reach >= 0.9);

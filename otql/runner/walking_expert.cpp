@@ -1,4 +1,4 @@
-#include "otql/cli/walking_expert.h"
+#include "otql/runner/walking_expert.h"
 
 #include <algorithm>
 
@@ -6,7 +6,7 @@
 #include "otql/core/config.h"
 #include "otql/runner/train.h"
 
-namespace otql::cli {
+namespace otql {
 
 WalkingExpert load_walking_expert(const std::string& dir, const std::string& where) {
   WalkingExpert e;
@@ -28,4 +28,4 @@ WalkingExpert load_walking_expert(const std::string& dir, const std::string& whe
   return e;
 }
 
-}  // namespace otql::cli
+}  // namespace otql

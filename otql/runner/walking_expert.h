@@ -1,4 +1,4 @@
-// The ant's walking expert for `otql collect` (antmaze navigate data) and `otql oracle`: a SAC run
+// The ant's walking expert for `otql collect` (antmaze navigate data), `otql oracle` and the tests: a SAC run
 // directory trained on ant-xy (configs/antmaze/expert_ant_sac.yaml), acting deterministically
 // (tanh of the mean: OGBench's temperature 0).
 #pragma once
@@ -9,7 +9,7 @@
 #include "agents/agent.h"
 #include "envs/locomotion/collect.h"
 
-namespace otql::cli {
+namespace otql {
 
 struct WalkingExpert {
   std::unique_ptr<Agent> agent;
@@ -20,4 +20,4 @@ struct WalkingExpert {
 // not ant-xy; `where` names the key or option ("configs/x.yaml: expert", "--expert").
 WalkingExpert load_walking_expert(const std::string& dir, const std::string& where);
 
-}  // namespace otql::cli
+}  // namespace otql
