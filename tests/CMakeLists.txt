@@ -24,19 +24,19 @@ set_tests_properties(paper_configs PROPERTIES TIMEOUT 300)
 # Resumable collection in chunks (tests/cli/collect_chunks.sh).
 add_test(NAME collect_chunks COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/collect_chunks.sh $<TARGET_FILE:otql_cli>)
 set_tests_properties(collect_chunks PROPERTIES TIMEOUT 300)
-# SIGTERM/SIGINT checkpoints, appended logs, extending a finished run, checkpoint upkeep (tests/cli/stop_signal.sh).
-add_test(NAME stop_signal COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/stop_signal.sh $<TARGET_FILE:otql_cli>)
-set_tests_properties(stop_signal PROPERTIES TIMEOUT 300)
-# The README's tour, at tiny sizes (tests/cli/tour.sh).
-add_test(NAME tour COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/tour.sh $<TARGET_FILE:otql_cli> ${PROJECT_SOURCE_DIR})
-set_tests_properties(tour PROPERTIES TIMEOUT 600)
-# TensorBoard event files read back by an independent reader (tests/cli/tensorboard.sh).
-add_test(NAME tensorboard COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/tensorboard.sh $<TARGET_FILE:otql_cli>)
-set_tests_properties(tensorboard PROPERTIES TIMEOUT 300)
-# The walking expert's CLI: export --agent-only, oracle, antmaze collection (tests/cli/walking_expert.sh).
-add_test(NAME walking_expert COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/walking_expert.sh $<TARGET_FILE:otql_cli>
-         ${PROJECT_SOURCE_DIR})
-set_tests_properties(walking_expert PROPERTIES TIMEOUT 300)
+# otql_cli_test(NAME SCRIPT TIMEOUT [ARGS...]): bash tests/SCRIPT <the otql binary> ARGS... as a ctest test.
+function(otql_cli_test name script timeout)
+  add_test(NAME ${name} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script} $<TARGET_FILE:otql_cli> ${ARGN})
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout})
+endfunction()
+# SIGTERM/SIGINT checkpoints, appended logs, extending a finished run, checkpoint upkeep.
+otql_cli_test(stop_signal cli/stop_signal.sh 300)
+# The README's tour, at tiny sizes.
+otql_cli_test(tour cli/tour.sh 600 ${PROJECT_SOURCE_DIR})
+# TensorBoard event files read back by an independent reader.
+otql_cli_test(tensorboard cli/tensorboard.sh 300)
+# The walking expert's CLI: export --agent-only, oracle, antmaze collection.
+otql_cli_test(walking_expert cli/walking_expert.sh 300 ${PROJECT_SOURCE_DIR})
 # Torch-free tests skip the torch PCH (see the top-level CMakeLists).
 set_source_files_properties(core/test_config.cpp envs/test_envs.cpp data/test_dataset.cpp envs/test_vec_env.cpp envs/test_render.cpp envs/manip/test_manip.cpp envs/manip/test_scene.cpp envs/manip/test_plan.cpp core/test_hostile_inputs.cpp core/test_fuzz.cpp core/test_process_setup.cpp main.cpp
                             PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
