@@ -183,7 +183,7 @@ def render(family, domain, agent):
         f"base: [../train_base.yaml, {agents_dir}/{agent}.yaml]",
         f"task: {family}-task1",
         "dataset:",
-        f"  path: datasets/{family}-{'navigate' if loco else 'play'}.h5",
+        f"  path: ../../../datasets/{family}-{'navigate' if loco else 'play'}.h5  # relative to this file",
         "runner:",
         "  steps: 1000000          # reproduce.py:251 offline_steps",
         "  batch: 256              # reproduce.py:296",

@@ -216,7 +216,10 @@ config_dataset() {
            /^[^ \t#]/ {d = 0}
            d && /^[ \t]+path:/ {sub(/^[ \t]+path:[ \t]*/, ""); sub(/[ \t]+#.*$/, ""); gsub(/^["\047]|["\047]$/, "");
                                 print; exit}' "$file")
-  if [ -n "$p" ]; then echo "$p"; return 0; fi
+  if [ -n "$p" ]; then  # relative to the config file's folder, as otql reads it
+    case $p in /*) echo "$p" ;; *) realpath -m "$(dirname "$file")/$p" ;; esac
+    return 0
+  fi
   b=$(awk '/^base:/ {sub(/^base:[ \t]*/, ""); sub(/[ \t]+#.*$/, ""); gsub(/[][,"\047]/, " "); print; exit}' "$file")
   read -ra b <<<"$b"
   for ((i = ${#b[@]} - 1; i >= 0; i--)); do

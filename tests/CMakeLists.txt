@@ -122,3 +122,5 @@ set_tests_properties(serve_rounds PROPERTIES TIMEOUT 600)
 add_test(NAME fuzz_serve_decode COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/serve_decode.sh ${PROJECT_SOURCE_DIR}
          ${PROJECT_BINARY_DIR} 30)
 set_tests_properties(fuzz_serve_decode PROPERTIES TIMEOUT 300)
+# Paths relative to their config file / the current directory; resume and eval from anywhere.
+otql_cli_test(paths cli/paths.sh 300 ${PROJECT_SOURCE_DIR})

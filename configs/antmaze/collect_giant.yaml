@@ -10,5 +10,5 @@ mode: navigate
 episodes: 500
 episode_steps: 2000
 noise: 0.2
-expert: runs/expert-ant/sac-seed0
-path: datasets/antmaze-giant-navigate.h5
+expert: ../../runs/expert-ant/sac-seed0
+path: ../../datasets/antmaze-giant-navigate.h5

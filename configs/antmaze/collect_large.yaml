@@ -10,5 +10,5 @@ mode: navigate
 episodes: 1000
 episode_steps: 1000
 noise: 0.2
-expert: runs/expert-ant/sac-seed0
-path: datasets/antmaze-large-navigate.h5
+expert: ../../runs/expert-ant/sac-seed0
+path: ../../datasets/antmaze-large-navigate.h5

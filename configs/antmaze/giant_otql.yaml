@@ -4,6 +4,6 @@
 base: [train_base.yaml, ../pointmaze/agents/otql.yaml]
 task: antmaze-giant-task1
 dataset:
-  path: datasets/antmaze-giant-navigate.h5
+  path: ../../datasets/antmaze-giant-navigate.h5
 runner:
   gamma: 0.995

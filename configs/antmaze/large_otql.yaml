@@ -3,4 +3,4 @@
 base: [train_base.yaml, ../pointmaze/agents/otql.yaml]
 task: antmaze-large-task1
 dataset:
-  path: datasets/antmaze-large-navigate.h5
+  path: ../../datasets/antmaze-large-navigate.h5

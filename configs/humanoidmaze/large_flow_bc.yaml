@@ -3,4 +3,4 @@
 base: [train_base.yaml, ../pointmaze/agents/flow_bc.yaml]
 task: humanoidmaze-large-task1
 dataset:
-  path: datasets/humanoidmaze-large-navigate.h5
+  path: ../../datasets/humanoidmaze-large-navigate.h5

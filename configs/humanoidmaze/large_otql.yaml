@@ -3,7 +3,7 @@
 base: [train_base.yaml, ../pointmaze/agents/otql.yaml]
 task: humanoidmaze-large-task1
 dataset:
-  path: datasets/humanoidmaze-large-navigate.h5
+  path: ../../datasets/humanoidmaze-large-navigate.h5
 agent:
   critic: {rho: 0.0}   # the paper / qam reproduce.py:297: rho 0 on humanoidmaze
   coupling: {lambda: 5.0, w_max: 1.0}

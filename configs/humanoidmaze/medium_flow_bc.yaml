@@ -3,4 +3,4 @@
 base: [train_base.yaml, ../pointmaze/agents/flow_bc.yaml]
 task: humanoidmaze-medium-task1
 dataset:
-  path: datasets/humanoidmaze-medium-navigate.h5
+  path: ../../datasets/humanoidmaze-medium-navigate.h5

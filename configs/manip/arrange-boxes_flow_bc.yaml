@@ -5,7 +5,7 @@
 base: [train_base.yaml, agents/flow_bc.yaml]
 task: arrange-boxes
 dataset:
-  path: datasets/arrange-boxes-demos.h5
+  path: ../../datasets/arrange-boxes-demos.h5
 runner:
   steps: 3000
   horizon: 10

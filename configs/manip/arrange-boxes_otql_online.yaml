@@ -9,7 +9,7 @@
 base: [train_base.yaml, agents/otql.yaml]
 task: arrange-boxes
 dataset:
-  path: datasets/arrange-boxes-demos.h5
+  path: ../../datasets/arrange-boxes-demos.h5
 agent:
   base_checkpoint: ""   # agent.base_checkpoint=runs/.../arrange-boxes/flow_bc/seed0/checkpoints/step_3000.pt
   num_samples: 5

@@ -6,4 +6,4 @@ task: arrange-boxes
 mode: demos
 episodes: 10
 demo_noise: 0.02
-path: datasets/arrange-boxes-demos.h5
+path: ../../datasets/arrange-boxes-demos.h5

@@ -13,4 +13,4 @@ episodes: 1000
 episode_steps: 1000
 plan_noise: 0.1
 noise_smoothing: 0.5
-path: datasets/cube-double-play.h5
+path: ../../datasets/cube-double-play.h5

@@ -10,4 +10,4 @@ mode: noisy
 episodes: 3000
 episode_steps: 1000
 max_noise: 0.1
-path: datasets/cube-triple-noisy.h5
+path: ../../datasets/cube-triple-noisy.h5

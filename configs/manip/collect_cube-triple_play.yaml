@@ -14,4 +14,4 @@ episode_steps: 1000
 plan_noise: 0.1
 noise_smoothing: 0.5
 chunk_episodes: 100   # resumable (≈ 1.6 h of one core in all): rerun the same command with --overwrite to continue
-path: datasets/cube-triple-play.h5
+path: ../../datasets/cube-triple-play.h5

@@ -6,4 +6,4 @@ task: open-microwave
 mode: demos
 episodes: 10
 demo_noise: 0.02
-path: datasets/open-microwave-demos.h5
+path: ../../datasets/open-microwave-demos.h5

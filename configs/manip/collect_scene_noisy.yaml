@@ -10,4 +10,4 @@ mode: noisy
 episodes: 1000
 episode_steps: 1000
 max_noise: 0.1
-path: datasets/scene-noisy.h5
+path: ../../datasets/scene-noisy.h5

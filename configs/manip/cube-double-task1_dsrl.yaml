@@ -3,4 +3,4 @@
 base: [train_base.yaml, agents/dsrl.yaml]
 task: cube-double-task1
 dataset:
-  path: datasets/cube-double-play.h5
+  path: ../../datasets/cube-double-play.h5

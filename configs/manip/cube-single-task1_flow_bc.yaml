@@ -3,4 +3,4 @@
 base: [train_base.yaml, agents/flow_bc.yaml]
 task: cube-single-task1
 dataset:
-  path: datasets/cube-single-play.h5
+  path: ../../datasets/cube-single-play.h5

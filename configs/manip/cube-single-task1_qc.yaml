@@ -4,4 +4,4 @@
 base: [train_base.yaml, agents/qc.yaml]
 task: cube-single-task1
 dataset:
-  path: datasets/cube-single-play.h5
+  path: ../../datasets/cube-single-play.h5

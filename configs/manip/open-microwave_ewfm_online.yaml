@@ -5,7 +5,7 @@
 base: [train_base.yaml, agents/ewfm.yaml]
 task: open-microwave
 dataset:
-  path: datasets/open-microwave-demos.h5
+  path: ../../datasets/open-microwave-demos.h5
 agent:
   base_checkpoint: ""   # agent.base_checkpoint=runs/.../open-microwave/flow_bc/seed0/checkpoints/step_3000.pt
   lambda: 1.0            # paper's online table: EWFM lambda 1.0, w_max 20, NFE 10

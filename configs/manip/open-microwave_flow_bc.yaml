@@ -5,7 +5,7 @@
 base: [train_base.yaml, agents/flow_bc.yaml]
 task: open-microwave
 dataset:
-  path: datasets/open-microwave-demos.h5
+  path: ../../datasets/open-microwave-demos.h5
 runner:
   steps: 3000
   horizon: 10

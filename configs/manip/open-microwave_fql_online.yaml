@@ -5,7 +5,7 @@
 base: [train_base.yaml, agents/fql.yaml]
 task: open-microwave
 dataset:
-  path: datasets/open-microwave-demos.h5
+  path: ../../datasets/open-microwave-demos.h5
 agent:
   base_checkpoint: ""   # agent.base_checkpoint=runs/.../open-microwave/flow_bc/seed0/checkpoints/step_3000.pt
   alpha: 300.0           # paper's online table: FQL alpha 300, NFE 1 (the one-step actor)

@@ -5,7 +5,7 @@
 base: [train_base.yaml, agents/qc.yaml]
 task: open-microwave
 dataset:
-  path: datasets/open-microwave-demos.h5
+  path: ../../datasets/open-microwave-demos.h5
 agent:
   base_checkpoint: ""   # agent.base_checkpoint=runs/.../open-microwave/flow_bc/seed0/checkpoints/step_3000.pt
   num_samples: 32        # paper's online table: QC N 32, NFE 10

@@ -1,7 +1,7 @@
 base: [train_base.yaml, agents/dac.yaml]
 task: puzzle-3x3-task1
 dataset:
-  path: datasets/puzzle-3x3-play.h5
+  path: ../../datasets/puzzle-3x3-play.h5
 agent:
   alpha: 1.0            # qam reproduce.py:206-218, puzzle-3x3-play-sparse
 runner:

@@ -1,7 +1,7 @@
 base: [train_base.yaml, agents/fawac.yaml]
 task: puzzle-3x3-task1
 dataset:
-  path: datasets/puzzle-3x3-play.h5
+  path: ../../datasets/puzzle-3x3-play.h5
 agent:
   inv_temp: 0.8         # qam reproduce.py:115-127, puzzle-3x3-play-sparse
 runner:

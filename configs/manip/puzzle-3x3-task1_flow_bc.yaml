@@ -3,6 +3,6 @@
 base: [train_base.yaml, agents/flow_bc.yaml]
 task: puzzle-3x3-task1
 dataset:
-  path: datasets/puzzle-3x3-play.h5
+  path: ../../datasets/puzzle-3x3-play.h5
 runner:
   sparse_reward: true   # as every puzzle-3x3 agent (flow_bc never reads rewards)

@@ -1,7 +1,7 @@
 base: [train_base.yaml, agents/ifql.yaml]
 task: puzzle-3x3-task1
 dataset:
-  path: datasets/puzzle-3x3-play.h5
+  path: ../../datasets/puzzle-3x3-play.h5
 agent:
   kappa: 0.95           # qam reproduce.py:24-36, puzzle-3x3-play-sparse
 runner:

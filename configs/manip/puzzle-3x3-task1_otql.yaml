@@ -3,6 +3,6 @@
 base: [train_base.yaml, agents/otql.yaml]
 task: puzzle-3x3-task1
 dataset:
-  path: datasets/puzzle-3x3-play.h5
+  path: ../../datasets/puzzle-3x3-play.h5
 runner:
   sparse_reward: true   # qc README:39 and qam reproduce.py set --sparse for scene and puzzle-3x3

@@ -3,6 +3,6 @@
 base: [train_base.yaml, agents/fql.yaml]
 task: scene-task1
 dataset:
-  path: datasets/scene-play.h5
+  path: ../../datasets/scene-play.h5
 runner:
   sparse_reward: true   # qc README:39 and qam reproduce.py set --sparse for scene and puzzle-3x3

@@ -5,4 +5,4 @@ task: pointmaze-giant-task1   # picks the maze; rewards are relabelled per task 
 episodes: 500
 episode_steps: 2000
 noise: 0.5
-path: datasets/pointmaze-giant-navigate.h5
+path: ../../datasets/pointmaze-giant-navigate.h5

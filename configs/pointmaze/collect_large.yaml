@@ -5,4 +5,4 @@ task: pointmaze-large-task1   # picks the maze; rewards are relabelled per task 
 episodes: 1000
 episode_steps: 1000
 noise: 0.5
-path: datasets/pointmaze-large-navigate.h5
+path: ../../datasets/pointmaze-large-navigate.h5

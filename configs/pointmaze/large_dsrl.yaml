@@ -2,4 +2,4 @@
 base: [train_base.yaml, agents/dsrl.yaml]
 task: pointmaze-large-task1
 dataset:
-  path: datasets/pointmaze-large-navigate.h5
+  path: ../../datasets/pointmaze-large-navigate.h5

@@ -2,4 +2,4 @@
 base: [train_base.yaml, agents/flow_bc.yaml]
 task: pointmaze-medium-task1
 dataset:
-  path: datasets/pointmaze-medium-navigate.h5
+  path: ../../datasets/pointmaze-medium-navigate.h5

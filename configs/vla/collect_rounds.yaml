@@ -11,9 +11,9 @@ obs_mode: pixels
 image_size: 32
 cameras: [front]
 dataset:
-  path: datasets/vla-open-microwave-demos10.h5
+  path: ../../datasets/vla-open-microwave-demos10.h5
 vla:
-  backbone: backbones/vla-backbone.pt
+  backbone: ../../backbones/vla-backbone.pt
 agent:
   base_checkpoint: ""
   num_samples: 1
@@ -34,4 +34,4 @@ runner:
     episodes_per_round: 30
     steps_per_round: 0
     total_episodes: 30
-    save_rollouts: datasets/vla-open-microwave-rollouts30.h5
+    save_rollouts: ../../datasets/vla-open-microwave-rollouts30.h5

@@ -12,10 +12,10 @@ obs_mode: pixels
 image_size: 32
 cameras: [front]
 dataset:
-  path: datasets/vla-open-microwave-demos10.h5
-  extra_paths: [datasets/vla-open-microwave-rollouts30.h5]
+  path: ../../datasets/vla-open-microwave-demos10.h5
+  extra_paths: ../../[datasets/vla-open-microwave-rollouts30.h5]
 vla:
-  backbone: backbones/vla-backbone.pt
+  backbone: ../../backbones/vla-backbone.pt
   augment_pad: 2
 agent:
   base_checkpoint: ""

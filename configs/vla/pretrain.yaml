@@ -10,13 +10,13 @@ obs_mode: pixels
 image_size: 32
 cameras: [front]
 datasets:
-  - datasets/vla-arrange-boxes-demos.h5
-  - datasets/vla-cube-single-task1-demos.h5
-  - datasets/vla-cube-single-task2-demos.h5
-  - datasets/vla-cube-single-task3-demos.h5
-  - datasets/vla-scene-task1-demos.h5
-  - datasets/vla-scene-task2-demos.h5
-  - datasets/vla-cube-single-play.h5
+  - ../../datasets/vla-arrange-boxes-demos.h5
+  - ../../datasets/vla-cube-single-task1-demos.h5
+  - ../../datasets/vla-cube-single-task2-demos.h5
+  - ../../datasets/vla-cube-single-task3-demos.h5
+  - ../../datasets/vla-scene-task1-demos.h5
+  - ../../datasets/vla-scene-task2-demos.h5
+  - ../../datasets/vla-cube-single-play.h5
 patch: 8          # 16 image tokens per camera
 d_model: 64
 heads: 4
@@ -31,4 +31,4 @@ batch: 63         # 9 chunks from each of the 7 datasets
 lr: 3.0e-4
 augment_pad: 2    # DrQ's 4 px at 84 px, scaled to 32 px
 log_every: 100
-output: backbones/vla-backbone.pt
+output: ../../backbones/vla-backbone.pt

@@ -9,9 +9,9 @@ obs_mode: pixels
 image_size: 32
 cameras: [front]
 dataset:
-  path: datasets/vla-open-microwave-demos10.h5
+  path: ../../datasets/vla-open-microwave-demos10.h5
 vla:
-  backbone: backbones/vla-backbone.pt
+  backbone: ../../backbones/vla-backbone.pt
   augment_pad: 2
 agent:
   lr: 1.0e-4        # SmolVLA's actor lr in the paper's real-robot runs

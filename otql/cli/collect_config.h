@@ -51,8 +51,8 @@ struct CollectConfig {
     v("demo_noise", demo_noise, in_range(0, 1));
     v("demo_oracle", demo_oracle, one_of({"markov", "plan"}));
     observation.visit(v);
-    v("expert", expert);
-    v("path", path);
+    v("expert", expert, file_path());
+    v("path", path, file_path());
   }
 };
 

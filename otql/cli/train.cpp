@@ -62,9 +62,9 @@ int run_train() {
                 << "(raise runner.steps=N to extend it)\n";
       return 0;
     }
-    auto cfg = load_config<TrainConfig>(file, g_train_args.overrides);
+    auto cfg = load_run_config<TrainConfig>(file, g_train_args.overrides);
     if (extend) {
-      const auto before = load_config<TrainConfig>(file, {});
+      const auto before = load_run_config<TrainConfig>(file, {});
       if (cfg.runner.steps < before.runner.steps || cfg.runner.online.env_steps < before.runner.online.env_steps ||
           cfg.runner.rounds.total_episodes < before.runner.rounds.total_episodes)
         throw std::invalid_argument("--resume: a budget can only be raised (the run's config.yaml has runner.steps " +

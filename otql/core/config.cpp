@@ -179,7 +179,7 @@ void ConfigTree::apply_override(const std::string& assignment, int arg_index) {
   (void)arg_index;
   // Override entries have no line of their own: the origin text names the argument.
   for (auto& [k, e] : entries_)
-    if (e.origin.file == origin.file) e.origin.line = 0;
+    if (e.origin.file == origin.file) e.origin.line = 0, e.origin.command_line = true;
 }
 
 void ConfigTree::apply_overrides(const std::vector<std::string>& assignments) {
@@ -258,7 +258,14 @@ Check readable_file_or_empty() {
             if (std::ifstream(s).good()) return std::nullopt;
             return "cannot open '" + s + "' for reading";
           },
-          "a readable file, or empty"};
+          "a readable file, or empty (relative: to the config file's folder)", true};
+}
+
+Check file_path() {
+  Check c;
+  c.what = "a path (relative: to the config file's folder, or to the current one on the command line)";
+  c.path = true;
+  return c;
 }
 
 // ---- reader --------------------------------------------------------------------------------
@@ -266,6 +273,14 @@ std::string ConfigReader::join(const char* key) const {
   std::string p;
   for (const auto& s : prefix_) p += s + ".";
   return p + key;
+}
+
+std::string ConfigReader::resolve_path(const std::string& p, const ConfigOrigin& o) const {
+  if (p.empty() || fs::path(p).is_absolute()) return p;
+  std::error_code ec;
+  const fs::path base = o.command_line || tree_.file_paths_from_cwd ? fs::current_path(ec)
+                                                                    : fs::absolute(o.file, ec).parent_path();
+  return (base / p).lexically_normal().string();
 }
 
 void ConfigReader::fail(const ConfigOrigin& o, const std::string& path, const std::string& what) {

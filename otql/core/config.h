@@ -33,6 +33,7 @@ struct ConfigError : std::runtime_error {
 struct ConfigOrigin {
   std::string file;
   int line = 0;
+  bool command_line = false;  // a key=value argument (file holds its text)
   std::string str() const;
 };
 
@@ -55,6 +56,11 @@ class ConfigTree {
   const Entry* find(const std::string& key) const;
   std::string source() const { return source_; }
 
+  // Path keys (Check::path) in a file resolve against that file's directory; the run's own
+  // config.yaml from before paths were stored absolute resolves them against the current
+  // directory, as they were written (load_run_config).
+  bool file_paths_from_cwd = false;
+
  private:
   void merge_node(const YAML::Node& node, const std::string& prefix, const std::string& file);
   std::map<std::string, Entry> entries_;
@@ -66,6 +72,10 @@ struct Check {
   std::function<std::optional<std::string>(double)> number;              // error text or none
   std::function<std::optional<std::string>(const std::string&)> text;
   std::string what;  // the rule in words ("in [0, 1]", ">= 1"), shown by `otql config show`
+  // A file or folder name: a relative one resolves against the directory of the config file
+  // that set it, or the current directory for a command-line key=value, and is kept absolute
+  // (so the run's config.yaml works from anywhere).
+  bool path = false;
 };
 Check in_range(double lo, double hi);      // lo <= x <= hi
 Check positive();                          // x > 0
@@ -73,6 +83,7 @@ Check at_least(double lo);                 // x >= lo
 Check even_at_least(double lo);            // an even integer >= lo
 Check one_of(std::vector<std::string> choices);
 Check readable_file_or_empty();            // a path that opens for reading (empty: unset)
+Check file_path();                         // a path (file or folder; may not exist yet)
 
 // ---- visitors ------------------------------------------------------------------------------
 // Fills a struct from a ConfigTree; remembers which keys it consumed.
@@ -85,8 +96,17 @@ class ConfigReader {
     const std::string path = join(key);
     known_.insert(path);
     const auto* e = tree_.find(path);
-    if (!e) return;  // keep the default
+    if (!e) {  // keep the default (a relative default path: the current directory's)
+      if constexpr (std::is_same_v<T, std::string>)
+        if (check.path) value = resolve_path(value, ConfigOrigin{"", 0, true});
+      return;
+    }
     value = convert<T>(*e, path);
+    if (check.path) {
+      if constexpr (std::is_same_v<T, std::string>) value = resolve_path(value, e->origin);
+      if constexpr (std::is_same_v<T, std::vector<std::string>>)
+        for (auto& p : value) p = resolve_path(p, e->origin);
+    }
     validate(value, check, *e, path);
   }
 
@@ -106,6 +126,7 @@ class ConfigReader {
 
  private:
   std::string join(const char* key) const;
+  std::string resolve_path(const std::string& p, const ConfigOrigin& o) const;
   [[noreturn]] static void fail(const ConfigOrigin& o, const std::string& path, const std::string& what);
   template <class T>
   T convert(const ConfigTree::Entry& e, const std::string& path) const;
@@ -116,6 +137,12 @@ class ConfigReader {
   std::vector<std::string> prefix_;
   std::set<std::string> known_;
 };
+
+// A run's own config.yaml (`<run>/config.yaml`) with overrides: as load_config, except that a
+// relative path in the file (a run from before paths were stored absolute) resolves against the
+// current directory, as it did when the run was made.
+template <class C>
+C load_run_config(const std::string& file, const std::vector<std::string>& overrides);
 
 // Emits a struct as YAML (the resolved config.yaml of a run).
 class ConfigWriter {
@@ -146,6 +173,18 @@ class ConfigWriter {
 template <class C>
 C load_config(const std::string& file, const std::vector<std::string>& overrides) {
   ConfigTree tree = file.empty() ? ConfigTree{} : ConfigTree::load_file(file);
+  tree.apply_overrides(overrides);
+  C cfg;
+  ConfigReader reader(tree);
+  cfg.visit(reader);
+  reader.reject_unknown();
+  return cfg;
+}
+
+template <class C>
+C load_run_config(const std::string& file, const std::vector<std::string>& overrides) {
+  ConfigTree tree = ConfigTree::load_file(file);
+  tree.file_paths_from_cwd = true;
   tree.apply_overrides(overrides);
   C cfg;
   ConfigReader reader(tree);

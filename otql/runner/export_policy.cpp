@@ -217,7 +217,7 @@ ExportResult export_policy(const std::string& run_dir, const std::string& checkp
   const std::string config_file = run_dir + "/config.yaml";
   if (!fs::exists(config_file)) throw std::invalid_argument(run_dir + ": not a run directory (no config.yaml)");
   const std::string ckpt = resolve_checkpoint(run_dir, checkpoint);
-  TrainConfig cfg = load_config<TrainConfig>(config_file, {});
+  TrainConfig cfg = load_run_config<TrainConfig>(config_file, {});
   if (cfg.observation.pixels())
     throw ConfigError(config_file + ": obs_mode: pixels: otql export writes state-observation policies only");
   auto agent = load_run_agent(run_dir, ckpt, cfg, torch::kCPU);

@@ -41,7 +41,7 @@ struct PretrainConfig {
   template <class V>
   void visit(V& v) {
     runtime.visit(v);
-    v("datasets", datasets);
+    v("datasets", datasets, file_path());
     observation.visit(v);
     v("patch", encoder.patch, at_least(1));
     v("d_model", encoder.d_model, at_least(8));
@@ -57,7 +57,7 @@ struct PretrainConfig {
     v("lr", lr, positive());
     v("augment_pad", augment_pad, at_least(0));
     v("log_every", log_every, at_least(1));
-    v("output", output);
+    v("output", output, file_path());
   }
 };
 

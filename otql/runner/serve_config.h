@@ -26,15 +26,15 @@ struct ServeConfig {
   template <class V>
   void visit(V& v) {
     v("listen", listen);
-    v("token_file", token_file);
-    v("tls_cert", tls_cert);
-    v("tls_key", tls_key);
+    v("token_file", token_file, file_path());
+    v("tls_cert", tls_cert, file_path());
+    v("tls_key", tls_key, file_path());
     v("batch_window_ms", batch_window_ms, in_range(0, 1000));
     v("max_batch", max_batch, at_least(1));
     v("max_message_mb", max_message_mb, in_range(1, 1024));
     v("log_every", log_every, at_least(1));
-    v("request_log", request_log);
-    v("episodes", episodes);
+    v("request_log", request_log, file_path());
+    v("episodes", episodes, file_path());
     v("backend", backend, one_of({"auto", "agent", "torchscript"}));
   }
 };

@@ -60,7 +60,7 @@ struct RoundsConfig {
     v("episodes_per_round", episodes_per_round, at_least(1));
     v("steps_per_round", steps_per_round, at_least(0));
     v("total_episodes", total_episodes, at_least(1));
-    v("save_rollouts", save_rollouts);
+    v("save_rollouts", save_rollouts, file_path());
   }
 };
 
@@ -122,8 +122,8 @@ struct DatasetConfig {
   bool any_task = false;
   template <class V>
   void visit(V& v) {
-    v("path", path);
-    v("extra_paths", extra_paths);
+    v("path", path, file_path());
+    v("extra_paths", extra_paths, file_path());
     v("any_task", any_task);
   }
 };

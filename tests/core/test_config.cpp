@@ -148,3 +148,49 @@ TEST_CASE("hostile YAML: alias bombs, deep nesting, duplicate keys, second docum
   CHECK_THAT(error_of(ok, {"train=3"}), Catch::Contains("'train' is a section"));
   CHECK(error_of(ok, {"train.steps=7"}).empty());
 }
+
+namespace {
+struct Paths {
+  std::string data, unset;
+  std::vector<std::string> more;
+  template <class V>
+  void visit(V& v) {
+    v("data", data, file_path());
+    v("unset", unset, file_path());
+    v("more", more, file_path());
+  }
+};
+}  // namespace
+
+TEST_CASE("path keys resolve against their config file's folder, the command line's against the current one",
+          "[config]") {
+  const auto root = fs::temp_directory_path() / "otql_config_paths";
+  fs::remove_all(root);
+  fs::create_directories(root / "configs" / "sub");
+  fs::create_directories(root / "elsewhere");
+  std::ofstream(root / "configs" / "base.yaml") << "more: [a.h5, /abs/b.h5]\n";
+  std::ofstream(root / "configs" / "sub" / "run.yaml") << "base: ../base.yaml\ndata: ../../datasets/x.h5\n";
+  const auto file = (root / "configs" / "sub" / "run.yaml").string();
+  const auto cwd = fs::current_path();
+  fs::current_path(root / "elsewhere");  // where the command runs does not matter for file values
+  const auto c = load_config<Paths>(file, {});
+  CHECK(c.data == (root / "datasets" / "x.h5").string());  // normalized, absolute
+  REQUIRE(c.more.size() == 2);
+  CHECK(c.more[0] == (root / "configs" / "a.h5").string());  // the base file's own folder
+  CHECK(c.more[1] == "/abs/b.h5");                           // absolute stays as written
+  CHECK(c.unset.empty());                                    // empty stays unset
+  // A key=value argument is the caller's: relative to the current directory.
+  const auto o = load_config<Paths>(file, {"data=here/y.h5"});
+  CHECK(o.data == (root / "elsewhere" / "here" / "y.h5").string());
+  // The dumped config holds the absolute paths, so it loads the same from anywhere.
+  const auto dumped = (root / "dumped.yaml").string();
+  std::ofstream(dumped) << dump_config(c);
+  fs::current_path(root / "configs");
+  CHECK(load_config<Paths>(dumped, {}).data == c.data);
+  // A run's config.yaml from before paths were stored absolute: relative to the current
+  // directory, as it was written.
+  std::ofstream(root / "elsewhere" / "old.yaml") << "data: datasets/z.h5\n";
+  CHECK(load_run_config<Paths>((root / "elsewhere" / "old.yaml").string(), {}).data ==
+        (root / "configs" / "datasets" / "z.h5").string());
+  fs::current_path(cwd);
+}

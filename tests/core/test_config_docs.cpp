@@ -73,7 +73,7 @@ TEST_CASE("config show lists resolved values, defaults, types and rules", "[conf
   CHECK(config_key(keys, "agent.flow.hidden").type == "list of integers");
   CHECK(config_key(keys, "agent.flow.fourier_dim").constraint == "even, >= 2");
   CHECK(config_key(keys, "dataset.path").value == "\"\"");
-  CHECK(config_key(keys, "agent.base_checkpoint").constraint == "a readable file, or empty");
+  CHECK(config_key(keys, "agent.base_checkpoint").constraint == "a readable file, or empty (relative: to the config file's folder)");
 }
 
 TEST_CASE("config show: the agent section follows agent.name, with that agent's defaults", "[config][docs]") {

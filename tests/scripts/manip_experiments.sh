@@ -22,7 +22,7 @@ expect 2 "unknown argument '--bogus'" -- "$me" --bogus
 expect 2 "--jobs must be a positive integer" -- "$me" --jobs 0 offline
 expect 2 "'x' is not a seed" -- "$me" --seeds "0 x" offline
 # No datasets in the scratch copy: the first sweep stops before any run.
-expect 2 "dataset datasets/scene-play.h5 (from configs/manip/scene-task1_" -- "$me" --dry-run offline2
+expect 2 "/datasets/scene-play.h5 (from configs/manip/scene-task1_" -- "$me" --dry-run offline2
 expect 2 "collect --config configs/manip/collect_scene_play.yaml" -- "$me" --dry-run offline2
 
 mkdir -p "$tmp/repo/datasets"

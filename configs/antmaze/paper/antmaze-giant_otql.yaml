@@ -8,7 +8,7 @@
 base: [../train_base.yaml, ../../manip/agents/otql.yaml]
 task: antmaze-giant-task1
 dataset:
-  path: datasets/antmaze-giant-navigate.h5
+  path: ../../../datasets/antmaze-giant-navigate.h5  # relative to this file
 runner:
   steps: 1000000          # reproduce.py:251 offline_steps
   batch: 256              # reproduce.py:296

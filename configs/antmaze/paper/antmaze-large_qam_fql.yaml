@@ -8,7 +8,7 @@
 base: [../train_base.yaml, ../../manip/agents/qam_fql.yaml]
 task: antmaze-large-task1
 dataset:
-  path: datasets/antmaze-large-navigate.h5
+  path: ../../../datasets/antmaze-large-navigate.h5  # relative to this file
 runner:
   steps: 1000000          # reproduce.py:251 offline_steps
   batch: 256              # reproduce.py:296

@@ -8,7 +8,7 @@
 base: [../train_base.yaml, ../agents/qam.yaml]
 task: scene-task1
 dataset:
-  path: datasets/scene-play.h5
+  path: ../../../datasets/scene-play.h5  # relative to this file
 runner:
   steps: 1000000          # reproduce.py:251 offline_steps
   batch: 256              # reproduce.py:296
