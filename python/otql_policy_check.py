@@ -5,8 +5,9 @@ For each FILE: torch.jit.load() it, read its metadata, call forward() on the emb
 example observations and noise and compare with the actions the C++ agent produced for them
 (example_actions), call act(example_obs, example_seed) and compare with example_seed_actions
 (the C++ agent's act() after torch::manual_seed of that seed), then act() on new observations
-for shape, finiteness, the clip range and repeatability, and one malformed input that must be
-refused. Exit 0 when every file passes, 1 otherwise (one line per failure).
+for shape, finiteness, the clip range and repeatability; one observation given 1-D (and as float64,
+numpy's default) must give the first row's chunk; one malformed input must be refused with a
+message that names the expected shape. Exit 0 when every file passes, 1 otherwise (one line per failure).
 Usage: python/otql_policy_check.py [--tol 1e-5] [--perturb X] FILE...
 --perturb X adds X to the recorded actions first: the check must then fail (a test of the test).
 """
@@ -68,11 +69,21 @@ for path in args.files:
                 fail(path, f"act: |action| {a.abs().max().item():.3g} beyond the clip {bound:g}")
             elif not torch.equal(a, policy.act(o, 42)):
                 fail(path, "act(obs, 42) twice gave different actions")
+        # One observation, 1-D, and numpy's float64: the first example's chunk, [H, da].
+        one = policy(obs[0], noise[0])
+        if tuple(one.shape) != (H, da) or not (one - got[0]).abs().max().item() <= 1e-6:
+            fail(path, f"forward(obs[0], noise[0]): shape {tuple(one.shape)}, not the first row's chunk")
+        one64 = policy(obs[0].double(), noise[0].double())
+        if one64.dtype != torch.float32 or not (one64 - got[0]).abs().max().item() <= 1e-6:
+            fail(path, f"forward on float64 inputs: dtype {one64.dtype}, not the float32 row's chunk")
+        if tuple(policy.act(obs[0].double(), 42).shape) != (H, da):
+            fail(path, "act on one float64 observation: not one chunk")
         try:
             policy(obs[:, :-1] if meta["obs_dim"] > 1 else obs.repeat(1, 2), noise)
             fail(path, "an observation of the wrong width was accepted")
-        except (RuntimeError, torch.jit.Error):
-            pass
+        except (RuntimeError, torch.jit.Error) as e:
+            if f"[{meta['obs_dim']}] expected" not in str(e):
+                fail(path, f"the wrong width's error does not name the expected shape: {str(e)[-200:]}")
     status = "ok" if failures == failures_before else "FAILED"
     print(f"{status}: {path}: {meta['agent']} ({meta['kind']}, task {meta['task']}, H {H}, act_dim {da}, N {N}, NFE {meta['nfe']}): "
           f"forward max |diff| {diff:.2g}, act(seed) {seed_diff:.2g} on {B} examples")

@@ -12,6 +12,7 @@
 #include "envs/registry.h"
 #include "otql/cli/collect_config.h"
 #include "otql/cli/common.h"
+#include "otql/core/config_describe.h"
 #include "otql/runner/walking_expert.h"
 #include "otql/core/config.h"
 #include "otql/core/machine.h"
@@ -128,7 +129,7 @@ int run_collect() {
   summary.set("total_s", run_dir.elapsed_s());
   if (demo_attempts > 0) summary.set("demo_attempts", int64_t(demo_attempts));
   run_dir.write_summary(summary);
-  write_summary_json(g_args.json, summary);
+  write_summary_json(g_args.json, summary, config_settings("collect", cfg));
   return 0;
 }
 

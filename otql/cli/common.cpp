@@ -1,7 +1,10 @@
 #include "otql/cli/common.h"
 
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 
@@ -22,10 +25,73 @@ void add_run_options(CLI::App* app, RunArgs& args, const std::string& config_nam
   app->footer("all config keys: otql config show --for " + config_name);
 }
 
-void write_summary_json(const std::string& path, const Json& summary) {
+void write_summary_json(const std::string& path, const Json& summary, const Json& settings) {
   Json rows = Json::array();
   rows.push(summary);
-  write_report_json(path, rows);
+  write_report_json(path, rows, settings);
+}
+
+namespace {
+// An option's text as the JSON value it reads as: an integer, a number, or the text.
+Json option_value(const std::string& v) {
+  char* end = nullptr;
+  errno = 0;
+  const long long i = std::strtoll(v.c_str(), &end, 10);
+  if (!v.empty() && *end == '\0' && errno == 0) return Json(int64_t(i));
+  const double d = std::strtod(v.c_str(), &end);
+  if (!v.empty() && *end == '\0' && std::isfinite(d)) return Json(d);
+  return Json(v);
+}
+}  // namespace
+
+Json option_settings(const CLI::App& app) {
+  Json j = Json::object();
+  for (const CLI::Option* o : app.get_options()) {
+    const std::string name = o->get_name();
+    if (name == "--help" || name == "--token" || name == "--json") continue;
+    const auto& given = o->results();
+    if (o->get_expected_max() > 1 || given.size() > 1) {
+      Json a = Json::array();
+      for (const auto& v : given) a.push(option_value(v));
+      j.set(name, a);
+    } else if (o->get_type_size() == 0) {  // a flag
+      j.set(name, o->count() > 0);
+    } else {
+      j.set(name, option_value(given.empty() ? o->get_default_str() : given.front()));
+    }
+  }
+  return j;
+}
+
+std::string did_you_mean(CLI::App& app, int argc, char** argv) {
+  CLI::App* cur = &app;
+  int i = 1;
+  // Walk down the subcommands given (bench update, ...).
+  for (; i < argc && argv[i][0] != '-'; ++i) {
+    CLI::App* sub = nullptr;
+    for (auto* s : cur->get_subcommands({}))
+      if (s->get_name() == argv[i]) sub = s;
+    if (!sub) {
+      std::vector<std::string> names;
+      for (auto* s : cur->get_subcommands({})) names.push_back(s->get_name());
+      if (names.empty()) break;  // a positional argument (config overrides)
+      const std::string guess = closest_match(argv[i], names);
+      return guess.empty() ? "" : "did you mean '" + guess + "'?";
+    }
+    cur = sub;
+  }
+  std::vector<std::string> options;
+  for (const CLI::Option* o : cur->get_options())
+    for (const auto& n : o->get_lnames()) options.push_back("--" + n);
+  for (; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a.rfind("--", 0) != 0) continue;
+    a = a.substr(0, a.find('='));
+    if (std::find(options.begin(), options.end(), a) != options.end()) continue;
+    const std::string guess = closest_match(a, options);
+    if (!guess.empty()) return "did you mean " + guess + "?";
+  }
+  return "";
 }
 
 int guarded(const std::function<int()>& body) {

@@ -23,8 +23,18 @@ struct RunArgs {
 // `config_name`: the subcommand's `otql config show --for` name, which its --help points to.
 void add_run_options(CLI::App* app, RunArgs& args, const std::string& config_name);
 
-// --json FILE of a command whose figures are its summary.json: {"machine", "rows": [summary]}.
-void write_summary_json(const std::string& path, const Json& summary);
+// --json FILE of a command whose figures are its summary.json:
+// {"machine", "settings": the resolved config (key path → value), "rows": [summary]}.
+void write_summary_json(const std::string& path, const Json& summary, const Json& settings);
+
+// The options of subcommand `app` as given (or their defaults) as a JSON object, option name →
+// value: the "settings" of a --json whose command has no config file. Secrets (--token) are
+// left out.
+Json option_settings(const CLI::App& app);
+
+// After a parse error: "did you mean 'train'?" for a mistyped subcommand, or "did you mean
+// --episodes?" for a mistyped option of the subcommand given; "" when nothing is close.
+std::string did_you_mean(CLI::App& app, int argc, char** argv);
 
 // Runs `body`, mapping errors to exit codes: bad input (config, file, argument) → 2,
 // numerical failure (NaN/Inf) → 3, anything else → 1. Prints one clear line.

@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <iostream>
 #include <functional>
 #include <string>
 
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   otql::ensure_fast_blas(argv);  // may re-execute this program once with a faster OpenBLAS kernel
   CLI::App app{"otql: optimal-transport Q-learning for flow policies"};
   app.require_subcommand(1);
+  app.option_defaults()->always_capture_default();  // --json "settings" and --help show the defaults
   // --version: the build's revision, LibTorch, the BLAS in use and the machine, then exit 0.
   app.add_flag_callback(
       "--version",
@@ -47,6 +49,8 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     app.exit(e);
+    const std::string hint = otql::cli::did_you_mean(app, argc, argv);
+    if (!hint.empty()) std::cerr << hint << "\n";
     return 2;  // a bad flag is bad input, like a bad config
   }
   return otql::cli::guarded(action);

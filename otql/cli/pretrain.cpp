@@ -1,10 +1,11 @@
 // `otql pretrain --config FILE [key=value ...]`: the vision-language backbone of the VLA
-// protocol (issue 16), trained with an action head on several pixel datasets
+// protocol, trained with an action head on several pixel datasets
 // (otql/runner/pretrain.h); writes the backbone file that `vla.backbone` names.
 #include <spdlog/spdlog.h>
 
 #include "otql/cli/common.h"
 #include "otql/core/config.h"
+#include "otql/core/config_describe.h"
 #include "otql/core/machine.h"
 #include "otql/core/runtime.h"
 #include "otql/core/run_dir.h"
@@ -21,7 +22,7 @@ int run_pretrain_cmd() {
   validate_pretrain_config(cfg, g_pretrain_args.config.empty() ? "<defaults>" : g_pretrain_args.config);
   RunDir run_dir({g_pretrain_args.out, "pretrain", g_pretrain_args.overwrite}, dump_config(cfg));
   spdlog::info("machine: {}", machine_line());
-  write_summary_json(g_pretrain_args.json, run_pretrain(cfg, device, run_dir));
+  write_summary_json(g_pretrain_args.json, run_pretrain(cfg, device, run_dir), config_settings("pretrain", cfg));
   return 0;
 }
 }  // namespace

@@ -95,6 +95,7 @@ struct SimArgs {
   std::string server = "127.0.0.1:50051", token, token_file, demos, json, tls_ca, client = "otql sim-client", instruction;
   int64_t rounds = 1, round_episodes = 10, demo_episodes = 10, seed = 0;
 } g_sim;
+const CLI::App* g_sim_app = nullptr;
 
 std::string status_text(const grpc::Status& s) {
   return "gRPC " + std::to_string(int(s.error_code())) + ": " + s.error_message();
@@ -274,7 +275,7 @@ int run_sim_client() {
                              double(successes) / double(std::max<int64_t>(n, 1)))
               << std::flush;
   }
-  write_report_json(g_sim.json, rows);
+  write_report_json(g_sim.json, rows, option_settings(*g_sim_app));
   return 0;
 }
 
@@ -285,6 +286,7 @@ struct BenchServeArgs {
   std::vector<int64_t> clients{1, 4, 16};
   int64_t requests = 1000;
 } g_bench;
+const CLI::App* g_bench_app = nullptr;
 
 double pct(std::vector<double> v, double q) {
   if (v.empty()) return 0;
@@ -366,7 +368,7 @@ int run_bench_serve() {
     row.set("batch_window_ms", spec.batch_window_ms());
     rows.push(row);
   }
-  write_report_json(g_bench.json, rows);
+  write_report_json(g_bench.json, rows, option_settings(*g_bench_app));
   return 0;
 }
 
@@ -390,6 +392,7 @@ void register_serve(CLI::App& app, std::function<int()>& action) {
   s->callback([&action] { action = run_serve; });
 
   auto* c = app.add_subcommand("sim-client", "a robot stand-in: drive the served policy's simulated task through `otql serve`");
+  g_sim_app = c;
   c->add_option("--server", g_sim.server, "host:port of the server");
   c->add_option("--token", g_sim.token, "the server's token");
   c->add_option("--token-file", g_sim.token_file, "a file holding the token");
@@ -407,6 +410,7 @@ void register_serve(CLI::App& app, std::function<int()>& action) {
 
 void register_bench_serve(CLI::App* bench, std::function<int()>& action) {
   auto* b = bench->add_subcommand("serve", "load on a running `otql serve`: concurrent clients, p50/p99, req/s, batch sizes");
+  g_bench_app = b;
   b->add_option("--server", g_bench.server, "host:port");
   b->add_option("--token", g_bench.token, "the server's token");
   b->add_option("--clients", g_bench.clients, "concurrent clients, one connection each (default 1 4 16)");

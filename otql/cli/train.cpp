@@ -6,6 +6,7 @@
 
 #include "envs/registry.h"
 #include "otql/cli/common.h"
+#include "otql/core/config_describe.h"
 #include "otql/core/stop_signal.h"
 #include "otql/data/h5.h"
 #include "otql/core/files.h"
@@ -88,7 +89,7 @@ int run_train() {
       spdlog::info("extended to runner.steps {}, runner.online.env_steps {}", cfg.runner.steps, cfg.runner.online.env_steps);
     }
     StopSignals signals;
-    write_summary_json(g_train_args.json, train_with_source(cfg, device, run_dir, true));
+    write_summary_json(g_train_args.json, train_with_source(cfg, device, run_dir, true), config_settings("train", cfg));
     return 0;
   }
   const auto cfg = load_config<TrainConfig>(g_train_args.config, g_train_args.overrides);
@@ -99,7 +100,7 @@ int run_train() {
   RunDir run_dir({g_train_args.out, "train-" + cfg.agent.name, g_train_args.overwrite}, dump_config(cfg));
   spdlog::info("machine: {}", machine_line());
   StopSignals signals;  // SIGTERM / SIGINT: a final checkpoint, then exit 143 / 130
-  write_summary_json(g_train_args.json, train_with_source(cfg, device, run_dir, false));
+  write_summary_json(g_train_args.json, train_with_source(cfg, device, run_dir, false), config_settings("train", cfg));
   return 0;
 }
 
@@ -109,6 +110,7 @@ struct EvalArgs {
   int64_t seed = -1;  // -1: the seed training evaluated this checkpoint's step with (eval_seed)
   int64_t nfe = 0, num_samples = 0;  // 0: the run's agent.flow.nfe / agent.num_samples
 } g_eval;
+const CLI::App* g_eval_app = nullptr;
 
 int run_eval() {
   TrainConfig cfg;
@@ -150,7 +152,7 @@ int run_eval() {
   add_eval_fields(row, r);
   Json rows = Json::array();
   rows.push(row);
-  write_report_json(g_eval.json, rows);
+  write_report_json(g_eval.json, rows, option_settings(*g_eval_app));  // the run's own: its config.yaml
   return 0;
 }
 }  // namespace
@@ -161,6 +163,7 @@ void register_train(CLI::App& app, std::function<int()>& action) {
   t->add_flag("--resume", g_resume, "continue the killed run in --out from checkpoints/last");
   t->callback([&action] { action = run_train; });
   auto* e = app.add_subcommand("eval", "re-evaluate a saved policy of a run directory");
+  g_eval_app = e;
   e->add_option("--run", g_eval.run, "run directory of `otql train`")->required()->check(CLI::ExistingDirectory);
   e->add_option("--checkpoint", g_eval.checkpoint,
                 "checkpoint file, or its name in the run's checkpoints/ (default: checkpoints/last)");

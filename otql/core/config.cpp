@@ -1,5 +1,6 @@
 #include "otql/core/config.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -268,6 +269,28 @@ Check file_path() {
   return c;
 }
 
+std::string closest_match(const std::string& word, const std::vector<std::string>& candidates) {
+  const size_t limit = word.size() <= 4 ? 1 : word.size() / 3;
+  std::string best;
+  size_t best_d = limit + 1;
+  for (const auto& c : candidates) {
+    // Edit distance with transpositions (optimal string alignment): "trian" is 1 from "train".
+    const size_t n = word.size(), m = c.size();
+    std::vector<std::vector<size_t>> d(n + 1, std::vector<size_t>(m + 1));
+    for (size_t a = 0; a <= n; ++a) d[a][0] = a;
+    for (size_t b = 0; b <= m; ++b) d[0][b] = b;
+    for (size_t a = 1; a <= n; ++a)
+      for (size_t b = 1; b <= m; ++b) {
+        d[a][b] = std::min({d[a - 1][b] + 1, d[a][b - 1] + 1, d[a - 1][b - 1] + (word[a - 1] == c[b - 1] ? 0 : 1)});
+        if (a > 1 && b > 1 && word[a - 1] == c[b - 2] && word[a - 2] == c[b - 1])
+          d[a][b] = std::min(d[a][b], d[a - 2][b - 2] + 1);
+      }
+    const std::vector<size_t> row = d[n];
+    if (row[c.size()] < best_d) best_d = row[c.size()], best = c;
+  }
+  return best_d <= limit ? best : "";
+}
+
 // ---- reader --------------------------------------------------------------------------------
 std::string ConfigReader::join(const char* key) const {
   std::string p;
@@ -300,7 +323,9 @@ void ConfigReader::reject_unknown() const {
       if (auto d = rest.find('.'); d != std::string::npos) rest = rest.substr(0, d) + ".*";
       if (hint.find(rest) == std::string::npos) hint += (hint.empty() ? "" : ", ") + rest;
     }
-    fail(e.origin, key, "unknown key" + (hint.empty() ? std::string() : " (known here: " + hint + ")"));
+    const std::string guess = closest_match(key, std::vector<std::string>(known_.begin(), known_.end()));
+    fail(e.origin, key, "unknown key" + (guess.empty() ? std::string() : "; did you mean " + guess + "?") +
+                            (hint.empty() ? std::string() : " (known here: " + hint + ")"));
   }
 }
 

@@ -85,6 +85,10 @@ Check one_of(std::vector<std::string> choices);
 Check readable_file_or_empty();            // a path that opens for reading (empty: unset)
 Check file_path();                         // a path (file or folder; may not exist yet)
 
+// The candidate closest to `word` by edit distance, if close enough to be a typo (at most 1 edit
+// for words up to 4 characters, else a third of the word's length); "" otherwise.
+std::string closest_match(const std::string& word, const std::vector<std::string>& candidates);
+
 // ---- visitors ------------------------------------------------------------------------------
 // Fills a struct from a ConfigTree; remembers which keys it consumed.
 class ConfigReader {

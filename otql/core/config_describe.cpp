@@ -46,4 +46,38 @@ std::string config_doc(const std::string& path, const std::vector<std::string>& 
   return "";
 }
 
+namespace {
+Json typed(const YAML::Node& n, const std::string& type) {
+  if (n.IsSequence()) {
+    Json a = Json::array();
+    const std::string element = type.rfind("list of ", 0) == 0 ? type.substr(8) : "";
+    for (const auto& e : n) a.push(typed(e, element == "integers" ? "integer" : element == "numbers" ? "number" : "string"));
+    return a;
+  }
+  if (!n.IsScalar()) return Json();
+  try {
+    if (type == "integer") return Json(n.as<int64_t>());
+    if (type == "number") return Json(n.as<double>());
+    if (type == "boolean") return Json(n.as<bool>());
+  } catch (const YAML::Exception&) {
+  }
+  return Json(n.as<std::string>());
+}
+}  // namespace
+
+Json settings_json(const std::vector<ConfigKey>& keys) {
+  Json j = Json::object();
+  for (const auto& k : keys) {
+    YAML::Node n;
+    try {
+      n = YAML::Load(k.value);
+    } catch (const YAML::Exception&) {
+      j.set(k.path, k.value);
+      continue;
+    }
+    j.set(k.path, n.IsNull() ? Json(std::string()) : typed(n, k.type));
+  }
+  return j;
+}
+
 }  // namespace otql

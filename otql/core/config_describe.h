@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "otql/core/config.h"
+#include "otql/core/json.h"
 
 namespace otql {
 
@@ -106,6 +107,18 @@ std::vector<ConfigKey> describe_config(const std::string& command, C resolved) {
   std::vector<ConfigKey> keys = now.keys();
   for (auto& k : keys) k.default_value = default_of[k.path];
   return keys;
+}
+
+// The keys as one JSON object, key path → typed value (numbers, booleans, strings, lists): the
+// "settings" of a command's --json, so the file says what produced its figures.
+Json settings_json(const std::vector<ConfigKey>& keys);
+
+// The resolved config `cfg` as settings_json.
+template <class C>
+Json config_settings(const std::string& command, C cfg) {
+  ConfigDescriber d(command);
+  cfg.visit(d);
+  return settings_json(d.keys());
 }
 
 }  // namespace otql

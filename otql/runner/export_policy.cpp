@@ -135,24 +135,42 @@ class ScriptBuilder {
 };
 
 // The input checks and the normalization every kind starts with.
-const char* kPrologue = R"(def check_inputs(self, obs: Tensor, noise: Tensor) -> None:
-    assert obs.dim() == 2 and obs.size(1) == self.obs_dim, "obs: [B, obs_dim] expected"
-    assert noise.dim() == 3 and noise.size(0) == obs.size(0) and noise.size(1) == self.num_samples and noise.size(2) == self.noise_dim, "noise: [B, num_samples, horizon * act_dim] expected"
-    assert obs.dtype == self.obs_mean.dtype and noise.dtype == self.obs_mean.dtype, "obs and noise: float32 expected"
+const char* kPrologue = R"py(def check_inputs(self, obs: Tensor, noise: Tensor) -> None:
+    assert obs.dim() == 2 and obs.size(1) == self.obs_dim, "obs: [B, {}] or [{}] expected, got {}".format(self.obs_dim, self.obs_dim, obs.shape)
+    assert noise.dim() == 3 and noise.size(0) == obs.size(0) and noise.size(1) == self.num_samples and noise.size(2) == self.noise_dim, "noise: [B, {}, {}] (or [{}, {}] with obs [{}]) expected, got {}".format(self.num_samples, self.noise_dim, self.num_samples, self.noise_dim, self.obs_dim, noise.shape)
+    assert obs.is_floating_point() and noise.is_floating_point(), "obs and noise: floating point expected (float32, or float64 from numpy)"
+
+def batch_obs(self, obs: Tensor) -> Tensor:
+    if obs.dim() == 1:
+        obs = obs.unsqueeze(0)
+    return obs.to(self.obs_mean.dtype) if obs.is_floating_point() else obs
+
+def batch_noise(self, noise: Tensor, single: bool) -> Tensor:
+    if single and noise.dim() == 2:
+        noise = noise.unsqueeze(0)
+    return noise.to(self.obs_mean.dtype) if noise.is_floating_point() else noise
 
 def normalize(self, obs: Tensor) -> Tensor:
     return (obs - self.obs_mean) / self.obs_std
 
 def act(self, obs: Tensor, seed: int) -> Tensor:
     torch.manual_seed(seed)
-    noise = torch.randn([obs.size(0), self.num_samples, self.noise_dim], dtype=obs.dtype, device=obs.device)
-    return self.forward(obs, noise)
+    single = obs.dim() == 1
+    o = self.batch_obs(obs)
+    noise = torch.randn([o.size(0), self.num_samples, self.noise_dim], dtype=self.obs_mean.dtype, device=obs.device)
+    a = self.forward(o, noise)
+    return a[0] if single else a
 
-)";
+)py";
 
 // forward() of each ActPath kind, as agents/agent.h states it.
 std::string forward_source(const ActPath& p) {
+  // A single observation [obs_dim] (with noise [num_samples, noise_dim]) gives one chunk
+  // [horizon, act_dim]; float64 inputs (numpy's default) are taken as float32.
   std::string s = "def forward(self, obs: Tensor, noise: Tensor) -> Tensor:\n"
+                  "    single = obs.dim() == 1\n"
+                  "    obs = self.batch_obs(obs)\n"
+                  "    noise = self.batch_noise(noise, single)\n"
                   "    self.check_inputs(obs, noise)\n"
                   "    B = obs.size(0)\n"
                   "    s = self.normalize(obs)\n";
@@ -175,7 +193,8 @@ std::string forward_source(const ActPath& p) {
          "    w = self.noise_bound * torch.tanh(mu + log_std.exp() * noise.reshape([B, self.noise_dim]))\n"
          "    x = self.euler(w, s)\n";
   }
-  return s + "    return x.reshape([B, self.horizon, self.act_dim])\n";
+  return s + "    x = x.reshape([B, self.horizon, self.act_dim])\n"
+             "    return x[0] if single else x\n";
 }
 
 std::string doc_text(const ActPath& p, int64_t obs_dim, int64_t act_dim, int64_t horizon) {
@@ -185,7 +204,8 @@ std::string doc_text(const ActPath& p, int64_t obs_dim, int64_t act_dim, int64_t
                                              : "the standard normal eps of the noise policy (u = mu + sigma * eps)";
   return fmt::format(
       "otql policy ({kind}). forward(obs, noise) -> actions float32 [B, {H}, {da}] (horizon x act_dim; "
-      "run open loop, step i is actions[:, i]). obs: float32 [B, {do}], raw (unnormalized) observations; "
+      "run open loop, step i is actions[:, i]). obs: float32 [B, {do}], raw (unnormalized) observations "
+      "(one observation [{do}] gives one chunk [{H}, {da}]; float64, numpy's default, is converted); "
       "noise: float32 [B, {N}, {D}] standard normal, {noise} (num_samples x horizon*act_dim, chunk step i at "
       "columns i*act_dim..(i+1)*act_dim-1). act(obs, seed) draws the noise itself after torch.manual_seed(seed) "
       "(this reseeds torch's global generator). Normalization, {nfe} Euler steps, clipping{rank} are inside. "

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# What a new user meets (issue 15): --json of collect and train, progress with an ETA, a finished
+# What a new user meets: --json of collect, train and eval (with their settings), progress with an ETA, a finished
 # run's --resume, eval --checkpoint by name, the missing-dataset hint, the default thread count
 # following the affinity mask, and the OpenMP wait default (kept when the user sets one).
 set -u
@@ -18,11 +18,13 @@ has() { grep -qF -- "$2" "$1"; }
   --json "$tmp/c.json" >"$tmp/c.log" 2>&1
 check "collect --json writes the summary" has "$tmp/c.json" '"transitions": 100'
 check "collect --json names the machine" has "$tmp/c.json" '"usable_cores"'
+check "collect --json has its settings (the resolved config)" has "$tmp/c.json" '"episode_steps": 50'
 
 "$otql" train task=pointmaze-medium-task1 dataset.path="$tmp/d.h5" runner.steps=20 runner.batch=8 runner.log_every=10 \
   runner.eval_every=20 runner.eval_episodes=1 runner.checkpoint_every=10 --out "$tmp/t" --json "$tmp/t.json" \
   >"$tmp/t.log" 2>&1
 check "train --json writes the summary" has "$tmp/t.json" '"steps": 20'
+check "train --json has its settings (the resolved config)" has "$tmp/t.json" '"runner.batch": 8'
 check "train logs step/total, % and an ETA" grep -qE "step 10: .* 10/20 \(50%\), ETA [0-9]+m[0-9]{2}s" "$tmp/t.log"
 check "the machine line names the OpenMP wait default" has "$tmp/t.log" "GOMP_SPINCOUNT=100 (otql's default)"
 
@@ -118,6 +120,17 @@ check "... warning that no state passes the success test" grep -qF "no state in 
 cp "$tmp/d.h5" "$tmp/nan.h5"
 /usr/bin/python3 -c "import h5py, numpy as np, sys; f = h5py.File(sys.argv[1], 'r+'); f['observations'][5, 0] = np.nan" "$tmp/nan.h5"
 refused "a NaN in the dataset" nanrun "nan.h5.*observations" task=pointmaze-medium-task1 dataset.path="$tmp/nan.h5"
+
+"$otql" eval --run "$tmp/t" --episodes 1 --json "$tmp/e.json" >/dev/null 2>&1
+check "eval --json has its settings (the options)" has "$tmp/e.json" '"--episodes": 1'
+
+# Did you mean: a mistyped subcommand, option or config key names the closest one (exit 2).
+for c in "trian|did you mean 'train'?" "eval --run $tmp/t --episods 2|did you mean --episodes?" \
+         "bench updat|did you mean 'update'?" "train runner.stesp=4|did you mean runner.steps?"; do
+  out=$("$otql" ${c%%|*} 2>&1)
+  check "otql ${c%%|*}: exit 2" test $? = 2
+  check "... and '${c#*|}'" grep -qF -- "${c#*|}" <<<"$out"
+done
 
 [ "$fail" = 0 ] && echo "usability: ok"
 exit "$fail"

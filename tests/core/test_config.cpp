@@ -194,3 +194,15 @@ TEST_CASE("path keys resolve against their config file's folder, the command lin
         (root / "configs" / "datasets" / "z.h5").string());
   fs::current_path(cwd);
 }
+
+TEST_CASE("closest_match suggests a typo's intended word, and nothing for a different word", "[config]") {
+  const std::vector<std::string> keys{"runner.steps", "runner.batch", "runner.eval_every"};
+  CHECK(closest_match("runner.stesp", keys) == "runner.steps");  // a transposition is one edit
+  CHECK(closest_match("runner.step", keys) == "runner.steps");
+  CHECK(closest_match("runner.bach", keys) == "runner.batch");
+  CHECK(closest_match("trian", {"train", "eval", "toy"}) == "train");
+  CHECK(closest_match("gamma", keys).empty());
+  CHECK(closest_match("x", {"y"}) == "y");       // one edit on a short word
+  CHECK(closest_match("ab", {"xyz"}).empty());
+  CHECK(closest_match("anything", {}).empty());
+}
