@@ -124,3 +124,6 @@ add_test(NAME fuzz_serve_decode COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/se
 set_tests_properties(fuzz_serve_decode PROPERTIES TIMEOUT 300)
 # Paths relative to their config file / the current directory; resume and eval from anywhere.
 otql_cli_test(paths cli/paths.sh 300 ${PROJECT_SOURCE_DIR})
+# scripts/quickstart.sh --no-build --quick --out DIR (the caller's directory), and its refusal.
+add_test(NAME quickstart COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/quickstart.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(quickstart PROPERTIES TIMEOUT 300)
