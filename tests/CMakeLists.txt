@@ -127,3 +127,6 @@ otql_cli_test(paths cli/paths.sh 300 ${PROJECT_SOURCE_DIR})
 # scripts/quickstart.sh --no-build --quick --out DIR (the caller's directory), and its refusal.
 add_test(NAME quickstart COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/quickstart.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(quickstart PROPERTIES TIMEOUT 300)
+# The policy server under attack: status codes, broken policies, floods, hot swaps (tests/serve/serve_attacks.sh).
+add_test(NAME serve_attacks COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/serve/serve_attacks.sh $<TARGET_FILE:otql_cli> ${PROJECT_SOURCE_DIR})
+set_tests_properties(serve_attacks PROPERTIES TIMEOUT 600)

@@ -30,15 +30,39 @@ namespace v1 = ::otql::serve::v1;
 struct ServeArgs {
   RunArgs run_args;  // --config, overrides (no --out: the run directory is --run)
   std::string run, checkpoint, policy, listen, token, token_file, tls_cert, tls_key, episodes, port_file;
+  bool insecure = false, watch = false;
 } g_serve;
 
-// SIGTERM / SIGINT are blocked in every thread (the server's included) and taken by sigwait.
+// SIGTERM / SIGINT / SIGHUP are blocked in every thread (the server's included) and taken by
+// sigtimedwait in run_serve.
 sigset_t blocked_signals() {
   sigset_t s;
   sigemptyset(&s);
   sigaddset(&s, SIGTERM);
   sigaddset(&s, SIGINT);
+  sigaddset(&s, SIGHUP);
   return s;
+}
+
+// What --watch compares: the run's checkpoints/last (its text) or the policy file (size and
+// modification time). A change means a new policy to load.
+std::string watched_state() {
+  std::error_code ec;
+  if (!g_serve.run.empty()) {
+    if (!g_serve.checkpoint.empty()) {
+      const std::string p = g_serve.checkpoint.find('/') == std::string::npos ? g_serve.run + "/checkpoints/" + g_serve.checkpoint
+                                                                              : g_serve.checkpoint;
+      const auto t = fs::last_write_time(p, ec);
+      return ec ? "" : std::to_string(fs::file_size(p, ec)) + "@" + std::to_string(t.time_since_epoch().count());
+    }
+    try {
+      return read_file(g_serve.run + "/checkpoints/last");
+    } catch (const std::exception&) {
+      return "";
+    }
+  }
+  const auto t = fs::last_write_time(g_serve.policy, ec);
+  return ec ? "" : std::to_string(fs::file_size(g_serve.policy, ec)) + "@" + std::to_string(t.time_since_epoch().count());
 }
 
 int run_serve() {
@@ -50,6 +74,7 @@ int run_serve() {
   if (!g_serve.tls_key.empty()) sc.tls_key = g_serve.tls_key;
   if (!g_serve.token_file.empty()) sc.token_file = g_serve.token_file;
   if (!g_serve.episodes.empty()) sc.episodes = g_serve.episodes;
+  if (g_serve.insecure) sc.insecure = true;
   // Bad input stops here, before anything is loaded or bound.
   if (g_serve.run.empty() == g_serve.policy.empty())
     throw std::invalid_argument("give --run DIR (a run of otql train) or --policy FILE (written by otql export)");
@@ -68,8 +93,12 @@ int run_serve() {
   const torch::Device device(apply_runtime(cfg.runtime, file));
   if (!device.is_cpu()) spdlog::warn("serve: the policy runs on the CPU (device {} ignored)", device.str());
 
-  auto policy = g_serve.run.empty() ? serve::ServedPolicy::from_file(g_serve.policy, 0)
-                                    : serve::ServedPolicy::from_run(g_serve.run, g_serve.checkpoint, 0, sc.backend);
+  const auto load = [&](uint64_t version) {
+    return g_serve.run.empty() ? serve::ServedPolicy::from_file(g_serve.policy, version)
+                               : serve::ServedPolicy::from_run(g_serve.run, g_serve.checkpoint, version, sc.backend);
+  };
+  std::string seen = watched_state();
+  auto policy = load(0);
   const sigset_t sigs = blocked_signals();
   pthread_sigmask(SIG_BLOCK, &sigs, nullptr);  // before any server thread exists
   serve::ServerOptions opt;
@@ -82,8 +111,30 @@ int run_serve() {
                sp.task, sp.state_dim, cams, sp.instruction ? " + instruction" : "", sp.horizon, sp.action_dim,
                policy->backend(), sp.control_hz, sp.source, episodes.empty() ? "(none)" : episodes);
   if (!g_serve.port_file.empty()) write_file_atomic(g_serve.port_file, std::to_string(server.port()) + "\n");
+  // Hot swap: SIGHUP, or (--watch) a new checkpoint in the run / a rewritten policy file. The
+  // new policy is loaded and probed beside the served one and swapped in between batches, one
+  // version up; a policy that fails to load is logged and the old one stays.
+  uint64_t version = 0;
   int sig = 0;
-  sigwait(&sigs, &sig);
+  for (;;) {
+    const timespec second{1, 0};
+    sig = sigtimedwait(&sigs, nullptr, &second);
+    if (sig == SIGTERM || sig == SIGINT) break;
+    const bool hup = sig == SIGHUP;
+    if (!hup && !g_serve.watch) continue;
+    const std::string now = watched_state();
+    if (!hup && (now == seen || now.empty())) continue;
+    try {
+      auto next = load(version + 1);
+      server.swap(next);
+      ++version, seen = now;
+      spdlog::info("serve: {}: policy version {} from {}", hup ? "SIGHUP" : "--watch", version, next->spec().source);
+    } catch (const std::exception& e) {
+      seen = now;  // not retried until it changes again (or SIGHUP)
+      spdlog::error("serve: {}: the new policy was not loaded, version {} stays: {}", hup ? "SIGHUP" : "--watch", version,
+                    e.what());
+    }
+  }
   spdlog::info("serve: {} received, shutting down", sig == SIGTERM ? "SIGTERM" : "SIGINT");
   server.shutdown(5);
   return 0;
@@ -93,7 +144,7 @@ int run_serve() {
 
 struct SimArgs {
   std::string server = "127.0.0.1:50051", token, token_file, demos, json, tls_ca, client = "otql sim-client", instruction;
-  int64_t rounds = 1, round_episodes = 10, demo_episodes = 10, seed = 0;
+  int64_t rounds = 1, round_episodes = 10, demo_episodes = 10, seed = 0, retry_s = 600;
 } g_sim;
 const CLI::App* g_sim_app = nullptr;
 
@@ -101,18 +152,24 @@ std::string status_text(const grpc::Status& s) {
   return "gRPC " + std::to_string(int(s.error_code())) + ": " + s.error_message();
 }
 
-// A call that met a server going down (UNAVAILABLE) is tried again for up to 10 minutes: the
-// server may be restarting (a trainer resumed mid-round). An episode whose acknowledgement was
-// lost may then be stored twice (at least once, never lost).
+// Only a transient failure is tried again: UNAVAILABLE (no policy yet, the server restarting,
+// a trainer resumed mid-round) and RESOURCE_EXHAUSTED (a full episode store, too many streams),
+// with exponential backoff from 0.2 s, capped at 10 s, until --retry-s has passed in all. A bad
+// request, a broken policy or a refused token fail at once. An episode whose acknowledgement was
+// lost may be stored twice (at least once, never lost).
 template <class F>
 grpc::Status with_retry(const char* what, F call) {
   const auto t0 = std::chrono::steady_clock::now();
+  double wait_s = 0.2;
   for (;;) {
     const auto st = call();
-    if (st.error_code() != grpc::StatusCode::UNAVAILABLE || std::chrono::steady_clock::now() - t0 > std::chrono::minutes(10))
-      return st;
-    spdlog::warn("sim-client: {}: {}; trying again", what, st.error_message());
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    const auto c = st.error_code();
+    const bool transient = c == grpc::StatusCode::UNAVAILABLE || c == grpc::StatusCode::RESOURCE_EXHAUSTED;
+    const double spent = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!transient || spent + wait_s > double(g_sim.retry_s)) return st;
+    spdlog::warn("sim-client: {}: {}; trying again in {:.1f} s", what, st.error_message(), wait_s);
+    std::this_thread::sleep_for(std::chrono::milliseconds(int64_t(wait_s * 1000)));
+    wait_s = std::min(10.0, wait_s * 2);
   }
 }
 
@@ -137,10 +194,21 @@ int run_sim_client() {
   const std::string token = !g_sim.token.empty() ? g_sim.token : serve::read_token_file(g_sim.token_file);
   TransitionData demos;
   serve::Client client(g_sim.server, token, false, g_sim.tls_ca, 600);
+  // No silent wait: a server that is not there, or speaks TLS to a plaintext client (or the
+  // reverse), is named within seconds.
+  if (auto st = client.connect(10); !st.ok()) throw std::invalid_argument("--server " + g_sim.server + ": " + st.error_message());
   v1::Spec spec;
   // UNAVAILABLE is waited out: a trainer serves its first policy a moment after it listens.
   if (auto st = with_retry("GetSpec", [&] { return client.spec(spec); }); !st.ok())
     throw std::runtime_error("GetSpec at " + g_sim.server + ": " + status_text(st));
+  // What the server offers decides what can be asked of it.
+  if (g_sim.rounds > 1 && !spec.rounds())
+    throw std::invalid_argument("--rounds " + std::to_string(g_sim.rounds) + ": the server at " + g_sim.server +
+                                " serves a fixed policy (GetSpec.rounds is false: no trainer behind it), so policy version 1 "
+                                "would never come; use --rounds 1, or run `otql train` with runner.rounds.source: external");
+  if (!spec.stores_episodes())
+    throw std::invalid_argument("the server at " + g_sim.server + " stores no episodes (GetSpec.stores_episodes is false); "
+                                "start `otql serve` with --run DIR or --episodes DIR");
   auto env = make_task(spec.task());
   const int64_t od = env->observation_space().dim, ad = env->action_space().dim, H = spec.horizon();
   if (od != int64_t(spec.state_dim()) || ad != int64_t(spec.action_dim()))
@@ -177,12 +245,19 @@ int run_sim_client() {
   for (int64_t round = 0; round < g_sim.rounds; ++round) {
     const bool demo_round = round == 0 && !g_sim.demos.empty();
     // Each round after the first waits for the policy trained on the rounds before it.
-    for (auto t0 = std::chrono::steady_clock::now();;) {
+    for (auto t0 = std::chrono::steady_clock::now(), said = t0;;) {
       if (auto st = with_retry("GetSpec", [&] { return client.spec(spec); }); !st.ok())
         throw std::runtime_error("GetSpec: " + status_text(st));
       if (int64_t(spec.policy_version()) >= round || demo_round || g_sim.rounds == 1) break;
-      if (std::chrono::steady_clock::now() - t0 > std::chrono::hours(6))
+      const auto now = std::chrono::steady_clock::now();
+      if (now - t0 > std::chrono::hours(6))
         throw std::runtime_error("waited 6 h for policy version " + std::to_string(round));
+      if (now - said > std::chrono::seconds(30) || said == t0) {
+        spdlog::info("sim-client: round {} waits for policy version {} (the trainer is training on the last round's "
+                     "episodes; now serving version {}, {} episodes stored)", round + 1, round, spec.policy_version(),
+                     spec.stored_episodes());
+        said = now + std::chrono::milliseconds(1);
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
     int64_t successes = 0;
@@ -386,6 +461,8 @@ void register_serve(CLI::App& app, std::function<int()>& action) {
   s->add_option("--tls-key", g_serve.tls_key, "PEM private key (serve.tls_key)");
   s->add_option("--episodes", g_serve.episodes, "episode store folder (serve.episodes; default: DIR/episodes with --run)");
   s->add_option("--port-file", g_serve.port_file, "write the bound port to this file once listening");
+  s->add_flag("--watch", g_serve.watch, "hot-swap to a new checkpoint of the run (or a rewritten --policy file) as it appears; SIGHUP reloads at any time");
+  s->add_flag("--insecure", g_serve.insecure, "allow an address beyond loopback with neither token nor TLS (serve.insecure)");
   s->add_option("--config", g_serve.run_args.config, "YAML config (runtime keys, serve section)")->check(CLI::ExistingFile);
   s->add_option("overrides", g_serve.run_args.overrides, "config overrides section.key=value");
   s->footer("all config keys: otql config show --for serve");
@@ -405,6 +482,8 @@ void register_serve(CLI::App& app, std::function<int()>& action) {
   c->add_option("--client", g_sim.client, "client name stored with each episode");
   c->add_option("--instruction", g_sim.instruction, "language instruction sent with every request (policies that take one)");
   c->add_option("--json", g_sim.json, "write one row per episode as JSON");
+  c->add_option("--retry-s", g_sim.retry_s, "give up retrying UNAVAILABLE / RESOURCE_EXHAUSTED after this many seconds (default 600)")
+      ->check(CLI::Range(int64_t(0), int64_t(86400)));
   c->callback([&action] { action = run_sim_client; });
 }
 

@@ -29,6 +29,7 @@ Json train_with_source(const TrainConfig& cfg, const torch::Device& device, RunD
   opt.token = serve::read_token_file(cfg.serve.token_file);
   opt.episodes_dir = cfg.serve.episodes.empty() ? run_dir.file("episodes") : cfg.serve.episodes;
   opt.seed = uint64_t(cfg.runtime.seed) + 7;
+  opt.rounds = true;  // GetSpec.rounds: new policy versions follow the episodes
   const auto env = make_task(cfg.task);
   opt.state_dim = env->observation_space().dim, opt.action_dim = env->action_space().dim;
   serve::PolicyServer server(opt, nullptr);

@@ -22,6 +22,16 @@ struct ServeConfig {
   std::string request_log;                 // CSV of every request (latency, batch size); empty: none
   std::string episodes;                    // episode store folder; empty: <run>/episodes (serve --run)
   std::string backend = "auto";            // agent | torchscript | auto (agent for runs; see otql/serve/policy.h)
+  // The batch window applies only while more than one client is active (a request in the last
+  // adaptive_idle_ms from another peer); a single robot's request runs at once. false: always wait.
+  bool adaptive_window = true;
+  double adaptive_idle_ms = 100;
+  int64_t max_streams = 64;              // open StreamAct calls at most (more: RESOURCE_EXHAUSTED)
+  int64_t max_inflight_per_stream = 8;   // a stream's requests queued or unanswered at most: the server
+                                         // stops reading it beyond that (backpressure on a client that
+                                         // does not read its answers)
+  int64_t request_log_max_mb = 64;       // request_log is rotated to <file>.1 beyond this size
+  bool insecure = false;                 // listening beyond loopback with neither token nor TLS: refused unless true
 
   template <class V>
   void visit(V& v) {
@@ -36,6 +46,12 @@ struct ServeConfig {
     v("request_log", request_log, file_path());
     v("episodes", episodes, file_path());
     v("backend", backend, one_of({"auto", "agent", "torchscript"}));
+    v("adaptive_window", adaptive_window);
+    v("adaptive_idle_ms", adaptive_idle_ms, in_range(0, 60000));
+    v("max_streams", max_streams, in_range(1, 4096));
+    v("max_inflight_per_stream", max_inflight_per_stream, in_range(1, 4096));
+    v("request_log_max_mb", request_log_max_mb, in_range(1, 1 << 20));
+    v("insecure", insecure);
   }
 };
 

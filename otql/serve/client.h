@@ -20,6 +20,10 @@ class Client {
   // (empty: plain text).
   explicit Client(const std::string& addr, std::string token = "", bool own_connection = false,
                   const std::string& tls_ca = "", double timeout_s = 30);
+  // Waits up to `timeout_s` for the connection. On failure: UNAVAILABLE with a message that
+  // tells a TLS / plaintext mismatch (something accepts TCP there, but the handshake fails)
+  // from nothing listening.
+  grpc::Status connect(double timeout_s);
   grpc::Status spec(v1::Spec& out);
   grpc::Status act(const std::vector<float>& state, std::optional<uint64_t> seed, v1::ActResponse& out);
   grpc::Status act(const v1::ActRequest& req, v1::ActResponse& out);
@@ -29,8 +33,10 @@ class Client {
   v1::Policy::Stub& stub() { return *stub_; }
 
  private:
-  std::string token_;
+  std::string addr_, token_;
+  bool tls_ = false;
   double timeout_s_;
+  std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::Policy::Stub> stub_;
 };
 

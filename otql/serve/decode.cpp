@@ -15,6 +15,20 @@ std::string check_floats(const google::protobuf::RepeatedField<float>& x, int64_
   return "";
 }
 
+// Finite (check_floats) and within the policy's action bounds.
+std::string check_action(const google::protobuf::RepeatedField<float>& a, const PolicySpec& spec, const std::string& field) {
+  auto e = check_floats(a, spec.action_dim, field, "GetSpec.action_dim");
+  if (!e.empty()) return e;
+  for (int i = 0; i < a.size() && size_t(i) < spec.action_low.size() && size_t(i) < spec.action_high.size(); ++i) {
+    const float lo = spec.action_low[size_t(i)], hi = spec.action_high[size_t(i)];
+    if (a.Get(i) < lo - 1e-5f || a.Get(i) > hi + 1e-5f)
+      return field + "[" + std::to_string(i) + "]: " + std::to_string(a.Get(i)) + " outside the action bounds [" +
+             std::to_string(lo) + ", " + std::to_string(hi) +
+             "] (GetSpec.action_low / action_high: actions are in the policy's units, not the motors')";
+  }
+  return "";
+}
+
 std::string check_images(const google::protobuf::RepeatedPtrField<v1::Image>& ims, const PolicySpec& spec,
                          const std::string& prefix) {
   if (spec.cameras.empty()) {
@@ -47,14 +61,21 @@ std::string check_image(const v1::Image& im, const CameraSpec& cam, const std::s
   return "";
 }
 
+static std::string check_instruction(const std::string& text, const PolicySpec& spec, const std::string& field) {
+  if (text.empty()) return "";
+  if (!spec.instruction) return field + ": this policy takes no language instruction (" + spec.agent + " on " + spec.task + ")";
+  if (int64_t(text.size()) > kMaxInstructionBytes)
+    return field + ": " + std::to_string(text.size()) + " bytes; at most " + std::to_string(kMaxInstructionBytes) +
+           " (GetSpec.max_instruction_bytes)";
+  return "";
+}
+
 std::string check_act_request(const v1::ActRequest& r, const PolicySpec& spec) {
   auto e = check_floats(r.state(), spec.state_dim, "state", "GetSpec.state_dim");
   if (!e.empty()) return e;
   e = check_images(r.images(), spec, "");
   if (!e.empty()) return e;
-  if (!r.instruction().empty() && !spec.instruction)
-    return "instruction: this policy takes no language instruction (" + spec.agent + " on " + spec.task + ")";
-  return "";
+  return check_instruction(r.instruction(), spec, "instruction");
 }
 
 std::string decode_episode(const v1::Episode& ep, const PolicySpec& spec, TransitionData& d) {
@@ -65,8 +86,7 @@ std::string decode_episode(const v1::Episode& ep, const PolicySpec& spec, Transi
   for (int64_t t = 0; t < n; ++t)
     if (ep.steps(int(t)).success()) n = t + 1;
   if (n > kMaxEpisodeSteps) return "steps: " + std::to_string(n) + " steps; at most " + std::to_string(kMaxEpisodeSteps);
-  if (!ep.instruction().empty() && !spec.instruction)
-    return "instruction: this policy takes no language instruction (" + spec.agent + " on " + spec.task + ")";
+  if (auto e = check_instruction(ep.instruction(), spec, "instruction"); !e.empty()) return e;
   const int64_t od = spec.state_dim, ad = spec.action_dim;
   d = TransitionData{};
   d.n = n, d.obs_dim = od, d.act_dim = ad;
@@ -89,7 +109,7 @@ std::string decode_episode(const v1::Episode& ep, const PolicySpec& spec, Transi
     const auto& s = ep.steps(int(t));
     const std::string f = "steps[" + std::to_string(t) + "]";
     auto e = check_floats(s.state(), od, f + ".state", "GetSpec.state_dim");
-    if (e.empty()) e = check_floats(s.action(), ad, f + ".action", "GetSpec.action_dim");
+    if (e.empty()) e = check_action(s.action(), spec, f + ".action");
     if (e.empty()) e = check_images(s.images(), spec, f + ".");
     if (e.empty() && ep.has_rewards() && !std::isfinite(s.reward())) e = f + ".reward: not finite";
     if (!e.empty()) return e;

@@ -13,7 +13,8 @@
 namespace otql::serve {
 
 // Widths, finite values, one image per camera of the right size and dtype, an instruction only
-// for a policy that takes one.
+// for a policy that takes one and at most kMaxInstructionBytes long.
+constexpr int64_t kMaxInstructionBytes = 4096;
 std::string check_act_request(const v1::ActRequest& r, const PolicySpec& spec);
 
 // `field` names the image in the message ("images[0]", "steps[3].images[0]").
@@ -26,7 +27,8 @@ std::string check_image(const v1::Image& im, const CameraSpec& cam, const std::s
 // after it are dropped: a terminal ends its episode in the layout). A policy with cameras: every
 // step's images and final_images are checked and stored (images/<camera>[t] = steps[t].images,
 // next_images/<camera>[t] = steps[t+1].images, final_images for the last step); a state-only
-// policy refuses images. At most kMaxEpisodeSteps steps.
+// policy refuses images. Every action within [spec.action_low, spec.action_high] (+1e-5: the
+// policy's own clipped outputs pass). At most kMaxEpisodeSteps steps.
 constexpr int64_t kMaxEpisodeSteps = 100000;
 std::string decode_episode(const v1::Episode& e, const PolicySpec& spec, TransitionData& out);
 

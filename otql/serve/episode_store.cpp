@@ -36,13 +36,17 @@ void write_bytes(const std::string& p, const std::string& bytes) {
     if (n <= 0) {
       const int err = n < 0 ? errno : ENOSPC;
       ::close(fd);
-      throw IoError(p + ": write failed after " + std::to_string(done) + " of " + std::to_string(bytes.size()) +
-                    " bytes: " + std::strerror(err));
+      const std::string what = p + ": write failed after " + std::to_string(done) + " of " + std::to_string(bytes.size()) +
+                               " bytes: " + std::strerror(err);
+      // No room (the disk, a quota, a file size limit): a capacity limit, not a fault.
+      if (err == ENOSPC || err == EDQUOT || err == EFBIG) throw StoreFull(what);
+      throw IoError(what);
     }
     done += size_t(n);
   }
   const int rc = ::fsync(fd), err = errno;
   ::close(fd);
+  if (rc != 0 && (err == ENOSPC || err == EDQUOT)) throw StoreFull(p + ": fsync failed: " + std::strerror(err));
   if (rc != 0) throw IoError(p + ": fsync failed: " + std::strerror(err));
 }
 
@@ -75,17 +79,19 @@ int64_t EpisodeStore::append(const TransitionData& d) {
   const int64_t id = n_;
   const std::string final_path = path(id), part = final_path + ".part";
   bool renamed = false;
-  try {
-    // Room for twice the data and 256 KiB of HDF5 metadata, asked before anything is written:
-    // HDF5's own failure paths on a full disk are not all clean (an unflushable file can stay
-    // in its open-file list), so a full disk is refused here when it can be seen coming.
+  // Room for twice the data and 256 KiB of HDF5 metadata, asked before anything is written:
+  // HDF5's own failure paths on a full disk are not all clean (an unflushable file can stay
+  // in its open-file list), so a full disk is refused here when it can be seen coming.
+  uint64_t frames = 0;
+  for (size_t k = 0; k < d.images.size(); ++k) frames += d.images[k].size() + d.next_images[k].size();
+  const uint64_t need = 2 * uint64_t(d.n) * uint64_t(2 * d.obs_dim + d.act_dim + 4) * 4 + 2 * frames + (256u << 10);
+  const auto free_bytes = [&]() -> uint64_t {
     struct statvfs v {};
-    uint64_t frames = 0;
-    for (size_t k = 0; k < d.images.size(); ++k) frames += d.images[k].size() + d.next_images[k].size();
-    const uint64_t need = 2 * uint64_t(d.n) * uint64_t(2 * d.obs_dim + d.act_dim + 4) * 4 + 2 * frames + (256u << 10);
-    if (::statvfs(dir_.c_str(), &v) == 0 && uint64_t(v.f_bavail) * uint64_t(v.f_frsize) < need)
-      throw IoError(std::to_string(uint64_t(v.f_bavail) * uint64_t(v.f_frsize) >> 10) + " KiB free, " +
-                    std::to_string(need >> 10) + " KiB needed");
+    return ::statvfs(dir_.c_str(), &v) == 0 ? uint64_t(v.f_bavail) * uint64_t(v.f_frsize) : UINT64_MAX;
+  };
+  try {
+    if (const uint64_t f = free_bytes(); f < need)
+      throw StoreFull(std::to_string(f >> 10) + " KiB free, " + std::to_string(need >> 10) + " KiB needed");
     // Built in memory (HDF5 never writes to this disk: see H5Writer's in_memory), written here.
     const std::string bytes = dataset_image(part, d);
     write_bytes(part, bytes);  // written and fsynced, or IoError
@@ -104,8 +110,12 @@ int64_t EpisodeStore::append(const TransitionData& d) {
     for (fs::directory_iterator it(dir_, ec), end; !ec && it != end; it.increment(ec))
       if (it->path().filename().string().rfind(stem, 0) == 0) remove_quietly(it->path().string());
     if (renamed) remove_quietly(final_path);
-    throw IoError("episode store " + dir_ + ": episode " + std::to_string(id) + " not stored (disk full?): " + e.what() +
-                  "; nothing of it was kept");
+    const std::string what = "episode store " + dir_ + ": episode " + std::to_string(id) + " not stored: " + e.what() +
+                             "; nothing of it was kept";
+    // Out of space (seen before writing, or the write failed and the room is not there now):
+    // a capacity limit; any other failure is not.
+    if (dynamic_cast<const StoreFull*>(&e) || free_bytes() < need) throw StoreFull(what + " (the disk is full)");
+    throw IoError(what);
   }
   ++n_;
   cv_.notify_all();

@@ -12,9 +12,16 @@
 #include <mutex>
 #include <string>
 
+#include "otql/core/errors.h"
 #include "otql/data/dataset.h"
 
 namespace otql::serve {
+
+// append() failed for want of space (the disk, or a quota): a real capacity limit, so the
+// episode may be sent again later (RESOURCE_EXHAUSTED). Other failures are plain IoError.
+struct StoreFull : IoError {
+  using IoError::IoError;
+};
 
 class EpisodeStore {
  public:
@@ -25,8 +32,9 @@ class EpisodeStore {
   const std::string& dir() const { return dir_; }
   std::string path(int64_t id) const;
 
-  // Stores `d` as the next episode and returns its id; IoError (nothing kept) when it cannot be
-  // written or does not read back.
+  // Stores `d` as the next episode and returns its id; StoreFull (nothing kept) when the disk
+  // has no room for it, IoError (nothing kept) when it cannot be written or does not read back
+  // for another reason.
   int64_t append(const TransitionData& d);
   // Reads episode `id` back (read_dataset checks), frames included, with its string attributes.
   TransitionData read(int64_t id, std::string* policy_version = nullptr, bool* demo = nullptr) const;

@@ -33,11 +33,20 @@ ServedPolicy::ServedPolicy(const std::string& torchscript, uint64_t version, std
   spec_.noise_dim = module_.attr("noise_dim").toInt();
   spec_.task = module_.attr("task").toStringRef();
   spec_.agent = module_.attr("agent").toStringRef();
-  try {  // the task's control rate where this build knows the task (a custom maze it may not)
-    spec_.control_hz = make_task(spec_.task)->control_hz();
+  if (spec_.state_dim < 1 || spec_.action_dim < 1 || spec_.horizon < 1 || spec_.num_samples < 1 ||
+      spec_.noise_dim != spec_.horizon * spec_.action_dim)
+    throw std::invalid_argument(source + ": not an otql policy (obs_dim " + std::to_string(spec_.state_dim) + ", act_dim " +
+                                std::to_string(spec_.action_dim) + ", horizon " + std::to_string(spec_.horizon) +
+                                ", noise_dim " + std::to_string(spec_.noise_dim) + " do not fit together)");
+  spec_.action_low.assign(size_t(spec_.action_dim), -1.f), spec_.action_high.assign(size_t(spec_.action_dim), 1.f);
+  try {  // the task's control rate and bounds where this build knows the task (a custom maze it may not)
+    const auto env = make_task(spec_.task);
+    spec_.control_hz = env->control_hz();
+    if (env->action_space().dim == spec_.action_dim) set_bounds(*env);
   } catch (const std::exception&) {
   }
   spec_.source = std::move(source);
+  probe();
 }
 
 ServedPolicy::ServedPolicy(std::unique_ptr<Agent> agent, const TrainConfig& cfg, uint64_t version, std::string source)
@@ -56,19 +65,51 @@ ServedPolicy::ServedPolicy(std::unique_ptr<Agent> agent, const TrainConfig& cfg,
     spec_.instruction = true;
   }
   spec_.control_hz = env->control_hz();
+  set_bounds(*env);
   spec_.task = cfg.task, spec_.agent = cfg.agent.name, spec_.source = std::move(source);
-  // One probe on zeros, so that an agent that cannot be driven from given noise is refused here
-  // rather than at the first request.
+  probe();
+}
+
+void ServedPolicy::set_bounds(const Env& env) {
+  const auto& box = env.action_space();
+  spec_.action_low.assign(box.low.begin(), box.low.end());
+  spec_.action_high.assign(box.high.begin(), box.high.end());
+}
+
+// One forward pass on zeros before anything is served: a policy that cannot be driven from
+// given noise, or whose output is not [1, horizon, action_dim] finite floats, is refused here
+// (std::invalid_argument naming its source: exit 2) rather than at the first request.
+void ServedPolicy::probe() {
   int64_t bytes = 0;
   for (const auto& c : spec_.cameras) bytes += c.height * c.width * c.channels;
   try {
-    const auto out = forward(torch::zeros({1, spec_.state_dim}), bytes ? torch::zeros({1, bytes}, torch::kUInt8) : torch::Tensor(),
-                             {""}, torch::zeros({1, spec_.num_samples, spec_.noise_dim}));
-    if (out.numel() != spec_.horizon * spec_.action_dim) throw std::runtime_error("a chunk of " + std::to_string(out.numel()) + " values");
+    checked(forward(torch::zeros({1, spec_.state_dim}), bytes ? torch::zeros({1, bytes}, torch::kUInt8) : torch::Tensor(),
+                    {""}, torch::zeros({1, spec_.num_samples, spec_.noise_dim})),
+            1);
   } catch (const std::exception& e) {
     const std::string msg = dynamic_cast<const c10::Error*>(&e) ? static_cast<const c10::Error&>(e).what_without_backtrace() : e.what();
-    throw std::invalid_argument(spec_.source + ": agent " + cfg.agent.name + " cannot be served: " + msg);
+    throw std::invalid_argument(spec_.source + ": " + spec_.agent + " policy cannot be served: " + msg);
   }
+}
+
+torch::Tensor ServedPolicy::checked(const torch::Tensor& out, int64_t B) const {
+  const std::vector<int64_t> want{B, spec_.horizon, spec_.action_dim};
+  if (!out.defined() || out.sizes().vec() != want)
+    throw PolicyFailure("the policy returned " + (out.defined() ? "shape " + c10::str(out.sizes()) : std::string("nothing")) +
+                        ", not [" + std::to_string(B) + ", " + std::to_string(spec_.horizon) + ", " +
+                        std::to_string(spec_.action_dim) + "] (batch, horizon, action_dim)");
+  if (!out.is_floating_point()) throw PolicyFailure("the policy returned " + std::string(c10::toString(out.scalar_type())) + ", not floats");
+  auto a = out.to(torch::kFloat).contiguous();
+  if (!torch::isfinite(a).all().item<bool>()) throw PolicyFailure("the policy's output is not finite (NaN or Inf)");
+  // Clipped to the action bounds, counted: a robot never gets an action outside them.
+  const auto lo = torch::from_blob(const_cast<float*>(spec_.action_low.data()), {spec_.action_dim}).clone();
+  const auto hi = torch::from_blob(const_cast<float*>(spec_.action_high.data()), {spec_.action_dim}).clone();
+  const auto outside = (a < lo) | (a > hi);
+  if (const int64_t n = outside.sum().item<int64_t>(); n > 0) {
+    clipped_ += n;
+    a = torch::max(torch::min(a, hi), lo);
+  }
+  return a;
 }
 
 ServedPolicy::~ServedPolicy() = default;
@@ -131,7 +172,7 @@ torch::Tensor ServedPolicy::act(const torch::Tensor& obs, const torch::Tensor& i
     const auto z = torch::randn({int64_t(free_rows.size()), N, D}, gen, torch::kFloat);
     for (size_t k = 0; k < free_rows.size(); ++k) noise[free_rows[k]].copy_(z[int64_t(k)]);
   }
-  return forward(obs, images, instructions, noise);
+  return checked(forward(obs, images, instructions, noise), B);
 }
 
 }  // namespace otql::serve

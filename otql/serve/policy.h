@@ -13,7 +13,9 @@
 
 #include <torch/script.h>
 
+#include <atomic>
 #include <memory>
+#include <stdexcept>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -23,10 +25,17 @@
 
 namespace otql {
 class Agent;
+class Env;
 struct TrainConfig;
 }  // namespace otql
 
 namespace otql::serve {
+
+// The served policy failed on a request (an exception, an output of the wrong shape or dtype,
+// NaN/Inf): the server answers INTERNAL, not UNAVAILABLE (retrying will not help).
+struct PolicyFailure : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 class ServedPolicy {
  public:
@@ -47,13 +56,15 @@ class ServedPolicy {
   const PolicySpec& spec() const { return spec_; }
   uint64_t version() const { return version_; }
   const std::string& backend() const { return backend_; }
+  int64_t clipped_values() const { return clipped_.load(); }  // action values clipped to the bounds so far
 
   // obs [B, state_dim] float32 → chunks [B, horizon, action_dim]. `images`: uint8 [B, bytes of
   // every camera of spec().cameras, one after the other, HWC] for a policy with cameras, else
   // undefined; `instructions`: one per row ("" = the policy's own) for a policy that takes one,
   // else empty. Row i's noise is drawn from a generator seeded with seeds[i] when it is set
   // (the same noise as torch::manual_seed(seed) then the agent's act() on that one row), else
-  // from `gen` (rows in order, one draw).
+  // from `gen` (rows in order, one draw). The output is checked (shape [B, horizon, action_dim],
+  // floats, finite: PolicyFailure otherwise) and clipped to spec().action_low / action_high.
   torch::Tensor act(const torch::Tensor& obs, const torch::Tensor& images, const std::vector<std::string>& instructions,
                     const std::vector<std::optional<uint64_t>>& seeds, at::Generator& gen) const;
   torch::Tensor act(const torch::Tensor& obs, const std::vector<std::optional<uint64_t>>& seeds, at::Generator& gen) const {
@@ -63,7 +74,11 @@ class ServedPolicy {
  private:
   torch::Tensor forward(const torch::Tensor& obs, const torch::Tensor& images, const std::vector<std::string>& instructions,
                         const torch::Tensor& noise) const;
+  void set_bounds(const Env& env);
+  void probe();
+  torch::Tensor checked(const torch::Tensor& out, int64_t B) const;
   mutable std::mutex mu_;
+  mutable std::atomic<int64_t> clipped_{0};
   mutable torch::jit::Module module_;
   std::unique_ptr<Agent> agent_;
   PolicySpec spec_;

@@ -32,6 +32,13 @@ double percentile(std::vector<double> v, double q) {
 }
 
 // Compares without an early exit (the token is a secret).
+// 127.0.0.1, localhost, [::1] and other 127.x addresses: reachable from this machine only.
+bool loopback_address(const std::string& listen) {
+  std::string host = listen.substr(0, listen.rfind(':'));
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0 || host.rfind("unix", 0) == 0;
+}
+
 bool same_secret(const std::string& a, const grpc::string_ref& b) {
   if (a.size() != b.size()) return false;
   unsigned char diff = 0;
@@ -48,12 +55,47 @@ Batcher::Batcher(PolicyHolder& holder, const ServeConfig& cfg, uint64_t seed)
   if (!cfg_.request_log.empty()) {
     request_log_.open(cfg_.request_log, std::ios::app);
     if (!request_log_) throw IoError("serve.request_log: " + cfg_.request_log + ": cannot open for writing");
-    request_log_ << "time_s,queue_ms,inference_ms,latency_ms,batch_size,policy_version\n";
+    std::error_code ec;
+    request_log_bytes_ = int64_t(std::filesystem::file_size(cfg_.request_log, ec));
+    if (request_log_bytes_ == 0) log_request("time_s,queue_ms,inference_ms,latency_ms,batch_size,policy_version\n");
   }
   thread_ = std::thread([this] { loop(); });
 }
 
 Batcher::~Batcher() { stop(); }
+
+// One line of the request log; beyond serve.request_log_max_mb the file becomes <file>.1 (one
+// old file kept) and a new one starts, so the log never grows without bound.
+void Batcher::log_request(const std::string& line) {
+  if (request_log_bytes_ + int64_t(line.size()) > (cfg_.request_log_max_mb << 20)) {
+    request_log_.close();
+    std::error_code ec;
+    std::filesystem::rename(cfg_.request_log, cfg_.request_log + ".1", ec);
+    request_log_.open(cfg_.request_log, std::ios::trunc);
+    request_log_bytes_ = 0;
+    if (!request_log_) return;  // a log that cannot be reopened is given up, not the server
+    const std::string header = "time_s,queue_ms,inference_ms,latency_ms,batch_size,policy_version\n";
+    request_log_ << header;
+    request_log_bytes_ += int64_t(header.size());
+  }
+  request_log_ << line;
+  request_log_bytes_ += int64_t(line.size());
+}
+
+// Peers with a request within serve.adaptive_idle_ms of `now` (old entries are forgotten, so
+// the map holds at most the recently active peers).
+int64_t Batcher::active_peers(Clock::time_point now) {
+  const auto idle = std::chrono::microseconds(int64_t(cfg_.adaptive_idle_ms * 1000));
+  int64_t n = 0;
+  for (auto it = peers_.begin(); it != peers_.end();) {
+    if (now - it->second > idle) {
+      it = peers_.erase(it);
+    } else {
+      ++n, ++it;
+    }
+  }
+  return n;
+}
 
 void Batcher::stop() {
   {
@@ -65,17 +107,19 @@ void Batcher::stop() {
 }
 
 std::future<Answer> Batcher::submit(std::vector<float> state, std::optional<uint64_t> seed, std::string frames,
-                                    std::string instruction) {
-  Job j{std::move(state), seed, std::move(frames), std::move(instruction), Clock::now(), {}};
+                                    std::string instruction, const std::string& peer, CancelFlag cancel) {
+  Job j{std::move(state), seed, std::move(frames), std::move(instruction), Clock::now(), {}, std::move(cancel)};
   auto f = j.done.get_future();
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (stop_) {
       Answer a;
       a.error = "the server is shutting down";
+      a.failure = Answer::Failure::unavailable;
       j.done.set_value(a);
       return f;
     }
+    if (peers_.size() < 4096 || peers_.count(peer)) peers_[peer] = j.arrived;
     q_.push_back(std::move(j));
   }
   cv_.notify_all();
@@ -93,13 +137,24 @@ void Batcher::loop() {
   for (;;) {
     cv_.wait(lock, [&] { return stop_ || !q_.empty(); });
     if (q_.empty()) break;  // stop_ with nothing left
-    const auto deadline = q_.front().arrived + window;
+    // One active client: its request runs at once (a window would only add latency).
+    const bool alone = cfg_.adaptive_window && active_peers(Clock::now()) <= 1;
+    const auto deadline = alone ? Clock::now() : q_.front().arrived + window;
     while (!stop_ && int64_t(q_.size()) < cfg_.max_batch && Clock::now() < deadline) cv_.wait_until(lock, deadline);
     std::vector<Job> jobs;
     while (!q_.empty() && int64_t(jobs.size()) < cfg_.max_batch) {
+      if (q_.front().cancel && q_.front().cancel->load()) {  // its caller has gone: dropped
+        Answer a;
+        a.error = "cancelled", a.failure = Answer::Failure::cancelled;
+        q_.front().done.set_value(a);
+        q_.pop_front();
+        ++stats_.dropped;
+        continue;
+      }
       jobs.push_back(std::move(q_.front()));
       q_.pop_front();
     }
+    if (jobs.empty()) continue;
     lock.unlock();
     run(jobs);
     lock.lock();
@@ -112,7 +167,10 @@ void Batcher::run(std::vector<Job>& jobs) {
   const int64_t B = int64_t(jobs.size());
   std::vector<Answer> out(static_cast<size_t>(B));
   try {
-    if (!policy) throw std::runtime_error("no policy is being served yet");
+    if (!policy) {
+      for (auto& o : out) o.error = "no policy is being served yet", o.failure = Answer::Failure::unavailable;
+      throw std::runtime_error("no policy is being served yet");
+    }
     const auto& sp = policy->spec();
     auto obs = torch::empty({B, sp.state_dim});
     int64_t frame_bytes = 0;
@@ -130,8 +188,11 @@ void Batcher::run(std::vector<Job>& jobs) {
       seeds.push_back(j.seed);
       if (sp.instruction) instructions.push_back(j.instruction);
     }
-    const auto a = policy->act(obs, images, instructions, seeds, gen_).contiguous();
-    if (!torch::isfinite(a).all().item<bool>()) throw NumericalError("the policy's output is not finite");
+    const int64_t clipped_before = policy->clipped_values();
+    const auto a = policy->act(obs, images, instructions, seeds, gen_);  // checked: [B, H, da], finite, clipped
+    if (const int64_t c = policy->clipped_values() - clipped_before; c > 0)
+      spdlog::warn("serve: {} action values of a batch of {} were outside the action bounds and clipped ({} so far)", c, B,
+                   policy->clipped_values());
     const auto end = Clock::now();
     const int64_t W = sp.horizon * sp.action_dim;
     const float* p = a.data_ptr<float>();
@@ -145,14 +206,18 @@ void Batcher::run(std::vector<Job>& jobs) {
     }
   } catch (const std::exception& e) {
     const std::string msg = dynamic_cast<const c10::Error*>(&e) ? static_cast<const c10::Error&>(e).what_without_backtrace() : e.what();
-    for (auto& o : out) o.error = msg, o.batch_size = B;
+    for (auto& o : out) {
+      if (o.failure == Answer::Failure::none) o.failure = Answer::Failure::internal, o.error = "the policy failed: " + msg;
+      o.batch_size = B;
+    }
+    if (out.front().failure == Answer::Failure::internal) spdlog::error("serve: {}", out.front().error);
   }
   const double now_s = std::chrono::duration<double>(Clock::now() - t0_).count();
   for (int64_t i = 0; i < B; ++i) {
     const auto& o = out[size_t(i)];
     if (request_log_.is_open())
-      request_log_ << fmt::format("{:.6f},{:.4f},{:.4f},{:.4f},{},{}\n", now_s, o.queue_ms, o.inference_ms,
-                                  o.queue_ms + o.inference_ms, B, o.version);
+      log_request(fmt::format("{:.6f},{:.4f},{:.4f},{:.4f},{},{}\n", now_s, o.queue_ms, o.inference_ms,
+                              o.queue_ms + o.inference_ms, B, o.version));
     window_latency_.push_back(o.queue_ms + o.inference_ms);
     window_batch_.push_back(double(B));
     jobs[size_t(i)].done.set_value(out[size_t(i)]);
@@ -203,16 +268,25 @@ class PolicyServer::Service final : public v1::Policy::Service {
     out->set_max_message_bytes(uint64_t(s_.opt_.cfg.max_message_mb) << 20);
     out->set_stored_episodes(s_.store_ ? uint64_t(s_.store_->size()) : 0);
     out->set_policy_source(sp.source);
+    out->mutable_action_low()->Add(sp.action_low.begin(), sp.action_low.end());
+    out->mutable_action_high()->Add(sp.action_high.begin(), sp.action_high.end());
+    out->set_rounds(s_.opt_.rounds);
+    out->set_stores_episodes(s_.store_ != nullptr);
+    out->set_max_instruction_bytes(uint32_t(kMaxInstructionBytes));
     return grpc::Status::OK;
   }
 
   grpc::Status Act(grpc::ServerContext* ctx, const v1::ActRequest* req, v1::ActResponse* out) override {
     if (auto st = auth(ctx); !st.ok()) return st;
     if (!s_.holder_.get()) return {grpc::StatusCode::UNAVAILABLE, "no policy is being served yet"};
-    auto f = submit(*req);
+    auto cancel = std::make_shared<std::atomic<bool>>(false);
+    auto f = submit(*req, ctx->peer(), cancel);
     if (!f) return {grpc::StatusCode::INVALID_ARGUMENT, f.error};
+    // A caller that gives up (deadline, cancel) has its queued request dropped.
+    while (f.future.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready)
+      if (ctx->IsCancelled()) cancel->store(true);
     const auto a = f.future.get();
-    if (!a.error.empty()) return {grpc::StatusCode::UNAVAILABLE, a.error};
+    if (!a.error.empty()) return {status_of(a.failure), a.error};
     fill(a, req->request_id(), *out);
     return grpc::Status::OK;
   }
@@ -220,7 +294,18 @@ class PolicyServer::Service final : public v1::Policy::Service {
   grpc::Status StreamAct(grpc::ServerContext* ctx,
                          grpc::ServerReaderWriter<v1::ActResponse, v1::ActRequest>* stream) override {
     if (auto st = auth(ctx); !st.ok()) return st;
+    // At most serve.max_streams at once: each holds two threads.
+    struct StreamSlot {
+      std::atomic<int64_t>& n;
+      ~StreamSlot() { --n; }
+    } slot{s_.streams_};
+    if (++s_.streams_ > s_.opt_.cfg.max_streams)
+      return {grpc::StatusCode::RESOURCE_EXHAUSTED, "serve.max_streams: " + std::to_string(s_.opt_.cfg.max_streams) +
+                                                        " streams are open already; try again later"};
     // The reader (this thread) queues; the writer answers in request order as batches finish.
+    // At most serve.max_inflight_per_stream requests are unanswered: beyond that the reader
+    // waits, so a client that does not read its answers stops being read (gRPC's flow control
+    // then holds its sends) instead of growing the server's memory.
     struct Pending {
       uint64_t id;
       std::string error;
@@ -229,7 +314,10 @@ class PolicyServer::Service final : public v1::Policy::Service {
     std::mutex mu;
     std::condition_variable cv;
     std::deque<Pending> pending;
+    int64_t unanswered = 0;
     bool reading = true;
+    auto cancel = std::make_shared<std::atomic<bool>>(false);  // the client has gone: drop its work
+    const int64_t max_inflight = s_.opt_.cfg.max_inflight_per_stream;
     std::thread writer([&] {
       bool broken = false;
       for (;;) {
@@ -248,14 +336,25 @@ class PolicyServer::Service final : public v1::Policy::Service {
           if (!a.error.empty()) r.set_error(a.error);
           else fill(a, p.id, r);
         }
-        if (!broken && !stream->Write(r)) broken = true;  // the client disconnected: drain the rest
+        if (!broken && (ctx->IsCancelled() || !stream->Write(r))) broken = true, cancel->store(true);
+        lock.lock();
+        --unanswered;
+        lock.unlock();
+        cv.notify_all();
       }
     });
     v1::ActRequest req;
-    while (stream->Read(&req)) {
-      auto f = submit(req);
+    for (;;) {
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        cv.wait(lock, [&] { return unanswered < max_inflight || cancel->load(); });
+        if (cancel->load()) break;
+      }
+      if (!stream->Read(&req)) break;
+      auto f = submit(req, ctx->peer(), cancel);
       std::lock_guard<std::mutex> lock(mu);
       pending.push_back({req.request_id(), f.error, std::move(f.future)});
+      ++unanswered;
       cv.notify_all();
     }
     {
@@ -288,9 +387,12 @@ class PolicyServer::Service final : public v1::Policy::Service {
       ack->set_episode_id(uint64_t(id));
       ack->set_stored_episodes(uint64_t(id + 1));
       ack->set_served_version(p->version());
-    } catch (const std::exception& e) {
+    } catch (const StoreFull& e) {  // a real capacity limit: resend later
       spdlog::error("serve: {}", e.what());
       return {grpc::StatusCode::RESOURCE_EXHAUSTED, e.what()};
+    } catch (const std::exception& e) {  // anything else is the server's fault, not a busy disk
+      spdlog::error("serve: {}", e.what());
+      return {grpc::StatusCode::INTERNAL, e.what()};
     }
     spdlog::info("serve: episode {} stored ({} steps, {}policy version {}, success {})", ack->episode_id(), d.n,
                  ep->demo() ? "demo, " : "", ep->policy_version(),
@@ -305,7 +407,15 @@ class PolicyServer::Service final : public v1::Policy::Service {
     explicit operator bool() const { return error.empty(); }
   };
 
-  Submitted submit(const v1::ActRequest& req) {
+  static grpc::StatusCode status_of(Answer::Failure f) {
+    switch (f) {
+      case Answer::Failure::unavailable: return grpc::StatusCode::UNAVAILABLE;
+      case Answer::Failure::cancelled: return grpc::StatusCode::CANCELLED;
+      default: return grpc::StatusCode::INTERNAL;
+    }
+  }
+
+  Submitted submit(const v1::ActRequest& req, const std::string& peer, CancelFlag cancel) {
     const auto p = s_.holder_.get();
     if (!p) return {"no policy is being served yet", {}};
     auto err = check_act_request(req, p->spec());
@@ -315,7 +425,7 @@ class PolicyServer::Service final : public v1::Policy::Service {
     std::string frames;
     for (const auto& im : req.images()) frames += im.data();  // checked: one per camera, in order, sized
     return {"", s_.batcher_->submit(std::vector<float>(req.state().begin(), req.state().end()), seed, std::move(frames),
-                                    req.instruction())};
+                                    req.instruction(), peer, std::move(cancel))};
   }
 
   static void fill(const Answer& a, uint64_t id, v1::ActResponse& r) {
@@ -363,8 +473,17 @@ PolicyServer::PolicyServer(ServerOptions opt, std::shared_ptr<const ServedPolicy
   } else {
     creds = grpc::InsecureServerCredentials();
   }
+  if (!c.insecure && opt_.token.empty() && c.tls_cert.empty() && !loopback_address(c.listen))
+    throw std::invalid_argument("serve.listen: " + c.listen + " is reachable beyond this machine, and there is neither a "
+                                "token (--token / --token-file) nor TLS (--tls-cert / --tls-key): anyone who can reach "
+                                "it could act and send episodes; add one, or allow it with --insecure (serve.insecure: true)");
   grpc::ServerBuilder b;
   b.AddListeningPort(c.listen, creds, &port_);
+  // gRPC's synchronous server takes a thread per call: capped (two per stream, the unary calls
+  // and the batcher besides), so that floods of connections cannot grow threads without end.
+  grpc::ResourceQuota quota("otql-serve");
+  quota.SetMaxThreads(int(2 * c.max_streams + 64));
+  b.SetResourceQuota(quota);
   const int limit = int(c.max_message_mb << 20);
   b.SetMaxReceiveMessageSize(limit);
   b.SetMaxSendMessageSize(limit);

@@ -5,7 +5,11 @@
 //     start (a hot swap never splits a batch, nor a chunk).
 //   - SendEpisode stores through EpisodeStore (acknowledged once durable).
 //   - A shared token (metadata "authorization: Bearer <token>") is checked on every call; TLS
-//     from PEM files; explicit message size limits; 127.0.0.1 unless told otherwise.
+//     from PEM files; explicit message size limits; 127.0.0.1 unless told otherwise, and an
+//     address beyond loopback with neither token nor TLS only with serve.insecure.
+//   - Bounds: serve.max_streams open streams, serve.max_inflight_per_stream unanswered requests
+//     per stream (then the stream is not read: backpressure), work of a cancelled call dropped,
+//     gRPC's threads capped, the request log rotated.
 // Every request's queue and inference time and its batch's size go to the log (a summary line
 // every serve.log_every requests) and, with serve.request_log, to a CSV.
 #pragma once
@@ -15,6 +19,7 @@
 #include <deque>
 #include <fstream>
 #include <future>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -38,8 +43,15 @@ struct Answer {
   uint64_t version = 0;
   double inference_ms = 0, queue_ms = 0;
   int64_t batch_size = 0, horizon = 0, action_dim = 0;
-  std::string error;  // non-empty: the batch failed (INTERNAL)
+  std::string error;  // non-empty: no chunk (the status below says why)
+  // With `error`: unavailable — no policy yet, or shutting down (a client may retry);
+  // internal — the policy itself failed (PolicyFailure or any exception: do not retry);
+  // cancelled — the caller went away before its turn (the work was dropped).
+  enum class Failure { none, unavailable, internal, cancelled } failure = Failure::none;
 };
+
+// Set by a caller that has gone away: its queued requests are dropped, not run.
+using CancelFlag = std::shared_ptr<std::atomic<bool>>;
 
 // The queue and the one thread that runs batches.
 class Batcher {
@@ -47,13 +59,14 @@ class Batcher {
   Batcher(PolicyHolder& holder, const ServeConfig& cfg, uint64_t seed);
   ~Batcher();
   // `frames`: the request's images, camera after camera (empty for a state-only policy);
-  // `instruction`: "" for the policy's own.
+  // `instruction`: "" for the policy's own; `peer`: who asks (the adaptive window counts the
+  // active peers); `cancel`: set when the caller has gone (the job is then dropped).
   std::future<Answer> submit(std::vector<float> state, std::optional<uint64_t> seed, std::string frames = {},
-                             std::string instruction = {});
+                             std::string instruction = {}, const std::string& peer = "", CancelFlag cancel = nullptr);
   void stop();  // answers what is queued, then ends the thread
 
   struct Stats {
-    int64_t requests = 0, batches = 0, max_batch = 0;
+    int64_t requests = 0, batches = 0, max_batch = 0, dropped = 0;  // dropped: cancelled before their batch
   };
   Stats stats() const;
 
@@ -64,10 +77,13 @@ class Batcher {
     std::string frames, instruction;
     std::chrono::steady_clock::time_point arrived;
     std::promise<Answer> done;
+    CancelFlag cancel;
   };
   void loop();
   void run(std::vector<Job>& jobs);
   void log_summary();
+  int64_t active_peers(std::chrono::steady_clock::time_point now);  // with mu_ held
+  void log_request(const std::string& line);
 
   PolicyHolder& holder_;
   ServeConfig cfg_;
@@ -79,6 +95,8 @@ class Batcher {
   Stats stats_;
   std::vector<double> window_latency_, window_batch_;
   std::ofstream request_log_;
+  int64_t request_log_bytes_ = 0;
+  std::map<std::string, std::chrono::steady_clock::time_point> peers_;  // last request per peer (bounded)
   std::chrono::steady_clock::time_point t0_;
   std::thread thread_;
 };
@@ -89,6 +107,7 @@ struct ServerOptions {
   std::string episodes_dir;  // empty: SendEpisode is refused (FAILED_PRECONDITION)
   uint64_t seed = 0;         // the noise stream of requests without a seed
   int64_t state_dim = 0, action_dim = 0;  // the episode store's widths (default: the initial policy's)
+  bool rounds = false;       // a trainer is behind this server (GetSpec.rounds)
 };
 
 class PolicyServer {
@@ -116,6 +135,7 @@ class PolicyServer {
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
   std::atomic<bool> down_{false};
+  std::atomic<int64_t> streams_{0};  // open StreamAct calls
 };
 
 // rounds.source: external through a PolicyServer: publish() copies the agent (copy_run_agent;

@@ -18,6 +18,7 @@ struct PolicySpec {
   std::vector<CameraSpec> cameras;         // empty: state-only (every policy `otql export` writes)
   bool instruction = false;                // takes a language instruction
   double control_hz = 0;                   // 0: unknown
+  std::vector<float> action_low, action_high;  // action_dim bounds (the task's action space; [-1, 1])
   std::string task, agent, source;
 };
 

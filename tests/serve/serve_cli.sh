@@ -49,7 +49,7 @@ expect 2 "serve.batch_window_ms" -- "$otql" serve --policy "$tmp/policy.pt" serv
 expect 2 "not a TorchScript file" -- "$otql" serve --policy "$tmp/data.h5"
 printf '' >"$tmp/empty_token"
 expect 2 "one non-empty line" -- "$otql" serve --policy "$tmp/policy.pt" --token-file "$tmp/empty_token"
-expect 2 "cannot listen" -- "$otql" serve --policy "$tmp/policy.pt" --listen 256.1.1.1:1
+expect 2 "cannot listen" -- "$otql" serve --policy "$tmp/policy.pt" --listen 256.1.1.1:1 --insecure
 
 # --run: the run's policy exported in memory, episodes into RUN/episodes; a token from a file.
 echo "tok-$$" >"$tmp/token"

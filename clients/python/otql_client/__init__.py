@@ -14,8 +14,10 @@ and grpc_python_plugin (protobuf-compiler, protobuf-compiler-grpc) when they are
 """
 from __future__ import annotations
 
+import hashlib
 import os
 import pathlib
+import time
 import subprocess
 import sys
 import tempfile
@@ -43,7 +45,9 @@ def load_stubs(proto: str | os.PathLike | None = None, out_dir: str | os.PathLik
     proto = pathlib.Path(proto or _PROTO)
     if not proto.is_file():
         raise OtqlError(f"{proto}: the .proto to generate the stubs from is missing (set OTQL_PY_STUBS)")
-    out = pathlib.Path(out_dir or os.path.join(tempfile.gettempdir(), f"otql_py_stubs_{os.getuid()}"))
+    # The cache is keyed by the .proto's content: stubs of an older proto are never reused.
+    digest = hashlib.sha1(proto.read_bytes()).hexdigest()[:12]
+    out = pathlib.Path(out_dir or os.path.join(tempfile.gettempdir(), f"otql_py_stubs_{os.getuid()}_{digest}"))
     out.mkdir(parents=True, exist_ok=True)
     plugin = "/usr/bin/grpc_python_plugin"
     cmd = ["protoc", f"-I{proto.parent}", f"--python_out={out}", f"--grpc_out={out}",
@@ -77,7 +81,12 @@ def _floats(x, name, width=None):
 class OtqlClient:
     """One connection to an `otql serve` (or `otql train` with rounds.source: external) server."""
 
-    def __init__(self, addr: str, token: str | None = None, tls_ca: str | None = None, timeout: float = 30.0):
+    def __init__(self, addr: str, token: str | None = None, tls_ca: str | None = None, timeout: float = 30.0,
+                 retry_s: float = 60.0):
+        """`timeout`: per call. `retry_s`: how long a call is tried again in all when the server
+        answers UNAVAILABLE (no policy yet, restarting) or RESOURCE_EXHAUSTED (full episode store,
+        too many streams), with exponential backoff from 0.2 s capped at 10 s; every other error
+        (a bad field, a broken policy, a wrong token) is raised at once."""
         import grpc
 
         self._grpc = grpc
@@ -91,6 +100,7 @@ class OtqlClient:
         self._stub = pb_grpc.PolicyStub(self._channel)
         self._md = [("authorization", f"Bearer {token}")] if token else []
         self.timeout = timeout
+        self.retry_s = retry_s
         self._spec = None
 
     def close(self):
@@ -103,10 +113,16 @@ class OtqlClient:
         self.close()
 
     def _call(self, fn, msg):
-        try:
-            return fn(msg, metadata=self._md, timeout=self.timeout, wait_for_ready=True)
-        except self._grpc.RpcError as e:
-            raise OtqlError(f"{e.code().name}: {e.details()}", e.code()) from None
+        transient = (self._grpc.StatusCode.UNAVAILABLE, self._grpc.StatusCode.RESOURCE_EXHAUSTED)
+        start, wait = time.monotonic(), 0.2
+        while True:
+            try:
+                return fn(msg, metadata=self._md, timeout=self.timeout, wait_for_ready=True)
+            except self._grpc.RpcError as e:
+                if e.code() not in transient or time.monotonic() - start + wait > self.retry_s:
+                    raise OtqlError(f"{e.code().name}: {e.details()}", e.code()) from None
+            time.sleep(wait)
+            wait = min(10.0, 2 * wait)
 
     def spec(self) -> dict:
         s = self._call(self._stub.GetSpec, self.pb.SpecRequest())
@@ -119,6 +135,8 @@ class OtqlClient:
             "agent": s.agent, "policy_version": s.policy_version, "max_batch": s.max_batch,
             "batch_window_ms": s.batch_window_ms, "max_message_bytes": s.max_message_bytes,
             "stored_episodes": s.stored_episodes, "policy_source": s.policy_source,
+            "action_low": list(s.action_low), "action_high": list(s.action_high), "rounds": s.rounds,
+            "stores_episodes": s.stores_episodes, "max_instruction_bytes": s.max_instruction_bytes,
         }
 
     @staticmethod
