@@ -14,6 +14,7 @@ namespace {
 otql::serve::PolicySpec spec(bool camera) {
   otql::serve::PolicySpec s;
   s.state_dim = 4, s.action_dim = 2, s.horizon = 3, s.task = "fuzz", s.agent = "fuzz";
+  s.action_low = {-1.f, -1.f}, s.action_high = {1.f, 1.f};  // the bounds check runs too
   if (camera) s.cameras = {{"front", 2, 2, 3}}, s.instruction = true;
   return s;
 }
