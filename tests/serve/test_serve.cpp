@@ -665,3 +665,46 @@ TEST_CASE("serve: the served copy of an agent is its own (training the source ch
   CHECK(max_abs_diff(google::protobuf::RepeatedField<float>(a.data_ptr<float>(), a.data_ptr<float>() + a.numel()),
                      agent_chunk(*p.agent, obs, 8)) > 1e-4);  // the source did change
 }
+
+namespace {
+// The bytes of a TorchScript module with the attributes `otql export` writes (pointmaze: obs 2,
+// act 2, H 4) and the given forward body (obs, noise in scope).
+std::string fake_policy(const std::string& forward_body) {
+  torch::jit::Module m("FakePolicy");
+  m.register_attribute("format_version", c10::IntType::get(), int64_t(1));
+  m.register_attribute("obs_dim", c10::IntType::get(), int64_t(2));
+  m.register_attribute("act_dim", c10::IntType::get(), int64_t(2));
+  m.register_attribute("horizon", c10::IntType::get(), int64_t(4));
+  m.register_attribute("num_samples", c10::IntType::get(), int64_t(1));
+  m.register_attribute("noise_dim", c10::IntType::get(), int64_t(8));
+  m.register_attribute("task", c10::StringType::get(), std::string("pointmaze-medium-task1"));
+  m.register_attribute("agent", c10::StringType::get(), std::string("fake"));
+  m.define("def forward(self, obs: Tensor, noise: Tensor) -> Tensor:\n    " + forward_body + "\n");
+  std::ostringstream out;
+  m.save(out);
+  return out.str();
+}
+}  // namespace
+
+TEST_CASE("serve: a TorchScript policy's outputs are checked (shape, dtype, finite) and clipped; never over-read",
+          "[serve]") {
+  // Refused at load (the probe on zeros), naming what is wrong. The short output once made the
+  // batcher read past the tensor (scripts/test.sh --sanitize runs this under ASan).
+  CHECK_THROWS_WITH(ServedPolicy(fake_policy("return torch.zeros([obs.size(0), 7])"), 0, "short.pt"),
+                    Catch::Contains("short.pt") && Catch::Contains("not [1, 4, 2]"));
+  CHECK_THROWS_WITH(ServedPolicy(fake_policy("return torch.zeros([obs.size(0), 4, 2]) + float('nan')"), 0, "nan.pt"),
+                    Catch::Contains("not finite"));
+  CHECK_THROWS_WITH(ServedPolicy(fake_policy("return torch.zeros([obs.size(0), 4, 2]).long()"), 0, "int.pt"),
+                    Catch::Contains("not floats"));
+  // Right for one row, wrong for a batch: PolicyFailure at that batch, no read past the output.
+  const ServedPolicy one_row(fake_policy("return torch.zeros([1, 4, 2])"), 0, "one_row.pt");
+  auto gen = at::detail::createCPUGenerator(1);
+  const std::vector<std::optional<uint64_t>> seeds(3);
+  CHECK_THROWS_AS(one_row.act(torch::zeros({3, 2}), seeds, gen), PolicyFailure);
+  // Out of bounds: clipped to the task's [-1, 1], and counted.
+  const ServedPolicy huge(fake_policy("return torch.zeros([obs.size(0), 4, 2]) + 1e6"), 0, "huge.pt");
+  CHECK(huge.spec().action_low == std::vector<float>{-1.f, -1.f});
+  const auto a = huge.act(torch::zeros({3, 2}), seeds, gen);
+  CHECK(a.max().item<float>() == 1.f);
+  CHECK(huge.clipped_values() == 1 * 4 * 2 + 3 * 4 * 2);  // the probe's 8 and this batch's 24
+}
