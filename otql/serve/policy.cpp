@@ -84,7 +84,7 @@ void ServedPolicy::probe() {
   for (const auto& c : spec_.cameras) bytes += c.height * c.width * c.channels;
   try {
     checked(forward(torch::zeros({1, spec_.state_dim}), bytes ? torch::zeros({1, bytes}, torch::kUInt8) : torch::Tensor(),
-                    {""}, torch::zeros({1, spec_.num_samples, spec_.noise_dim})),
+                    torch::Tensor(), torch::zeros({1, spec_.num_samples, spec_.noise_dim})),
             1);
   } catch (const std::exception& e) {
     const std::string msg = dynamic_cast<const c10::Error*>(&e) ? static_cast<const c10::Error&>(e).what_without_backtrace() : e.what();
@@ -141,21 +141,25 @@ std::shared_ptr<const ServedPolicy> ServedPolicy::from_run(const std::string& ru
   return std::make_shared<const ServedPolicy>(bytes, version, ckpt);
 }
 
-torch::Tensor ServedPolicy::forward(const torch::Tensor& obs, const torch::Tensor& images,
-                                    const std::vector<std::string>& instructions, const torch::Tensor& noise) const {
+torch::Tensor ServedPolicy::encode_instruction(const std::string& text) const {
+  const auto* vla = dynamic_cast<const VLAAgent*>(agent_.get());
+  return vla ? vla->encode_instructions({text}) : torch::Tensor();
+}
+
+torch::Tensor ServedPolicy::forward(const torch::Tensor& obs, const torch::Tensor& images, const torch::Tensor& words,
+                                    const torch::Tensor& noise) const {
   torch::NoGradGuard no_grad;
   std::lock_guard<std::mutex> lock(mu_);
   const int64_t B = obs.size(0);
   if (!agent_) return module_.forward({obs, noise}).toTensor();
   if (auto* vla = dynamic_cast<VLAAgent*>(agent_.get())) {
-    const auto words = vla->encode_instructions(instructions.empty() ? std::vector<std::string>(size_t(B)) : instructions);
-    return vla->act_with_images_from_noise(obs, images, noise, words).view({B, spec_.horizon, spec_.action_dim});
+    const auto w = words.defined() ? words : vla->encode_instructions(std::vector<std::string>(size_t(B)));
+    return vla->act_with_images_from_noise(obs, images, noise, w).view({B, spec_.horizon, spec_.action_dim});
   }
   return agent_->act_from_noise(obs, noise).view({B, spec_.horizon, spec_.action_dim});
 }
 
-torch::Tensor ServedPolicy::act(const torch::Tensor& obs, const torch::Tensor& images,
-                                const std::vector<std::string>& instructions,
+torch::Tensor ServedPolicy::act(const torch::Tensor& obs, const torch::Tensor& images, const torch::Tensor& words,
                                 const std::vector<std::optional<uint64_t>>& seeds, at::Generator& gen) const {
   const int64_t B = obs.size(0), N = spec_.num_samples, D = spec_.noise_dim;
   auto noise = torch::empty({B, N, D});
@@ -172,7 +176,7 @@ torch::Tensor ServedPolicy::act(const torch::Tensor& obs, const torch::Tensor& i
     const auto z = torch::randn({int64_t(free_rows.size()), N, D}, gen, torch::kFloat);
     for (size_t k = 0; k < free_rows.size(); ++k) noise[free_rows[k]].copy_(z[int64_t(k)]);
   }
-  return checked(forward(obs, images, instructions, noise), B);
+  return checked(forward(obs, images, words, noise), B);
 }
 
 }  // namespace otql::serve

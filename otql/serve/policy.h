@@ -58,21 +58,26 @@ class ServedPolicy {
   const std::string& backend() const { return backend_; }
   int64_t clipped_values() const { return clipped_.load(); }  // action values clipped to the bounds so far
 
+  // An instruction as the policy's word ids [1, max_words] ("" = the policy's own); undefined
+  // for a policy that takes none. Called on the request's own thread (otql serve), so that
+  // tokenizing never holds up the batch.
+  torch::Tensor encode_instruction(const std::string& text) const;
+
   // obs [B, state_dim] float32 → chunks [B, horizon, action_dim]. `images`: uint8 [B, bytes of
   // every camera of spec().cameras, one after the other, HWC] for a policy with cameras, else
-  // undefined; `instructions`: one per row ("" = the policy's own) for a policy that takes one,
-  // else empty. Row i's noise is drawn from a generator seeded with seeds[i] when it is set
+  // undefined; `words`: [B, max_words] (encode_instruction of each row) for a policy that takes
+  // an instruction, undefined otherwise (or for the policy's own on every row). Row i's noise is drawn from a generator seeded with seeds[i] when it is set
   // (the same noise as torch::manual_seed(seed) then the agent's act() on that one row), else
   // from `gen` (rows in order, one draw). The output is checked (shape [B, horizon, action_dim],
   // floats, finite: PolicyFailure otherwise) and clipped to spec().action_low / action_high.
-  torch::Tensor act(const torch::Tensor& obs, const torch::Tensor& images, const std::vector<std::string>& instructions,
+  torch::Tensor act(const torch::Tensor& obs, const torch::Tensor& images, const torch::Tensor& words,
                     const std::vector<std::optional<uint64_t>>& seeds, at::Generator& gen) const;
   torch::Tensor act(const torch::Tensor& obs, const std::vector<std::optional<uint64_t>>& seeds, at::Generator& gen) const {
     return act(obs, {}, {}, seeds, gen);
   }
 
  private:
-  torch::Tensor forward(const torch::Tensor& obs, const torch::Tensor& images, const std::vector<std::string>& instructions,
+  torch::Tensor forward(const torch::Tensor& obs, const torch::Tensor& images, const torch::Tensor& words,
                         const torch::Tensor& noise) const;
   void set_bounds(const Env& env);
   void probe();

@@ -108,7 +108,11 @@ void Batcher::stop() {
 
 std::future<Answer> Batcher::submit(std::vector<float> state, std::optional<uint64_t> seed, std::string frames,
                                     std::string instruction, const std::string& peer, CancelFlag cancel) {
-  Job j{std::move(state), seed, std::move(frames), std::move(instruction), Clock::now(), {}, std::move(cancel)};
+  // Tokenized here, on the request's own thread, not on the batcher's (a long instruction
+  // holds up only its sender; decode.h caps its length).
+  torch::Tensor words;
+  if (const auto p = holder_.get(); p && p->spec().instruction) words = p->encode_instruction(instruction);
+  Job j{std::move(state), seed, std::move(frames), std::move(words), Clock::now(), {}, std::move(cancel)};
   auto f = j.done.get_future();
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -177,7 +181,7 @@ void Batcher::run(std::vector<Job>& jobs) {
     for (const auto& c : sp.cameras) frame_bytes += c.height * c.width * c.channels;
     torch::Tensor images = frame_bytes ? torch::empty({B, frame_bytes}, torch::kUInt8) : torch::Tensor();
     std::vector<std::optional<uint64_t>> seeds;
-    std::vector<std::string> instructions;
+    std::vector<torch::Tensor> words;
     for (int64_t i = 0; i < B; ++i) {
       const auto& j = jobs[size_t(i)];
       // Checked against this spec before queueing; a swap keeps widths and cameras.
@@ -186,10 +190,11 @@ void Batcher::run(std::vector<Job>& jobs) {
       std::memcpy(obs[i].data_ptr<float>(), j.state.data(), j.state.size() * sizeof(float));
       if (frame_bytes) std::memcpy(images[i].data_ptr<uint8_t>(), j.frames.data(), j.frames.size());
       seeds.push_back(j.seed);
-      if (sp.instruction) instructions.push_back(j.instruction);
+      if (sp.instruction)  // a job queued before a swap to an instruction policy: the policy's own
+        words.push_back(j.words.defined() ? j.words : policy->encode_instruction(""));
     }
     const int64_t clipped_before = policy->clipped_values();
-    const auto a = policy->act(obs, images, instructions, seeds, gen_);  // checked: [B, H, da], finite, clipped
+    const auto a = policy->act(obs, images, words.empty() ? torch::Tensor() : torch::cat(words, 0), seeds, gen_);  // checked: [B, H, da], finite, clipped
     if (const int64_t c = policy->clipped_values() - clipped_before; c > 0)
       spdlog::warn("serve: {} action values of a batch of {} were outside the action bounds and clipped ({} so far)", c, B,
                    policy->clipped_values());

@@ -74,7 +74,8 @@ class Batcher {
   struct Job {
     std::vector<float> state;
     std::optional<uint64_t> seed;
-    std::string frames, instruction;
+    std::string frames;
+    torch::Tensor words;  // the instruction's word ids [1, W], tokenized on the caller's thread (undefined: none)
     std::chrono::steady_clock::time_point arrived;
     std::promise<Answer> done;
     CancelFlag cancel;
