@@ -1,6 +1,8 @@
 # One Catch2 binary; every TEST_CASE becomes its own ctest test (catch_discover_tests). The
 # sub-folders mirror the folders under test (core/, ot/, nn/, data/, envs/, agents/, runner/, cli/).
 file(GLOB_RECURSE OTQL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# The libFuzzer targets (tests/fuzz/) are built by their own scripts with clang, not into this binary.
+list(FILTER OTQL_TEST_SOURCES EXCLUDE REGEX "/fuzz/")
 add_executable(otql_tests ${OTQL_TEST_SOURCES})
 target_link_libraries(otql_tests PRIVATE otql_serve Catch2::Catch2)
 target_precompile_headers(otql_tests REUSE_FROM otql_core)
@@ -130,3 +132,7 @@ set_tests_properties(quickstart PROPERTIES TIMEOUT 300)
 # The policy server under attack: status codes, broken policies, floods, hot swaps (tests/serve/serve_attacks.sh).
 add_test(NAME serve_attacks COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/serve/serve_attacks.sh $<TARGET_FILE:otql_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(serve_attacks PROPERTIES TIMEOUT 600)
+# The episode intake (decode -> store -> read back) under libFuzzer with ASan + UBSan, 30 s (tests/fuzz/episode_store.sh).
+add_test(NAME fuzz_episode_store COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/episode_store.sh ${PROJECT_SOURCE_DIR}
+         ${PROJECT_BINARY_DIR} 30)
+set_tests_properties(fuzz_episode_store PROPERTIES TIMEOUT 300)

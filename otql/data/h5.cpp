@@ -72,17 +72,32 @@ void H5Writer::write_raw(const std::string& key, const void* data, int64_t type,
   if (st < 0) throw H5Error(path_ + ": cannot write dataset '" + key + "'");
 }
 
+namespace {
+// HDF5 reads prod(dims) values from the buffer: a vector of another size would be read past its
+// end (or truncated). Refused, naming the key.
+void check_extent(const std::string& file, const std::string& key, size_t size, const std::vector<int64_t>& dims) {
+  int64_t want = 1;
+  for (auto d : dims) want *= d;
+  if (want < 0 || size_t(want) != size)
+    throw H5Error(file + ": '" + key + "': " + std::to_string(size) + " values for a shape of " + std::to_string(want));
+}
+}  // namespace
+
 void H5Writer::write(const std::string& key, const std::vector<float>& data, const std::vector<int64_t>& dims) {
+  check_extent(path_, key, data.size(), dims);
   write_raw(key, data.data(), H5T_NATIVE_FLOAT, dims);
 }
 void H5Writer::write(const std::string& key, const std::vector<double>& data, const std::vector<int64_t>& dims) {
+  check_extent(path_, key, data.size(), dims);
   write_raw(key, data.data(), H5T_NATIVE_DOUBLE, dims);
 }
 void H5Writer::write(const std::string& key, const std::vector<uint8_t>& data, const std::vector<int64_t>& dims) {
+  check_extent(path_, key, data.size(), dims);
   write_raw(key, data.data(), H5T_NATIVE_UINT8, dims);
 }
 
 void H5Writer::write_bool(const std::string& key, const std::vector<uint8_t>& data, const std::vector<int64_t>& dims) {
+  check_extent(path_, key, data.size(), dims);
   // h5py's own boolean type, so that h5py users get numpy bool instead of uint8 0/1.
   hid_t type = H5Tenum_create(H5T_NATIVE_INT8);
   const int8_t no = 0, yes = 1;

@@ -126,8 +126,13 @@ std::string decode_episode(const v1::Episode& ep, const PolicySpec& spec, Transi
   e = check_images(ep.final_images(), spec, "final_");
   if (!e.empty()) return e;
   d.next_observations.assign(d.observations.begin() + od, d.observations.end());
-  if (n < ep.steps_size())  // cut at a success: its successor is the next recorded state
+  if (n < ep.steps_size()) {  // cut at a success: its successor is the next recorded state, checked as one
+    // (found by tests/fuzz/fuzz_episode_store.cpp: an unchecked successor of the wrong width made
+    // next_observations short, and the store wrote past it)
+    const std::string f = "steps[" + std::to_string(n) + "].state";
+    if (auto e2 = check_floats(ep.steps(int(n)).state(), od, f, "the state after the successful step"); !e2.empty()) return e2;
     d.next_observations.insert(d.next_observations.end(), ep.steps(int(n)).state().begin(), ep.steps(int(n)).state().end());
+  }
   else
     d.next_observations.insert(d.next_observations.end(), ep.final_state().begin(), ep.final_state().end());
   if (cams) {
@@ -141,6 +146,8 @@ std::string decode_episode(const v1::Episode& ep, const PolicySpec& spec, Transi
       add_frames(ep.final_images(), d.next_images);
     }
   }
+  if (d.next_observations.size() != d.observations.size())
+    return "steps: the episode's successor states do not add up (internal check)";
   d.task = spec.task;
   d.generator = "otql serve";
   d.instruction = ep.instruction();

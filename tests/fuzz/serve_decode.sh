@@ -23,8 +23,7 @@ flags=(-std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recov
 mkdir -p "$tmp/corpus"
 /usr/bin/python3 "$src/tests/fuzz/seeds.py" "$build/clients/python" "$tmp/corpus"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 "$tmp/fuzz" -max_total_time="$seconds" -runs="$runs" -rss_limit_mb=1024 \
-  -malloc_limit_mb=256 -max_len=4096 -print_final_stats=1 -artifact_prefix="$tmp/" "$tmp/corpus" >"$tmp/fuzz.log" 2>&1
-rc=$?
+  -malloc_limit_mb=256 -max_len=4096 -print_final_stats=1 -artifact_prefix="$tmp/" "$tmp/corpus" >"$tmp/fuzz.log" 2>&1 && rc=0 || rc=$?  # (set -e must not end the script here)
 grep -E "^#[0-9]+.*DONE|stat::number_of_executed_units|stat::peak_rss_mb" "$tmp/fuzz.log" | tail -3
 if [ $rc -ne 0 ]; then
   tail -40 "$tmp/fuzz.log"

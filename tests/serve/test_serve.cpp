@@ -708,3 +708,28 @@ TEST_CASE("serve: a TorchScript policy's outputs are checked (shape, dtype, fini
   CHECK(a.max().item<float>() == 1.f);
   CHECK(huge.clipped_values() == 1 * 4 * 2 + 3 * 4 * 2);  // the probe's 8 and this batch's 24
 }
+
+TEST_CASE("serve: an episode cut at its success checks the successor state it keeps", "[serve]") {
+  // Found by tests/fuzz/fuzz_episode_store.cpp: the state after the successful step became
+  // next_observations unchecked, so a wrong width made that array short.
+  PolicySpec sp;
+  sp.state_dim = 4, sp.action_dim = 2, sp.task = "t", sp.agent = "a";
+  sp.action_low = {-1.f, -1.f}, sp.action_high = {1.f, 1.f};
+  v1::Episode ep;
+  for (int t = 0; t < 4; ++t) {
+    auto* s = ep.add_steps();
+    const std::vector<float> state(4, float(t)), action(2, 0.5f);
+    if (t != 3) s->mutable_state()->Add(state.begin(), state.end());  // step 3 (after the success) has none
+    s->mutable_action()->Add(action.begin(), action.end());
+    s->set_success(t == 2);
+  }
+  const std::vector<float> fin(4, 9.f), three(4, 3.f);
+  ep.mutable_final_state()->Add(fin.begin(), fin.end());
+  TransitionData d;
+  CHECK(decode_episode(ep, sp, d).rfind("steps[3].state: 0 values", 0) == 0);
+  ep.mutable_steps(3)->mutable_state()->Add(three.begin(), three.end());  // with it, the cut episode is whole
+  REQUIRE(decode_episode(ep, sp, d).empty());
+  CHECK(d.n == 3);
+  CHECK(d.next_observations.size() == d.observations.size());
+  CHECK(d.next_observations.back() == 3.f);
+}
