@@ -70,6 +70,29 @@ report("20 MiB request", code == "RESOURCE_EXHAUSTED", f"{code}: {msg[:60]}")
 code, msg = status_of(lambda: stub.Act(pb.ActRequest(state=[0.0] * (sd + 1)), timeout=10))
 report("wrong state width", code == "INVALID_ARGUMENT" and msg.startswith("state:"), f"{code}: {msg[:60]}")
 
+# 3b. Bytes that are not an ActRequest (a client built from another .proto): gRPC's own INTERNAL
+# with an empty message; 2000 of them, then the server still answers.
+raw = channel.unary_unary("/otql.serve.v1.Policy/Act", request_serializer=lambda x: x, response_deserializer=lambda x: x)
+codes = set()
+for k in range(2000):
+    try:
+        raw(bytes([0xFF, 0xFF, k % 256, 0x0A, 0x05]), timeout=10)
+        codes.add("OK")
+    except grpc.RpcError as e:
+        codes.add(e.code().name)
+report("2000 malformed messages", codes == {"INTERNAL"}, f"{sorted(codes)}")
+# 3c. A token server: missing and wrong tokens are UNAUTHENTICATED (TOKEN_ADDR set by the caller).
+if os.environ.get("TOKEN_ADDR"):
+    tstub = pb_grpc.PolicyStub(grpc.insecure_channel(os.environ["TOKEN_ADDR"]))
+    got = []
+    for md in ([], [("authorization", "Bearer wrong")], [("authorization", "wrong")]):
+        try:
+            tstub.GetSpec(pb.SpecRequest(), metadata=md, timeout=10)
+            got.append("OK")
+        except grpc.RpcError as e:
+            got.append(e.code().name)
+    report("no token, a wrong token, a malformed header", got == ["UNAUTHENTICATED"] * 3, f"{got}")
+
 # 4. A client that never reads: it sends 20 000 requests on one stream; the server stops reading
 # it after serve.max_inflight_per_stream, so its memory stays flat.
 rss0, threads0 = proc("VmRSS"), proc("Threads")

@@ -103,9 +103,11 @@ fi
 # Floods, a non-reading client, garbage episodes (tests/serve/attacks.py) against one server
 # with a small stream cap; then the request log, capped at 1 MiB, must have rotated.
 if has_py; then
+  start_server tokened --policy "$tmp/policy.pt" --token s3cret
+  token_port=$port
   start_server attacked --policy "$tmp/policy.pt" --episodes "$tmp/eps_attacked" serve.max_streams=16 \
     serve.request_log="$tmp/requests.csv" serve.request_log_max_mb=1
-  MAX_STREAMS=16 "$py" "$src/tests/serve/attacks.py" "127.0.0.1:$port" "$pid" || fail=1
+  TOKEN_ADDR="127.0.0.1:$token_port" MAX_STREAMS=16 "$py" "$src/tests/serve/attacks.py" "127.0.0.1:$port" "$pid" || fail=1
   "$otql" bench serve --server "127.0.0.1:$port" --clients 4 --requests 5000 >/dev/null 2>&1
   sz=$(stat -c %s "$tmp/requests.csv" 2>/dev/null || echo 0)
   [ -f "$tmp/requests.csv.1" ] && [ "$sz" -le $((1 << 20)) ] &&
