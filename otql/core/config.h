@@ -173,10 +173,9 @@ class ConfigWriter {
   YAML::Emitter out_;
 };
 
-// Loads `file` (may be empty: defaults only), applies overrides, fills `cfg`, rejects unknown keys.
+// Applies overrides to `tree`, fills a C from it, rejects unknown keys.
 template <class C>
-C load_config(const std::string& file, const std::vector<std::string>& overrides) {
-  ConfigTree tree = file.empty() ? ConfigTree{} : ConfigTree::load_file(file);
+C config_from_tree(ConfigTree tree, const std::vector<std::string>& overrides) {
   tree.apply_overrides(overrides);
   C cfg;
   ConfigReader reader(tree);
@@ -185,16 +184,17 @@ C load_config(const std::string& file, const std::vector<std::string>& overrides
   return cfg;
 }
 
+// Loads `file` (may be empty: defaults only), applies overrides, fills `cfg`, rejects unknown keys.
+template <class C>
+C load_config(const std::string& file, const std::vector<std::string>& overrides) {
+  return config_from_tree<C>(file.empty() ? ConfigTree{} : ConfigTree::load_file(file), overrides);
+}
+
 template <class C>
 C load_run_config(const std::string& file, const std::vector<std::string>& overrides) {
   ConfigTree tree = ConfigTree::load_file(file);
   tree.file_paths_from_cwd = true;
-  tree.apply_overrides(overrides);
-  C cfg;
-  ConfigReader reader(tree);
-  cfg.visit(reader);
-  reader.reject_unknown();
-  return cfg;
+  return config_from_tree<C>(std::move(tree), overrides);
 }
 
 template <class C>

@@ -27,3 +27,20 @@ wait_for_checkpoint() {
   done
   return 1
 }
+
+# start_otql_server LOG PORT_FILE ARGS...: `$otql serve` in the background on a free loopback
+# port; waits for its port file, then sets `port` and `server_pid`. Exits the test (1) when the
+# server does not come up, with the tail of LOG.
+start_otql_server() {
+  local log=$1 port_file=$2
+  shift 2
+  rm -f "$port_file"
+  "$otql" serve --listen 127.0.0.1:0 --port-file "$port_file" "$@" >"$log" 2>&1 &
+  server_pid=$!
+  for _ in $(seq 1 600); do
+    [ -s "$port_file" ] && { port=$(cat "$port_file"); return 0; }
+    kill -0 "$server_pid" 2>/dev/null || break
+    sleep 0.1
+  done
+  echo "FAIL: the server did not start"; tail -5 "$log"; exit 1
+}

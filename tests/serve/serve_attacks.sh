@@ -17,16 +17,9 @@ fail=0
 start_server() {  # start_server NAME args...: background `otql serve`; sets port and pid
   local name=$1
   shift
-  rm -f "$tmp/$name.port"
-  "$otql" serve --listen 127.0.0.1:0 --port-file "$tmp/$name.port" "$@" >"$tmp/$name.log" 2>&1 &
-  pid=$!
+  start_otql_server "$tmp/$name.log" "$tmp/$name.port" "$@"
+  pid=$server_pid
   pids+=("$pid")
-  for _ in $(seq 1 600); do
-    [ -s "$tmp/$name.port" ] && { port=$(cat "$tmp/$name.port"); return 0; }
-    kill -0 "$pid" 2>/dev/null || break
-    sleep 0.1
-  done
-  echo "FAIL: server $name did not start"; tail -5 "$tmp/$name.log"; exit 1
 }
 has_py() { "$py" -c 'import grpc, torch' >/dev/null 2>&1; }
 

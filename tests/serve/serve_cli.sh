@@ -21,15 +21,7 @@ fail=0
 start_server() {  # start_server LOG args...: background `otql serve`, waits for its port file
   local log=$1
   shift
-  rm -f "$tmp/port"
-  "$otql" serve --listen 127.0.0.1:0 --port-file "$tmp/port" "$@" >"$log" 2>&1 &
-  server_pid=$!
-  for _ in $(seq 1 600); do
-    [ -s "$tmp/port" ] && { port=$(cat "$tmp/port"); return 0; }
-    kill -0 "$server_pid" 2>/dev/null || break
-    sleep 0.1
-  done
-  echo "FAIL: the server did not start"; tail -5 "$log"; exit 1
+  start_otql_server "$log" "$tmp/port" "$@"
 }
 
 "$otql" collect task=pointmaze-medium-task1 episodes=4 episode_steps=100 path="$tmp/data.h5" --out "$tmp/collect" \
