@@ -195,9 +195,14 @@ void Batcher::run(std::vector<Job>& jobs) {
     }
     const int64_t clipped_before = policy->clipped_values();
     const auto a = policy->act(obs, images, words.empty() ? torch::Tensor() : torch::cat(words, 0), seeds, gen_);  // checked: [B, H, da], finite, clipped
-    if (const int64_t c = policy->clipped_values() - clipped_before; c > 0)
-      spdlog::warn("serve: {} action values of a batch of {} were outside the action bounds and clipped ({} so far)", c, B,
-                   policy->clipped_values());
+    // Logged when the total reaches 1, 10, 100, ... (a policy that always clips must not flood the log).
+    if (const int64_t total = policy->clipped_values(); total > clipped_before) {
+      int64_t decade = 1;
+      while (decade <= clipped_before) decade *= 10;
+      if (total >= decade)
+        spdlog::warn("serve: {} action values outside the action bounds clipped so far (this batch of {}: {})", total, B,
+                     total - clipped_before);
+    }
     const auto end = Clock::now();
     const int64_t W = sp.horizon * sp.action_dim;
     const float* p = a.data_ptr<float>();
