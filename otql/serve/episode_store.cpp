@@ -114,7 +114,7 @@ int64_t EpisodeStore::append(const TransitionData& d) {
                              "; nothing of it was kept";
     // Out of space (seen before writing, or the write failed and the room is not there now):
     // a capacity limit; any other failure is not.
-    if (dynamic_cast<const StoreFull*>(&e) || free_bytes() < need) throw StoreFull(what + " (the disk is full)");
+    if (dynamic_cast<const StoreFull*>(&e) || free_bytes() < need) throw StoreFull(what + " (no room: the disk, a quota or a file size limit)");
     throw IoError(what);
   }
   ++n_;
