@@ -80,6 +80,8 @@ void ServedPolicy::set_bounds(const Env& env) {
 // given noise, or whose output is not [1, horizon, action_dim] finite floats, is refused here
 // (std::invalid_argument naming its source: exit 2) rather than at the first request.
 void ServedPolicy::probe() {
+  // The bounds as tensors once (checked() compares every batch's output with them).
+  low_ = torch::tensor(spec_.action_low), high_ = torch::tensor(spec_.action_high);
   int64_t bytes = 0;
   for (const auto& c : spec_.cameras) bytes += c.height * c.width * c.channels;
   try {
@@ -102,12 +104,10 @@ torch::Tensor ServedPolicy::checked(const torch::Tensor& out, int64_t B) const {
   auto a = out.to(torch::kFloat).contiguous();
   if (!torch::isfinite(a).all().item<bool>()) throw PolicyFailure("the policy's output is not finite (NaN or Inf)");
   // Clipped to the action bounds, counted: a robot never gets an action outside them.
-  const auto lo = torch::from_blob(const_cast<float*>(spec_.action_low.data()), {spec_.action_dim}).clone();
-  const auto hi = torch::from_blob(const_cast<float*>(spec_.action_high.data()), {spec_.action_dim}).clone();
-  const auto outside = (a < lo) | (a > hi);
+  const auto outside = (a < low_) | (a > high_);
   if (const int64_t n = outside.sum().item<int64_t>(); n > 0) {
     clipped_ += n;
-    a = torch::max(torch::min(a, hi), lo);
+    a = torch::max(torch::min(a, high_), low_);
   }
   return a;
 }

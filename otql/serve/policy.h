@@ -84,6 +84,7 @@ class ServedPolicy {
   torch::Tensor checked(const torch::Tensor& out, int64_t B) const;
   mutable std::mutex mu_;
   mutable std::atomic<int64_t> clipped_{0};
+  torch::Tensor low_, high_;  // spec_.action_low / action_high, [action_dim] (set by probe())
   mutable torch::jit::Module module_;
   std::unique_ptr<Agent> agent_;
   PolicySpec spec_;
